@@ -1,0 +1,148 @@
+#include "analysis/evaluate.h"
+
+#include "analysis/bend_angles.h"
+#include "capture/shot.h"
+#include "geometry/mesh_io.h"
+#include "stick_template/stick_template.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+namespace sb {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::vector<BendAngles> read_truth_angles(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw FileError(path, "missing (a synthetic shot has truth/angles.csv)");
+  std::string line;
+  std::getline(in, line);
+  std::vector<BendAngles> angles;
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    int frame = 0;
+    BendAngles a;
+    if (std::sscanf(line.c_str(), "%d,%lf,%lf", &frame, &a.ab_deg, &a.ac_deg) != 3 ||
+        frame != static_cast<int>(angles.size())) {
+      throw FileError(path, "line " + std::to_string(line_no) + " is malformed: '" + line + "'");
+    }
+    angles.push_back(a);
+  }
+  return angles;
+}
+
+struct ErrorStats {
+  double rms_mm = 0, max_mm = 0;
+};
+
+ErrorStats vertex_errors(const std::vector<Vec3>& a, const std::vector<Vec3>& b, const std::vector<std::int32_t>& which) {
+  ErrorStats s;
+  if (which.empty()) return s;
+  double sum = 0;
+  for (std::int32_t v : which) {
+    const double e = (a[static_cast<std::size_t>(v)] - b[static_cast<std::size_t>(v)]).norm() * 1000;
+    sum += e * e;
+    s.max_mm = std::max(s.max_mm, e);
+  }
+  s.rms_mm = std::sqrt(sum / static_cast<double>(which.size()));
+  return s;
+}
+
+}  // namespace
+
+ShotEvaluation evaluate_reconstruction(const fs::path& out, const fs::path& shot_dir) {
+  const Shot shot = open_shot(shot_dir);
+  const fs::path truth = shot_dir / "truth";
+  const StickTemplate stick = load_template(truth / "template");
+  const std::vector<BendAngles> truth_angles = read_truth_angles(truth / "angles.csv");
+  if (static_cast<int>(truth_angles.size()) != shot.info.frame_count) {
+    throw FileError(truth / "angles.csv", "has " + std::to_string(truth_angles.size()) + " frames, the shot " +
+                                              std::to_string(shot.info.frame_count));
+  }
+  if (!fs::is_directory(out / "meshes")) throw FileError(out, "has no meshes/ directory: not a process output");
+
+  ShotEvaluation e;
+  int good = 0;
+  for (int f = 0; f < shot.info.frame_count; ++f) {
+    FrameEvaluation fe;
+    fe.frame = f;
+    fe.truth_angle_ab_deg = truth_angles[static_cast<std::size_t>(f)].ab_deg;
+    fe.truth_angle_ac_deg = truth_angles[static_cast<std::size_t>(f)].ac_deg;
+    e.truth_max_angle_ab_deg = std::max(e.truth_max_angle_ab_deg, fe.truth_angle_ab_deg);
+    e.truth_max_angle_ac_deg = std::max(e.truth_max_angle_ac_deg, fe.truth_angle_ac_deg);
+    const TriangleMesh truth_mesh = read_triangle_mesh(truth / "meshes" / frame_file_name(f, ".ply"));
+    const fs::path mesh_path = out / "meshes" / frame_file_name(f, ".ply");
+    try {
+      if (!fs::exists(mesh_path)) throw std::runtime_error("no mesh (the frame failed or was skipped)");
+      const TriangleMesh mesh = read_triangle_mesh(mesh_path);
+      if (mesh.vertices.size() != truth_mesh.vertices.size() || mesh.triangles != truth_mesh.triangles) {
+        throw std::runtime_error("mesh does not have the template's vertices and triangles");
+      }
+      const ErrorStats shaft = vertex_errors(mesh.vertices, truth_mesh.vertices, stick.labels.shaft_vertices);
+      const ErrorStats blade = vertex_errors(mesh.vertices, truth_mesh.vertices, stick.labels.blade_vertices);
+      fe.shaft_rms_mm = shaft.rms_mm;
+      fe.shaft_max_mm = shaft.max_mm;
+      fe.blade_rms_mm = blade.rms_mm;
+      fe.blade_max_mm = blade.max_mm;
+      const BendAngles a = bend_angles(stick, mesh.vertices);
+      fe.angle_ab_deg = a.ab_deg;
+      fe.angle_ac_deg = a.ac_deg;
+      fe.angle_ab_error_deg = a.ab_deg - fe.truth_angle_ab_deg;
+      fe.angle_ac_error_deg = a.ac_deg - fe.truth_angle_ac_deg;
+      e.mean_shaft_rms_mm += fe.shaft_rms_mm;
+      e.mean_blade_rms_mm += fe.blade_rms_mm;
+      e.max_vertex_error_mm = std::max({e.max_vertex_error_mm, fe.shaft_max_mm, fe.blade_max_mm});
+      e.max_angle_ab_deg = std::max(e.max_angle_ab_deg, a.ab_deg);
+      e.max_angle_ac_deg = std::max(e.max_angle_ac_deg, a.ac_deg);
+      ++good;
+    } catch (const std::exception& ex) {
+      fe.failed = true;
+      fe.failure = ex.what();
+      ++e.failed_frames;
+    }
+    e.frames.push_back(fe);
+  }
+  if (good > 0) {
+    e.mean_shaft_rms_mm /= good;
+    e.mean_blade_rms_mm /= good;
+  }
+  e.max_angle_ab_error_deg = e.max_angle_ab_deg - e.truth_max_angle_ab_deg;
+  e.max_angle_ac_error_deg = e.max_angle_ac_deg - e.truth_max_angle_ac_deg;
+  return e;
+}
+
+nlohmann::json to_json(const ShotEvaluation& e) {
+  nlohmann::json frames = nlohmann::json::array();
+  for (const FrameEvaluation& f : e.frames) {
+    nlohmann::json j = {{"frame", f.frame}, {"failed", f.failed}};
+    if (f.failed) {
+      j["failure"] = f.failure;
+    } else {
+      j.update({{"shaft_rms_mm", f.shaft_rms_mm}, {"shaft_max_mm", f.shaft_max_mm}, {"blade_rms_mm", f.blade_rms_mm},
+                {"blade_max_mm", f.blade_max_mm}, {"angle_ab_deg", f.angle_ab_deg}, {"angle_ac_deg", f.angle_ac_deg},
+                {"angle_ab_error_deg", f.angle_ab_error_deg}, {"angle_ac_error_deg", f.angle_ac_error_deg}});
+    }
+    j.update({{"truth_angle_ab_deg", f.truth_angle_ab_deg}, {"truth_angle_ac_deg", f.truth_angle_ac_deg}});
+    frames.push_back(j);
+  }
+  return {{"frames_evaluated", e.frames.size()},
+          {"failed_frames", e.failed_frames},
+          {"mean_shaft_rms_mm", e.mean_shaft_rms_mm},
+          {"mean_blade_rms_mm", e.mean_blade_rms_mm},
+          {"max_vertex_error_mm", e.max_vertex_error_mm},
+          {"max_angle_ab_deg", e.max_angle_ab_deg},
+          {"truth_max_angle_ab_deg", e.truth_max_angle_ab_deg},
+          {"max_angle_ab_error_deg", e.max_angle_ab_error_deg},
+          {"max_angle_ac_deg", e.max_angle_ac_deg},
+          {"truth_max_angle_ac_deg", e.truth_max_angle_ac_deg},
+          {"max_angle_ac_error_deg", e.max_angle_ac_error_deg},
+          {"frames", frames}};
+}
+
+}  // namespace sb

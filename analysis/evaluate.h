@@ -1,0 +1,42 @@
+// `stickbend eval`: a reconstruction against the truth of a synthetic shot.
+#pragma once
+
+#include <nlohmann/json_fwd.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace sb {
+
+struct FrameEvaluation {
+  int frame = 0;
+  bool failed = false;  // no mesh, or a mesh that does not match the template
+  std::string failure;
+  double shaft_rms_mm = 0, shaft_max_mm = 0;
+  double blade_rms_mm = 0, blade_max_mm = 0;
+  double angle_ab_deg = 0, angle_ac_deg = 0;              // measured
+  double truth_angle_ab_deg = 0, truth_angle_ac_deg = 0;  // from truth/angles.csv
+  double angle_ab_error_deg = 0, angle_ac_error_deg = 0;  // measured - truth
+};
+
+struct ShotEvaluation {
+  std::vector<FrameEvaluation> frames;
+  int failed_frames = 0;
+  double mean_shaft_rms_mm = 0;  // over frames that did not fail
+  double mean_blade_rms_mm = 0;
+  double max_vertex_error_mm = 0;
+  // The headline figure: error of the maximum bend angle over the shot (measured max - true max).
+  double max_angle_ab_deg = 0, truth_max_angle_ab_deg = 0, max_angle_ab_error_deg = 0;
+  double max_angle_ac_deg = 0, truth_max_angle_ac_deg = 0, max_angle_ac_error_deg = 0;
+};
+
+// Compares OUT/meshes/NNNNNN.ply with SHOT/truth/meshes/NNNNNN.ply frame by frame, using the
+// template in SHOT/truth/template for the shaft/blade split and the marker frames. Throws
+// FileError when the truth is missing or malformed; a missing or mismatched output mesh is a
+// failed frame.
+ShotEvaluation evaluate_reconstruction(const std::filesystem::path& out, const std::filesystem::path& shot);
+
+nlohmann::json to_json(const ShotEvaluation& evaluation);
+
+}  // namespace sb

@@ -1,0 +1,235 @@
+#include "capture/shot.h"
+
+#include "geometry/files.h"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace sb {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* pixel_format_name(PixelFormat f) { return f == PixelFormat::mono8 ? "mono8" : "rgb8"; }
+
+int expected_cv_type(PixelFormat f) { return f == PixelFormat::mono8 ? CV_8UC1 : CV_8UC3; }
+
+ShotInfo parse_shot_json(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw FileError(path, "missing: not a shot directory (no shot.json)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw FileError(path, std::string("not valid JSON: ") + e.what());
+  }
+  try {
+    if (j.value("format", "") != "stickbend-shot") {
+      throw FileError(path, "'format' is not \"stickbend-shot\"");
+    }
+    const int version = j.at("version").get<int>();
+    if (version != kShotFormatVersion) {
+      throw FileError(path, "shot format version " + std::to_string(version) +
+                                " is unknown; this stickbend reads version " +
+                                std::to_string(kShotFormatVersion));
+    }
+    ShotInfo info;
+    info.fps = j.at("fps").get<double>();
+    info.width = j.at("width").get<int>();
+    info.height = j.at("height").get<int>();
+    const std::string pf = j.at("pixel_format").get<std::string>();
+    if (pf == "mono8") info.pixel_format = PixelFormat::mono8;
+    else if (pf == "rgb8") info.pixel_format = PixelFormat::rgb8;
+    else throw FileError(path, "pixel_format '" + pf + "' is not mono8 or rgb8");
+    info.frame_count = j.at("frame_count").get<int>();
+    info.cameras = j.at("cameras").get<std::vector<std::string>>();
+    info.calibration = j.at("calibration").get<std::string>();
+    if (info.fps <= 0 || info.width <= 0 || info.height <= 0 || info.frame_count < 0) {
+      throw FileError(path, "fps, width and height must be positive and frame_count not negative");
+    }
+    if (info.cameras.size() != 2) throw FileError(path, "'cameras' must name exactly two cameras");
+    for (const char* key : {"format", "version", "fps", "width", "height", "pixel_format",
+                            "frame_count", "cameras", "calibration"}) {
+      j.erase(key);
+    }
+    info.extra = j;
+    return info;
+  } catch (const nlohmann::json::exception& e) {
+    throw FileError(path, std::string("missing or mistyped field: ") + e.what());
+  }
+}
+
+std::vector<FrameRecord> parse_frames_csv(const fs::path& path, int frame_count) {
+  std::ifstream in(path);
+  if (!in) throw FileError(path, "missing (every shot has frames.csv)");
+  std::string line;
+  std::getline(in, line);
+  if (line.rfind("index,t0_ns,t1_ns,dropped", 0) != 0) {
+    throw FileError(path, "header is not 'index,t0_ns,t1_ns,dropped'");
+  }
+  std::vector<FrameRecord> frames;
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty()) continue;
+    FrameRecord r;
+    int dropped = 0;
+    char c1 = 0, c2 = 0, c3 = 0;
+    std::istringstream row(line);
+    if (!(row >> r.index >> c1 >> r.t0_ns >> c2 >> r.t1_ns >> c3 >> dropped) || c1 != ',' ||
+        c2 != ',' || c3 != ',' || (dropped != 0 && dropped != 1)) {
+      throw FileError(path, "line " + std::to_string(line_no) + " is malformed: '" + line + "'");
+    }
+    if (r.index != static_cast<int>(frames.size())) {
+      throw FileError(path, "line " + std::to_string(line_no) + " has index " +
+                                std::to_string(r.index) + ", expected " + std::to_string(frames.size()));
+    }
+    r.dropped = dropped == 1;
+    frames.push_back(r);
+  }
+  if (static_cast<int>(frames.size()) != frame_count) {
+    throw FileError(path, "has " + std::to_string(frames.size()) + " rows but shot.json says " +
+                              std::to_string(frame_count) + " frames");
+  }
+  return frames;
+}
+
+}  // namespace
+
+std::string frame_file_name(int index, const char* extension) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06d", index);
+  return name + std::string(extension);
+}
+
+fs::path Shot::image_path(int camera, int index) const {
+  return dir / info.cameras.at(static_cast<std::size_t>(camera)) / frame_file_name(index);
+}
+
+Shot open_shot(const fs::path& dir) {
+  if (!fs::is_directory(dir)) throw FileError(dir, "not a directory (expected a shot directory)");
+  Shot shot;
+  shot.dir = dir;
+  shot.info = parse_shot_json(dir / "shot.json");
+  shot.calibration = read_stereo_calibration(dir / shot.info.calibration);
+  if (shot.calibration.image_width != shot.info.width ||
+      shot.calibration.image_height != shot.info.height) {
+    throw FileError(dir / shot.info.calibration,
+                    "calibration is for " + std::to_string(shot.calibration.image_width) + "x" +
+                        std::to_string(shot.calibration.image_height) + " images but the shot's are " +
+                        std::to_string(shot.info.width) + "x" + std::to_string(shot.info.height));
+  }
+  shot.frames = parse_frames_csv(dir / "frames.csv", shot.info.frame_count);
+  for (FrameRecord& r : shot.frames) {
+    if (r.dropped) continue;
+    for (int cam = 0; cam < 2; ++cam) {
+      if (!fs::exists(shot.image_path(cam, r.index))) r.missing = true;
+    }
+    if (r.missing) {
+      shot.warnings.push_back("frame " + std::to_string(r.index) +
+                              ": image missing; the frame will be skipped");
+    }
+  }
+  return shot;
+}
+
+StereoPair read_stereo_pair(const Shot& shot, int index) {
+  if (index < 0 || index >= static_cast<int>(shot.frames.size())) {
+    throw FrameError(index, "no such frame (the shot has " + std::to_string(shot.frames.size()) + ")");
+  }
+  const FrameRecord& r = shot.frames[static_cast<std::size_t>(index)];
+  if (r.dropped) throw FrameError(index, "dropped during capture");
+  StereoPair pair;
+  for (int cam = 0; cam < 2; ++cam) {
+    const fs::path path = shot.image_path(cam, index);
+    if (!fs::exists(path)) throw FrameError(index, path.string() + ": image missing");
+    // Read unchanged (IMREAD_COLOR would convert silently) so a mono/colour mix-up is reported.
+    cv::Mat raw = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+    if (raw.empty()) throw FrameError(index, path.string() + ": not a readable image (corrupt?)");
+    if (raw.cols != shot.info.width || raw.rows != shot.info.height) {
+      throw FrameError(index, path.string() + ": image is " + std::to_string(raw.cols) + "x" +
+                                  std::to_string(raw.rows) + ", shot.json says " +
+                                  std::to_string(shot.info.width) + "x" + std::to_string(shot.info.height));
+    }
+    if (raw.type() != expected_cv_type(shot.info.pixel_format)) {
+      throw FrameError(index, path.string() + ": image channels do not match pixel_format " +
+                                  pixel_format_name(shot.info.pixel_format));
+    }
+    (cam == 0 ? pair.left : pair.right) = raw;
+  }
+  return pair;
+}
+
+ShotWriter::ShotWriter(fs::path dir, ShotInfo info, StereoCalibration calibration)
+    : dir_(std::move(dir)), info_(std::move(info)), calibration_(std::move(calibration)) {
+  if (calibration_.image_width != info_.width || calibration_.image_height != info_.height) {
+    throw std::invalid_argument("ShotWriter: calibration image size differs from the shot's");
+  }
+  staging_ = dir_;
+  staging_ += ".partial";
+  std::error_code ec;
+  fs::remove_all(staging_, ec);
+  for (const std::string& cam : info_.cameras) fs::create_directories(staging_ / cam);
+}
+
+ShotWriter::~ShotWriter() = default;
+
+void ShotWriter::write_frame(const StereoPair& pair, std::int64_t t0_ns, std::int64_t t1_ns, bool dropped) {
+  if (finished_) throw std::logic_error("ShotWriter: write_frame after finish");
+  FrameRecord r;
+  r.index = static_cast<int>(frames_.size());
+  r.t0_ns = t0_ns;
+  r.t1_ns = t1_ns;
+  r.dropped = dropped;
+  const cv::Mat* images[2] = {&pair.left, &pair.right};
+  for (int cam = 0; cam < 2; ++cam) {
+    const cv::Mat& image = *images[cam];
+    if (image.empty()) {
+      if (!dropped) throw std::invalid_argument("ShotWriter: empty image in a frame not marked dropped");
+      continue;
+    }
+    if (image.cols != info_.width || image.rows != info_.height ||
+        image.type() != expected_cv_type(info_.pixel_format)) {
+      throw std::invalid_argument("ShotWriter: image size or type differs from the shot's");
+    }
+    const fs::path path = staging_ / info_.cameras[static_cast<std::size_t>(cam)] / frame_file_name(r.index);
+    // Fast PNG compression: capture and synth write hundreds of frames a second.
+    if (!cv::imwrite(path.string(), image, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
+      throw FileError(path, "cannot write image (disk full?)");
+    }
+  }
+  frames_.push_back(r);
+}
+
+void ShotWriter::finish() {
+  if (finished_) return;
+  info_.frame_count = static_cast<int>(frames_.size());
+  write_file_atomically(staging_ / "frames.csv", [&](std::ostream& out) {
+    out << "index,t0_ns,t1_ns,dropped\n";
+    for (const FrameRecord& r : frames_) {
+      out << r.index << ',' << r.t0_ns << ',' << r.t1_ns << ',' << (r.dropped ? 1 : 0) << '\n';
+    }
+  }, false);
+  write_stereo_calibration(staging_ / info_.calibration, calibration_);
+  nlohmann::json j = info_.extra;
+  j["format"] = "stickbend-shot";
+  j["version"] = kShotFormatVersion;
+  j["fps"] = info_.fps;
+  j["width"] = info_.width;
+  j["height"] = info_.height;
+  j["pixel_format"] = pixel_format_name(info_.pixel_format);
+  j["frame_count"] = info_.frame_count;
+  j["cameras"] = info_.cameras;
+  j["calibration"] = info_.calibration;
+  write_file_atomically(staging_ / "shot.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; }, false);
+  std::error_code ec;
+  fs::remove_all(dir_, ec);
+  fs::rename(staging_, dir_);
+  finished_ = true;
+}
+
+}  // namespace sb

@@ -1,0 +1,99 @@
+#include "capture/stereo_calibration.h"
+
+#include "geometry/files.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include <cmath>
+
+namespace sb {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+cv::Mat read_matrix(const cv::FileStorage& fs, const fs::path& path, const char* name, int rows,
+                    int cols) {
+  cv::Mat m;
+  fs[name] >> m;
+  if (m.empty()) throw FileError(path, std::string("calibration has no '") + name + "'");
+  if ((rows > 0 && m.rows != rows) || (cols > 0 && m.cols != cols)) {
+    throw FileError(path, std::string("calibration '") + name + "' is " + std::to_string(m.rows) +
+                              "x" + std::to_string(m.cols) + ", expected " + std::to_string(rows) +
+                              "x" + std::to_string(cols));
+  }
+  m.convertTo(m, CV_64F);
+  for (auto it = m.begin<double>(); it != m.end<double>(); ++it) {
+    if (!std::isfinite(*it)) throw FileError(path, std::string("calibration '") + name + "' is not finite");
+  }
+  return m;
+}
+
+std::vector<double> read_distortion(const cv::FileStorage& fs, const fs::path& path, const char* name) {
+  const cv::Mat d = read_matrix(fs, path, name, 0, 0);
+  if (d.total() < 4 || (d.rows != 1 && d.cols != 1)) {
+    throw FileError(path, std::string("calibration '") + name + "' needs 4 to 14 coefficients in one row");
+  }
+  return std::vector<double>(d.begin<double>(), d.end<double>());
+}
+
+}  // namespace
+
+StereoCalibration read_stereo_calibration(const fs::path& path) {
+  if (!fs::exists(path)) throw FileError(path, "no such calibration file");
+  cv::FileStorage storage;
+  try {
+    storage.open(path.string(), cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw FileError(path, std::string("not a readable OpenCV YAML file: ") + e.what());
+  }
+  if (!storage.isOpened()) throw FileError(path, "not a readable OpenCV YAML file");
+  StereoCalibration c;
+  storage["image_width"] >> c.image_width;
+  storage["image_height"] >> c.image_height;
+  if (c.image_width <= 0 || c.image_height <= 0) {
+    throw FileError(path, "calibration has no positive image_width and image_height");
+  }
+  cv::cv2eigen(read_matrix(storage, path, "K0", 3, 3), c.K0);
+  cv::cv2eigen(read_matrix(storage, path, "K1", 3, 3), c.K1);
+  cv::cv2eigen(read_matrix(storage, path, "R", 3, 3), c.R);
+  Eigen::Matrix<double, 3, 1> t;
+  cv::Mat tm = read_matrix(storage, path, "T", 0, 0);
+  if (tm.total() != 3) throw FileError(path, "calibration 'T' needs 3 values");
+  for (int i = 0; i < 3; ++i) t[i] = tm.at<double>(i);
+  c.T = t;
+  c.D0 = read_distortion(storage, path, "D0");
+  c.D1 = read_distortion(storage, path, "D1");
+  if ((c.R.transpose() * c.R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || c.R.determinant() < 0) {
+    throw FileError(path, "calibration 'R' is not a rotation");
+  }
+  return c;
+}
+
+void write_stereo_calibration(const fs::path& path, const StereoCalibration& c) {
+  // FileStorage writes by name; write next to the target, then rename, so no partial YAML stays.
+  fs::path tmp = path;
+  tmp += ".partial.yml";
+  try {
+    cv::FileStorage storage(tmp.string(), cv::FileStorage::WRITE);
+    if (!storage.isOpened()) throw FileError(path, "cannot open for writing");
+    cv::Mat K0, K1, R, T;
+    cv::eigen2cv(c.K0, K0);
+    cv::eigen2cv(c.K1, K1);
+    cv::eigen2cv(c.R, R);
+    cv::eigen2cv(Eigen::Matrix<double, 3, 1>(c.T), T);
+    storage << "image_width" << c.image_width << "image_height" << c.image_height;
+    storage << "K0" << K0 << "D0" << cv::Mat(c.D0, true).reshape(1, 1);
+    storage << "K1" << K1 << "D1" << cv::Mat(c.D1, true).reshape(1, 1);
+    storage << "R" << R << "T" << T;
+    storage.release();
+    fs::rename(tmp, path);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+}  // namespace sb

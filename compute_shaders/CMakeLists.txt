@@ -1,0 +1,17 @@
+# Production kernels, compiled to SPIR-V at build time and embedded in stickbend_shaders.
+# The *.h files next to them declare bindings and push constants for GLSL and C++ alike.
+stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}
+  SHADERS
+    reduce_sum.comp
+    nearest_vertex.comp
+    reduce_columns.comp
+    motion_mask.comp
+    surface_correspondence.comp
+    curve_score.comp
+    fem_rotations.comp
+    fem_preconditioner.comp
+    fem_iterate.comp)
+target_include_directories(stickbend_shaders PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+# Kernels that only the runtime tests dispatch; a separate library so the app does not carry them.
+add_subdirectory(testing)

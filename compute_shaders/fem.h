@@ -1,0 +1,51 @@
+// The bend step's co-rotational FEM on the GPU (sb::fem::GpuCorotationalSolver): bindings and
+// push constants shared by fem_rotations.comp, fem_preconditioner.comp and fem_iterate.comp.
+// Every fem pipeline takes the same FEM_BUFFER_COUNT buffers in this order, so one binding list
+// serves all three. Vectors are one vec4 per vertex (w unused), matrices 3 vec4 columns.
+#ifndef SB_FEM_H
+#define SB_FEM_H
+#include "interface.h"
+
+SB_CONSTANT(FEM_BINDING_TET_VERTICES, 0)   // ivec4 per tet
+SB_CONSTANT(FEM_BINDING_TET_REST, 1)       // 3 vec4 per tet: (g1, volume), (g2, 0), (g3, 0); g0 = -g1-g2-g3
+SB_CONSTANT(FEM_BINDING_TET_ROTATION, 2)   // 4 vec4 per tet: quaternion (x, y, z, w), then R's columns
+SB_CONSTANT(FEM_BINDING_CORNER_FORCE, 3)   // vec4 per tet corner (4 per tet), written by the tet pass
+SB_CONSTANT(FEM_BINDING_VERTEX_OFFSETS, 4) // uint[n + 1]: CSR offsets into the corner list
+SB_CONSTANT(FEM_BINDING_VERTEX_CORNERS, 5) // uint 4 * tet + corner, per vertex in fixed order
+SB_CONSTANT(FEM_BINDING_CONSTRAINT, 6)     // 4 vec4 per vertex: W's columns, then W t + f
+SB_CONSTANT(FEM_BINDING_PRECONDITIONER, 7) // 3 vec4 per vertex: the inverse diagonal block's columns
+SB_CONSTANT(FEM_BINDING_X, 8)              // positions
+SB_CONSTANT(FEM_BINDING_R, 9)              // residual b - K x
+SB_CONSTANT(FEM_BINDING_P, 10)             // search direction (PCG) or update (Chebyshev)
+SB_CONSTANT(FEM_BINDING_Q, 11)             // K p
+SB_CONSTANT(FEM_BINDING_STATS, 12)         // float: FEM_STATS_PER_ROUND per round, then the history
+SB_CONSTANT(FEM_BUFFER_COUNT, 13)
+
+// Per round (one rotation refresh and the linear iterations after it), at 8 * round:
+SB_CONSTANT(FEM_STAT_INITIAL_RESIDUAL_SQ, 0)  // |b - K x|^2 right after the refresh
+SB_CONSTANT(FEM_STAT_FINAL_RESIDUAL_SQ, 1)    // |b - K x|^2 at the end (recurrence for PCG)
+SB_CONSTANT(FEM_STAT_ITERATIONS, 2)           // linear iterations done
+SB_CONSTANT(FEM_STATS_PER_ROUND, 8)
+// PCG also writes (alpha_j, beta_j) of each iteration at FEM_HISTORY_OFFSET + 2 j (the Lanczos
+// coefficients the Chebyshev setup takes its eigenvalue estimates from).
+
+SB_CONSTANT(FEM_METHOD_PCG, 0)
+SB_CONSTANT(FEM_METHOD_CHEBYSHEV, 1)
+
+SB_PUSH_CONSTANTS_BEGIN(FemPush)
+  uint tet_count;
+  uint vertex_count;
+  uint method;                 // FEM_METHOD_*
+  uint max_iterations;         // linear iterations in this round
+  uint round;                  // where this round's stats go
+  uint history_offset;         // float index of the (alpha, beta) history; 0: not recorded
+  uint rotation_iterations;    // most Mueller et al. 2016 steps per rotation refresh
+  uint reset_rotations;        // 1: start the rotation iteration from the identity
+  float mu;                    // Lame parameters (Pa)
+  float lambda;
+  float stop_residual_sq;      // a round ends once |r|^2 falls below this
+  float chebyshev_center;      // (lambda_max + lambda_min) / 2 of D^-1 K
+  float chebyshev_half_width;  // (lambda_max - lambda_min) / 2
+SB_PUSH_CONSTANTS_END(FemPush)
+
+#endif

@@ -1,0 +1,54 @@
+// Buffers and per-tet algebra shared by the fem_*.comp kernels (layout in fem.h).
+// `coherent`: fem_iterate.comp is one persistent workgroup whose invocations read each other's
+// buffer writes after memoryBarrierBuffer() + barrier().
+#ifndef SB_FEM_COMMON_GLSL
+#define SB_FEM_COMMON_GLSL
+#include "fem.h"
+
+struct TetRotation {
+  vec4 quaternion;  // (x, y, z, w), the Mueller et al. iteration's warm start
+  vec4 columns[3];  // R
+};
+struct VertexConstraint {
+  vec4 w[3];  // W = sum weight * (I or a a^T), columns
+  vec4 rhs;   // sum W t + f
+};
+
+layout(std430, binding = FEM_BINDING_TET_VERTICES) readonly buffer TetVertices { ivec4 tet_vertices[]; };
+layout(std430, binding = FEM_BINDING_TET_REST) readonly buffer TetRest { vec4 tet_rest[]; };
+layout(std430, binding = FEM_BINDING_TET_ROTATION) coherent buffer TetRotations { TetRotation tet_rotation[]; };
+layout(std430, binding = FEM_BINDING_CORNER_FORCE) coherent buffer CornerForces { vec4 corner_force[]; };
+layout(std430, binding = FEM_BINDING_VERTEX_OFFSETS) readonly buffer VertexOffsets { uint vertex_offsets[]; };
+layout(std430, binding = FEM_BINDING_VERTEX_CORNERS) readonly buffer VertexCorners { uint vertex_corners[]; };
+layout(std430, binding = FEM_BINDING_CONSTRAINT) readonly buffer Constraints { VertexConstraint constraint[]; };
+layout(std430, binding = FEM_BINDING_PRECONDITIONER) coherent buffer Preconditioner { vec4 preconditioner[]; };
+layout(std430, binding = FEM_BINDING_X) coherent buffer X { vec4 x[]; };
+layout(std430, binding = FEM_BINDING_R) coherent buffer Residual { vec4 r[]; };
+layout(std430, binding = FEM_BINDING_P) coherent buffer Direction { vec4 p[]; };
+layout(std430, binding = FEM_BINDING_Q) coherent buffer Product { vec4 q[]; };
+layout(std430, binding = FEM_BINDING_STATS) coherent buffer Stats { float stats[]; };
+
+mat3 tet_gradients(uint t) {  // columns g1, g2, g3
+  return mat3(tet_rest[3 * t].xyz, tet_rest[3 * t + 1].xyz, tet_rest[3 * t + 2].xyz);
+}
+
+mat3 tet_rotation_matrix(uint t) {
+  return mat3(tet_rotation[t].columns[0].xyz, tet_rotation[t].columns[1].xyz, tet_rotation[t].columns[2].xyz);
+}
+
+// sum_a v_a g_a^T over the tet's corners, from edge differences (sum_a g_a = 0), so positions of
+// metre size lose nothing to cancellation beyond their own rounding.
+mat3 tet_gradient_of(uint t, vec3 v0, vec3 v1, vec3 v2, vec3 v3) {
+  const mat3 g = tet_gradients(t);
+  return outerProduct(v1 - v0, g[0]) + outerProduct(v2 - v0, g[1]) + outerProduct(v3 - v0, g[2]);
+}
+
+mat3 constraint_matrix(uint v) {
+  return mat3(constraint[v].w[0].xyz, constraint[v].w[1].xyz, constraint[v].w[2].xyz);
+}
+
+mat3 preconditioner_matrix(uint v) {
+  return mat3(preconditioner[3 * v].xyz, preconditioner[3 * v + 1].xyz, preconditioner[3 * v + 2].xyz);
+}
+
+#endif

@@ -1,0 +1,266 @@
+#include "fem_gpu/corotational_gpu.h"
+
+#include "compute_shaders/fem.h"
+#include "embedded_shaders.h"
+#include "runtime/batch.h"
+#include "runtime/context.h"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <limits>
+
+namespace sb::fem {
+
+struct GpuCorotationalSolver::Round {
+  std::uint32_t method = FEM_METHOD_PCG;
+  std::uint32_t iterations = 0;
+  std::uint32_t index = 0;           // within its submit: where its stats go
+  std::uint32_t history_offset = 0;  // 0: no Lanczos history
+  bool reset_rotations = false;
+  float stop_residual_sq = 0.0f;
+};
+
+namespace {
+
+constexpr std::uint32_t kPerItemWorkgroup = 64;  // per-tet and per-vertex kernels
+
+using Vec4f = std::array<float, 4>;
+
+Vec4f vec4(const Vec3& v, double w = 0.0) {
+  return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z()), static_cast<float>(w)};
+}
+
+// Stats floats: FEM_STATS_PER_ROUND per round of a submit, then the Lanczos history.
+std::uint32_t history_offset(const GpuSolveOptions& o) {
+  return FEM_STATS_PER_ROUND * static_cast<std::uint32_t>(o.rounds_per_submit);
+}
+std::size_t stats_floats(const GpuSolveOptions& o) {
+  return history_offset(o) + 2 * static_cast<std::size_t>(std::max(o.spectrum_iterations, 1));
+}
+
+void check(const GpuSolveOptions& o) {
+  if (o.rotation_refresh_every < 1 || o.max_iterations < 0 || o.rounds_per_submit < 1 ||
+      o.rotation_iterations < 0 || o.spectrum_iterations < 2 || !(o.tolerance >= 0.0) ||
+      !(o.lambda_max_margin >= 1.0) || !(o.lambda_min_fraction > 0.0)) {
+    throw std::invalid_argument("fem gpu: invalid GpuSolveOptions");
+  }
+  if (!std::has_single_bit(o.workgroup_size)) {
+    throw std::invalid_argument("fem gpu: the workgroup size must be a power of two");
+  }
+}
+
+}  // namespace
+
+GpuCorotationalSolver::GpuCorotationalSolver(gpu::Context& context, TetMesh rest_mesh, Material material,
+                                             GpuSolveOptions options)
+    : context_(context),
+      mesh_(std::move(rest_mesh)),
+      rotations_(context, {shaders::fem_rotations(), FEM_BUFFER_COUNT, sizeof(FemPush), kPerItemWorkgroup}),
+      preconditioner_(context, {shaders::fem_preconditioner(), FEM_BUFFER_COUNT, sizeof(FemPush), kPerItemWorkgroup}) {
+  if (const auto problems = validate(mesh_); !problems.empty()) {
+    throw FemError("fem: invalid tet mesh: " + join_problems(problems));
+  }
+  const LameParameters lame = lame_parameters(material);
+  mu_ = static_cast<float>(lame.mu);
+  lambda_ = static_cast<float>(lame.lambda);
+  const std::size_t n = mesh_.vertices.size(), tets = mesh_.tets.size();
+  if (4 * tets > std::numeric_limits<std::uint32_t>::max()) throw FemError("fem gpu: too many tets");
+
+  std::vector<std::array<std::int32_t, 4>> tet_vertices(mesh_.tets.begin(), mesh_.tets.end());
+  std::vector<Vec4f> rest(3 * tets);
+  std::vector<std::uint32_t> offsets(n + 1, 0), corners(4 * tets);
+  for (std::size_t t = 0; t < tets; ++t) {
+    const Tet& tet = mesh_.tets[t];
+    Eigen::Matrix3d dm;
+    for (int k = 0; k < 3; ++k) dm.col(k) = mesh_.vertices[tet[k + 1]] - mesh_.vertices[tet[0]];
+    const Eigen::Matrix3d inverse = dm.inverse();  // rows: the gradients g1, g2, g3 (as the CPU reference)
+    for (int k = 0; k < 3; ++k) rest[3 * t + k] = vec4(inverse.row(k).transpose(), k == 0 ? dm.determinant() / 6.0 : 0.0);
+    for (std::int32_t v : tet) ++offsets[v + 1];
+  }
+  for (std::size_t v = 0; v < n; ++v) offsets[v + 1] += offsets[v];
+  std::vector<std::uint32_t> fill(offsets.begin(), offsets.end() - 1);
+  for (std::size_t t = 0; t < tets; ++t) {  // tet-major: each vertex's corners in tet order
+    for (std::uint32_t a = 0; a < 4; ++a) corners[fill[mesh_.tets[t][a]]++] = static_cast<std::uint32_t>(4 * t + a);
+  }
+  std::vector<std::array<Vec4f, 4>> identity(tets, {Vec4f{0, 0, 0, 1}, Vec4f{1, 0, 0, 0}, Vec4f{0, 1, 0, 0},
+                                                    Vec4f{0, 0, 1, 0}});
+
+  const std::size_t vec = sizeof(Vec4f);
+  const std::size_t sizes[FEM_BUFFER_COUNT] = {
+      vec * tets,     3 * vec * tets, 4 * vec * tets, 4 * vec * tets, 4 * (n + 1), 4 * 4 * tets, 4 * vec * n,
+      3 * vec * n,    vec * n,        vec * n,        vec * n,        vec * n,     4};
+  for (std::size_t size : sizes) buffers_.emplace_back(context_, size);
+  buffers_[FEM_BINDING_TET_VERTICES].upload(std::span<const std::array<std::int32_t, 4>>(tet_vertices));
+  buffers_[FEM_BINDING_TET_REST].upload(std::span<const Vec4f>(rest));
+  buffers_[FEM_BINDING_TET_ROTATION].upload(std::span<const std::array<Vec4f, 4>>(identity));
+  buffers_[FEM_BINDING_VERTEX_OFFSETS].upload(std::span<const std::uint32_t>(offsets));
+  buffers_[FEM_BINDING_VERTEX_CORNERS].upload(std::span<const std::uint32_t>(corners));
+  set_options(options);
+}
+
+GpuCorotationalSolver::~GpuCorotationalSolver() = default;
+
+std::string GpuCorotationalSolver::name() const {
+  return options_.method == GpuMethod::pcg ? "gpu-pcg" : "gpu-chebyshev";
+}
+
+void GpuCorotationalSolver::set_options(const GpuSolveOptions& options) {
+  check(options);
+  if (!iterate_ || iterate_->workgroup_size() != options.workgroup_size) {
+    iterate_.emplace(context_, gpu::PipelineDesc{shaders::fem_iterate(), FEM_BUFFER_COUNT, sizeof(FemPush),
+                                                 options.workgroup_size});
+  }
+  const std::size_t stats_bytes = stats_floats(options) * sizeof(float);
+  if (buffers_[FEM_BINDING_STATS].size_bytes() < stats_bytes) buffers_[FEM_BINDING_STATS] = gpu::Buffer(context_, stats_bytes);
+  options_ = options;
+}
+
+void GpuCorotationalSolver::upload_loads(std::span<const PositionConstraint> constraints,
+                                         std::span<const NodalForce> forces) {
+  const std::size_t n = mesh_.vertices.size();
+  std::vector<Eigen::Matrix3d> w(n, Eigen::Matrix3d::Zero());
+  std::vector<Vec3> rhs(n, Vec3::Zero());
+  for (const PositionConstraint& c : constraints) {
+    const Eigen::Matrix3d projector =
+        c.axis.isZero() ? Eigen::Matrix3d::Identity() : Eigen::Matrix3d(c.axis.normalized() * c.axis.normalized().transpose());
+    w[c.vertex] += c.weight * projector;
+    rhs[c.vertex] += c.weight * projector * c.target;
+  }
+  for (const NodalForce& f : forces) rhs[f.vertex] += f.force;
+  std::vector<std::array<Vec4f, 4>> packed(n);
+  double norm_sq = 0.0;
+  for (std::size_t v = 0; v < n; ++v) {
+    packed[v] = {vec4(w[v].col(0)), vec4(w[v].col(1)), vec4(w[v].col(2)), vec4(rhs[v])};
+    norm_sq += rhs[v].squaredNorm();
+  }
+  buffers_[FEM_BINDING_CONSTRAINT].upload(std::span<const std::array<Vec4f, 4>>(packed));
+  load_norm_ = norm_sq > 0.0 ? std::sqrt(norm_sq) : 1.0;  // no loads: an absolute residual (N)
+}
+
+void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) {
+  FemPush push{};
+  push.tet_count = static_cast<std::uint32_t>(mesh_.tets.size());
+  push.vertex_count = static_cast<std::uint32_t>(mesh_.vertices.size());
+  push.method = round.method;
+  push.max_iterations = round.iterations;
+  push.round = round.index;
+  push.history_offset = round.history_offset;
+  push.rotation_iterations = static_cast<std::uint32_t>(options_.rotation_iterations);
+  push.reset_rotations = round.reset_rotations ? 1u : 0u;
+  push.mu = mu_;
+  push.lambda = lambda_;
+  push.stop_residual_sq = round.stop_residual_sq;
+  if (spectrum_) {
+    push.chebyshev_center = static_cast<float>(0.5 * (spectrum_->lambda_max + spectrum_->lambda_min));
+    push.chebyshev_half_width = static_cast<float>(0.5 * (spectrum_->lambda_max - spectrum_->lambda_min));
+  } else {
+    push.chebyshev_center = push.chebyshev_half_width = 1.0f;  // unused by PCG
+  }
+  auto& b = buffers_;
+  const std::initializer_list<std::reference_wrapper<gpu::Buffer>> all = {b[0], b[1], b[2], b[3], b[4],  b[5], b[6],
+                                                                          b[7], b[8], b[9], b[10], b[11], b[12]};
+  const std::string label = " round " + std::to_string(round.index);
+  batch.dispatch_1d(rotations_, all, push, push.tet_count, "fem_rotations" + label);
+  batch.dispatch_1d(preconditioner_, all, push, push.vertex_count, "fem_preconditioner" + label);
+  batch.dispatch_1d(*iterate_, all, push, iterate_->workgroup_size(), "fem_iterate" + label);
+}
+
+int GpuCorotationalSolver::estimate_spectrum(bool reset_rotations, double& gpu_ms) {
+  gpu::Batch batch(context_);
+  record_round(batch, {FEM_METHOD_PCG, static_cast<std::uint32_t>(options_.spectrum_iterations), 0,
+                       history_offset(options_), reset_rotations, 0.0f});
+  const gpu::BatchTimings timings = batch.submit();
+  gpu_ms += timings.total_gpu_ms();
+  const auto stats = buffers_[FEM_BINDING_STATS].download<float>(stats_floats(options_));
+  const int done = static_cast<int>(stats[FEM_STAT_ITERATIONS]);
+  if (done < 2) throw FemError("fem gpu: the spectrum estimate ran fewer than 2 PCG iterations");
+  // Lanczos tridiagonal of D^-1 K from the CG coefficients (Saad, Iterative Methods, 6.7.3):
+  // T_jj = 1/alpha_j + beta_{j-1}/alpha_{j-1}, T_j,j+1 = sqrt(beta_j)/alpha_j. Its Ritz values lie
+  // inside the spectrum: the largest converges fast (a margin covers the rest), the smallest
+  // slowly, from above.
+  const float* history = stats.data() + history_offset(options_);
+  Eigen::MatrixXd t = Eigen::MatrixXd::Zero(done, done);
+  for (int j = 0; j < done; ++j) {
+    const double alpha = history[2 * j], beta = history[2 * j + 1];
+    t(j, j) = 1.0 / alpha + (j > 0 ? history[2 * j - 1] / static_cast<double>(history[2 * j - 2]) : 0.0);
+    if (j + 1 < done) t(j, j + 1) = t(j + 1, j) = std::sqrt(beta) / alpha;
+  }
+  const Eigen::VectorXd ritz = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(t, Eigen::EigenvaluesOnly).eigenvalues();
+  spectrum_ = Spectrum{options_.lambda_min_fraction * ritz(0), options_.lambda_max_margin * ritz(done - 1)};
+  return done;
+}
+
+SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> constraints,
+                                         std::span<const Vec3> warm_start, std::span<const NodalForce> forces) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::size_t n = mesh_.vertices.size();
+  if (const auto problems = validate(mesh_, constraints, forces); !problems.empty()) {
+    throw FemError("fem: invalid constraints: " + join_problems(problems));
+  }
+  if (!warm_start.empty() && warm_start.size() != n) {
+    throw FemError("fem: warm start has " + std::to_string(warm_start.size()) + " positions for a mesh of " +
+                   std::to_string(n) + " vertices");
+  }
+  upload_loads(constraints, forces);
+  const std::span<const Vec3> initial = warm_start.empty() ? std::span<const Vec3>(mesh_.vertices) : warm_start;
+  std::vector<Vec4f> x(n);
+  std::transform(initial.begin(), initial.end(), x.begin(), [](const Vec3& p) { return vec4(p); });
+  buffers_[FEM_BINDING_X].upload(std::span<const Vec4f>(x));
+
+  SolveResult result;
+  result.energy = result.elastic_energy = result.last_update_m = std::numeric_limits<double>::quiet_NaN();
+  result.message = "reached the iteration limit";
+  double gpu_ms = 0.0;
+  bool reset = warm_start.empty();  // from rest: the stored rotations belong to another shape
+  const bool chebyshev = options_.method == GpuMethod::chebyshev;
+  if (chebyshev && !spectrum_ && options_.max_iterations > 0) {
+    result.linear_iterations += estimate_spectrum(reset, gpu_ms);
+    ++result.outer_iterations;
+    reset = false;
+  }
+  const double stop = options_.tolerance * load_norm_;
+  const auto stop_sq = static_cast<float>(stop * stop);
+  const auto rounds = static_cast<std::uint32_t>(options_.rounds_per_submit);
+  while (!result.converged && result.linear_iterations < options_.max_iterations) {
+    gpu::Batch batch(context_);
+    int planned = result.linear_iterations;
+    std::uint32_t recorded = 0;
+    for (; recorded < rounds && planned < options_.max_iterations; ++recorded) {
+      const int iterations = std::min(options_.rotation_refresh_every, options_.max_iterations - planned);
+      record_round(batch, {chebyshev ? FEM_METHOD_CHEBYSHEV : FEM_METHOD_PCG, static_cast<std::uint32_t>(iterations),
+                           recorded, 0, reset && recorded == 0, stop_sq});
+      planned += iterations;
+    }
+    reset = false;
+    gpu_ms += batch.submit().total_gpu_ms();
+    const auto stats = buffers_[FEM_BINDING_STATS].download<float>(FEM_STATS_PER_ROUND * recorded);
+    for (std::uint32_t j = 0; j < recorded; ++j) {
+      const float* s = stats.data() + FEM_STATS_PER_ROUND * j;
+      const int done = static_cast<int>(s[FEM_STAT_ITERATIONS]);
+      ++result.outer_iterations;
+      if (std::getenv("FEMDBG")) std::fprintf(stderr, "round %d: r0 %.4g r1 %.4g it %d\n", result.outer_iterations, std::sqrt(s[0]) / load_norm_, std::sqrt(s[1]) / load_norm_, done);
+      result.linear_iterations += done;
+      result.relative_residual = std::sqrt(double{done == 0 ? s[FEM_STAT_INITIAL_RESIDUAL_SQ] : s[FEM_STAT_FINAL_RESIDUAL_SQ]}) / load_norm_;
+      // Below the tolerance right after a refresh: x is the fixed point to the tolerance.
+      if (s[FEM_STAT_INITIAL_RESIDUAL_SQ] < stop_sq) {
+        result.converged = true;
+        result.message = "converged";
+      }
+    }
+  }
+  const auto solved = buffers_[FEM_BINDING_X].download<Vec4f>(n);
+  result.positions.resize(n);
+  std::transform(solved.begin(), solved.end(), result.positions.begin(),
+                 [](const Vec4f& p) { return Vec3(p[0], p[1], p[2]); });
+  if (context_.device().timestamps) result.gpu_milliseconds = gpu_ms;
+  result.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace sb::fem

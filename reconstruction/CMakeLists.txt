@@ -1,0 +1,31 @@
+# Per-frame reconstruction stages. Each has a CPU reference and, where the work is
+# frame-parallel, a GPU implementation behind the same interface (*_gpu.cpp); the GPU files use
+# the Vulkan-free sb::gpu API, so nothing here includes Vulkan headers. Open3D's heavy headers
+# stay in global_alignment.cpp (and the benchmark).
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d)
+find_package(embree 3 REQUIRED GLOBAL)
+find_package(Open3D REQUIRED GLOBAL)
+add_library(stickbend_reconstruction STATIC
+  fixed_order_sum.cpp
+  fixed_order_sum_gpu.cpp
+  nearest_vertex.cpp
+  nearest_vertex_gpu.cpp
+  stereo.cpp
+  motion_mask.cpp
+  motion_mask_gpu.cpp
+  surface.cpp
+  surface_gpu.cpp
+  icp.cpp
+  icp_gpu.cpp
+  global_alignment.cpp
+  medial_axis.cpp
+  curve_ransac.cpp
+  curve_ransac_gpu.cpp)
+target_include_directories(stickbend_reconstruction PUBLIC ${PROJECT_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(stickbend_reconstruction
+  PUBLIC stickbend_gpu_runtime stickbend_geometry Eigen3::Eigen opencv_core
+  PRIVATE stickbend_shaders nanoflann::nanoflann opencv_imgproc opencv_calib3d embree Open3D::Open3D
+          stickbend_warnings)
+# The curve scorer must round exactly like the shader (which marks its arithmetic `precise`):
+# no fused multiply-add.
+set_source_files_properties(curve_ransac.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -1,0 +1,185 @@
+// Compiled with -ffp-contract=off (see CMakeLists.txt): score_curve_hypothesis must round
+// exactly like compute_shaders/curve_score.comp.
+#include "reconstruction/curve_ransac.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <random>
+
+#include "compute_shaders/curve_score.h"
+#include "reconstruction/internal.h"
+
+namespace sb {
+
+CurveProblem make_curve_problem(const std::vector<double>& s, const std::vector<Vec3>& points,
+                                const CurveRansacOptions& options) {
+  CurveProblem p;
+  const std::size_t n = points.size();
+  if (n == 0) return p;
+  const auto [lo, hi] = std::minmax_element(s.begin(), s.end());
+  p.centre = 0.5 * (*lo + *hi);
+  p.half_length = std::max(0.5 * (*hi - *lo), 1e-6);
+  for (const Vec3& x : points) p.origin += x;
+  p.origin /= static_cast<double>(n);
+  p.data.resize(4 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 x = points[i] - p.origin;
+    p.data[4 * i] = static_cast<float>((s[i] - p.centre) / p.half_length);
+    for (int k = 0; k < 3; ++k) p.data[4 * i + 1 + static_cast<std::size_t>(k)] = static_cast<float>(x[k]);
+  }
+  p.tolerance_squared = static_cast<float>(options.inlier_distance * options.inlier_distance);
+  p.min_determinant = 1e-6f;
+  // Samples: 6 distinct indices per hypothesis, by rejection, from one seeded generator.
+  if (n >= CURVE_SAMPLE_SIZE) {
+    std::mt19937_64 rng(options.seed);
+    std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(n - 1));
+    p.samples.resize(static_cast<std::size_t>(options.hypotheses) * CURVE_SAMPLE_SIZE);
+    for (std::size_t h = 0; h < static_cast<std::size_t>(options.hypotheses); ++h) {
+      std::uint32_t* out = &p.samples[h * CURVE_SAMPLE_SIZE];
+      for (std::size_t k = 0; k < CURVE_SAMPLE_SIZE; ++k) {
+        std::uint32_t v = 0;
+        do v = pick(rng);
+        while (std::find(out, out + k, v) != out + k);
+        out[k] = v;
+      }
+    }
+  }
+  return p;
+}
+
+std::uint32_t score_curve_hypothesis(const CurveProblem& p, std::size_t h) {
+  float s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0;
+  float t0[3] = {0, 0, 0}, t1[3] = {0, 0, 0}, t2[3] = {0, 0, 0};
+  for (std::size_t k = 0; k < CURVE_SAMPLE_SIZE; ++k) {
+    const float* q = &p.data[4 * p.samples[h * CURVE_SAMPLE_SIZE + k]];
+    const float u = q[0];
+    const float u2 = u * u;
+    s0 = s0 + 1.0f;
+    s1 = s1 + u;
+    s2 = s2 + u2;
+    s3 = s3 + u2 * u;
+    s4 = s4 + u2 * u2;
+    for (int j = 0; j < 3; ++j) {
+      t0[j] = t0[j] + q[1 + j];
+      t1[j] = t1[j] + q[1 + j] * u;
+      t2[j] = t2[j] + q[1 + j] * u2;
+    }
+  }
+  const float a00 = s2 * s4 - s3 * s3;
+  const float a01 = s2 * s3 - s1 * s4;
+  const float a02 = s1 * s3 - s2 * s2;
+  const float a11 = s0 * s4 - s2 * s2;
+  const float a12 = s1 * s2 - s0 * s3;
+  const float a22 = s0 * s2 - s1 * s1;
+  const float det = s0 * a00 + s1 * a01 + s2 * a02;
+  if (!(det > p.min_determinant)) return 0;
+  float ca[3], cb[3], cc[3];
+  for (int j = 0; j < 3; ++j) {
+    ca[j] = t0[j] * a00 + t1[j] * a01 + t2[j] * a02;
+    cb[j] = t0[j] * a01 + t1[j] * a11 + t2[j] * a12;
+    cc[j] = t0[j] * a02 + t1[j] * a12 + t2[j] * a22;
+  }
+  const float limit = p.tolerance_squared * (det * det);
+  std::uint32_t inliers = 0;
+  const std::size_t n = p.data.size() / 4;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* q = &p.data[4 * i];
+    const float u = q[0];
+    float e[3];
+    for (int j = 0; j < 3; ++j) e[j] = q[1 + j] * det - (ca[j] + cb[j] * u + cc[j] * (u * u));
+    const float e2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+    if (e2 < limit) ++inliers;
+  }
+  return inliers;
+}
+
+std::vector<std::uint32_t> CpuCurveRansac::score(const CurveProblem& problem, std::optional<double>&) {
+  std::vector<std::uint32_t> scores(problem.samples.size() / CURVE_SAMPLE_SIZE);
+  for (std::size_t h = 0; h < scores.size(); ++h) scores[h] = score_curve_hypothesis(problem, h);
+  return scores;
+}
+
+namespace {
+
+// Least squares x = a + b u + c u^2 on the given points (double).
+bool fit_quadratic(const CurveProblem& p, const std::vector<std::uint32_t>& idx, QuadraticCurve& curve) {
+  if (idx.size() < 3) return false;
+  Eigen::MatrixXd A(idx.size(), 3);
+  Eigen::MatrixXd B(idx.size(), 3);
+  for (std::size_t r = 0; r < idx.size(); ++r) {
+    const float* q = &p.data[4 * idx[r]];
+    const double u = q[0];
+    A.row(static_cast<Eigen::Index>(r)) << 1.0, u, u * u;
+    B.row(static_cast<Eigen::Index>(r)) << q[1], q[2], q[3];
+  }
+  const Eigen::MatrixXd X = A.colPivHouseholderQr().solve(B);
+  if (!X.allFinite()) return false;
+  curve.a = X.row(0).transpose();
+  curve.b = X.row(1).transpose();
+  curve.c = X.row(2).transpose();
+  curve.origin = p.origin;
+  curve.centre = p.centre;
+  curve.half_length = p.half_length;
+  return true;
+}
+
+double curve_distance(const CurveProblem& p, const QuadraticCurve& c, std::size_t i) {
+  const float* q = &p.data[4 * i];
+  const double u = q[0];
+  return (Vec3(q[1], q[2], q[3]) - (c.a + c.b * u + c.c * (u * u))).norm();
+}
+
+}  // namespace
+
+CurveRansacResult CurveRansacStage::run(const std::vector<double>& s, const std::vector<Vec3>& points) {
+  const auto start = detail::Clock::now();
+  CurveRansacResult result;
+  const auto done = [&](std::string failure) {
+    result.failure = std::move(failure);
+    result.ok = result.failure.empty();
+    result.wall_ms = detail::ms_since(start);
+    return result;
+  };
+  if (s.size() != points.size()) return done("curve: s and points differ in number");
+  if (points.size() < CURVE_SAMPLE_SIZE)
+    return done("curve: " + std::to_string(points.size()) + " medial points, fewer than 6");
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!points[i].allFinite() || !std::isfinite(s[i])) return done("curve: non-finite medial point");
+  const CurveProblem problem = make_curve_problem(s, points, options_);
+  result.scores = score(problem, result.gpu_ms);
+  for (std::size_t h = 0; h < result.scores.size(); ++h) {
+    if (result.best_hypothesis < 0 || result.scores[h] > result.best_inliers) {
+      result.best_hypothesis = static_cast<int>(h);
+      result.best_inliers = result.scores[h];
+    }
+  }
+  if (result.best_inliers < options_.min_inliers)
+    return done("curve: best hypothesis has " + std::to_string(result.best_inliers) + " inliers");
+  // Refit on the winner's inliers (double), then once more on the refitted curve's inliers.
+  const std::size_t n = points.size();
+  std::vector<std::uint32_t> sample(&problem.samples[static_cast<std::size_t>(result.best_hypothesis) * CURVE_SAMPLE_SIZE],
+                                    &problem.samples[static_cast<std::size_t>(result.best_hypothesis) * CURVE_SAMPLE_SIZE] +
+                                        CURVE_SAMPLE_SIZE);
+  QuadraticCurve hypothesis;
+  if (!fit_quadratic(problem, sample, hypothesis)) return done("curve: degenerate winning sample");
+  QuadraticCurve curve = hypothesis;
+  for (int round = 0; round < 2; ++round) {
+    std::vector<std::uint32_t> inliers;
+    for (std::size_t i = 0; i < n; ++i)
+      if (curve_distance(problem, curve, i) < options_.inlier_distance) inliers.push_back(static_cast<std::uint32_t>(i));
+    if (inliers.size() < options_.min_inliers) break;
+    QuadraticCurve refit;
+    if (!fit_quadratic(problem, inliers, refit)) break;
+    curve = refit;
+    result.inliers = inliers;
+  }
+  if (result.inliers.empty()) return done("curve: refit found no inliers");
+  double sq = 0;
+  for (std::uint32_t i : result.inliers) sq += std::pow(curve_distance(problem, curve, i), 2);
+  result.rmse = std::sqrt(sq / static_cast<double>(result.inliers.size()));
+  result.curve = curve;
+  return done("");
+}
+
+}  // namespace sb

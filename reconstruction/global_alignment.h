@@ -1,0 +1,52 @@
+// First-frame global alignment of the template to the pruned cloud: Open3D FPFH features and
+// RANSAC (4 correspondences a hypothesis, 40,000 iterations, edge-length and distance
+// checkers), then our ICP. The stick is nearly symmetric about its shaft axis, so the pose
+// turned 180 degrees about that axis is refined too and the better ICP fitness kept; below a
+// fitness threshold the frame fails with that reason. Open3D stays inside the .cpp.
+#pragma once
+
+#include <string>
+
+#include "geometry/types.h"
+#include "reconstruction/icp.h"
+#include "reconstruction/medial_axis.h"
+
+namespace sb {
+
+struct GlobalAlignmentOptions {
+  double voxel_size = 0.010;           // downsampling for features (m); DESIGN: 5 mm fragile, 10 mm works
+  double normal_radius_factor = 2.0;   // normals: radius = factor * voxel
+  double feature_radius_factor = 5.0;  // FPFH radius
+  int ransac_n = 4;
+  int ransac_iterations = 40000;
+  double ransac_confidence = 0.999;
+  double ransac_distance_factor = 1.5;  // max correspondence distance = factor * voxel
+  double edge_length_similarity = 0.9;
+  int template_samples = 20000;        // uniform samples of the template surface
+  bool try_flipped = true;
+  double min_fitness = 0.5;            // ICP fitness below this: the frame fails
+  std::size_t min_points = 200;        // fewer cloud points: fail before any work
+  int seed = 1;                        // Open3D's global random seed
+  IcpOptions icp{.max_iterations = 40, .max_distance = 0.015};
+};
+
+struct GlobalAlignmentResult {
+  bool ok = false;
+  std::string failure;
+  RigidPose pose;                      // template -> camera
+  RigidPose ransac_pose;               // before ICP
+  double ransac_fitness = 0;           // Open3D's, on the downsampled clouds
+  std::size_t ransac_correspondences = 0;
+  double fitness = 0, rmse = 0;        // of the kept ICP
+  bool flipped = false;                // the 180-degree turn won
+  double fitness_direct = 0, fitness_flipped = 0;
+  double features_ms = 0, ransac_ms = 0, icp_ms = 0, wall_ms = 0;
+};
+
+GlobalAlignmentResult align_global(const TriangleMesh& template_surface, const ShaftAxis& axis, const PointCloud& cloud,
+                                   const GlobalAlignmentOptions& options = {});
+
+// The pose turned 180 degrees about the template's shaft axis (applied in the template frame).
+RigidPose flipped_about_axis(const RigidPose& pose, const ShaftAxis& axis);
+
+}  // namespace sb

@@ -1,0 +1,101 @@
+// Rigid point-to-plane ICP of the template surface to a cloud that covers only the visible side
+// of the stick. Correspondences go from cloud points to the template surface (nearest vertex,
+// then its one-ring; see surface.h), with Tukey weights on the point-to-surface distance; the
+// 6x6 normal equations are summed over points (on the GPU by the fixed-order column reduction,
+// never float atomics) and solved on the CPU in double. CpuIcp and GpuIcp share the loop and
+// differ only in how one iteration's sums are formed.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry/types.h"
+#include "reconstruction/surface.h"
+#include "runtime/buffer.h"
+#include "runtime/pipeline.h"
+
+namespace sb {
+
+struct IcpOptions {
+  int max_iterations = 30;
+  double max_distance = 0.02;            // Tukey cut-off and inlier distance (m)
+  double translation_tolerance = 1e-5;   // stop when an update moves less (m)
+  double rotation_tolerance = 1e-5;      // ... and turns less (rad)
+  std::size_t min_points = 100;          // fewer (finite) cloud points: fail
+  double min_fitness = 0.3;              // inlier share at the end below this: fail
+};
+
+// One iteration's sums (columns of compute_shaders/surface_correspondence.h).
+struct IcpSums {
+  Eigen::Matrix<double, 6, 6> JtJ = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> Jtr = Eigen::Matrix<double, 6, 1>::Zero();
+  double weight = 0, inliers = 0, inlier_squared = 0;
+};
+
+struct IcpResult {
+  bool ok = false;
+  std::string failure;
+  RigidPose pose;              // template -> camera; the initial pose when the frame failed
+  double fitness = 0;          // share of cloud points within max_distance of the surface
+  double rmse = 0;             // of those inliers' distances (m)
+  std::size_t inliers = 0;
+  std::size_t points = 0;      // finite cloud points used
+  int iterations = 0;
+  bool converged = false;
+  double wall_ms = 0;
+  std::optional<double> gpu_ms;  // all dispatches
+};
+
+class IcpStage {
+ public:
+  explicit IcpStage(IcpOptions options) : options_(options) {}
+  virtual ~IcpStage() = default;
+  virtual void set_surface(const TriangleMesh& surface) = 0;
+  // cloud: camera frame; initial: template -> camera (the previous frame's pose).
+  IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial);
+  const IcpOptions& options() const { return options_; }
+
+ protected:
+  virtual void begin(const std::vector<Vec3>& cloud) = 0;
+  virtual IcpSums accumulate(const RigidPose& pose, const Vec3& centre, double& gpu_ms) = 0;
+
+ private:
+  IcpOptions options_;
+};
+
+class CpuIcp final : public IcpStage {
+ public:
+  explicit CpuIcp(IcpOptions options = {}) : IcpStage(options) {}
+  void set_surface(const TriangleMesh& surface) override { closest_.set_surface(surface); }
+
+ protected:
+  void begin(const std::vector<Vec3>& cloud) override { cloud_ = &cloud; }
+  IcpSums accumulate(const RigidPose& pose, const Vec3& centre, double& gpu_ms) override;
+
+ private:
+  CpuSurfaceCorrespondence closest_;
+  const std::vector<Vec3>* cloud_ = nullptr;
+};
+
+class GpuIcp final : public IcpStage {
+ public:
+  explicit GpuIcp(gpu::Context& context, IcpOptions options = {}, std::uint32_t workgroup_size = 64);
+  void set_surface(const TriangleMesh& surface) override;
+
+ protected:
+  void begin(const std::vector<Vec3>& cloud) override;
+  IcpSums accumulate(const RigidPose& pose, const Vec3& centre, double& gpu_ms) override;
+
+ private:
+  GpuSurfaceCorrespondence correspondence_;
+  gpu::ComputePipeline reduce_;
+  std::optional<gpu::Buffer> partials_[2];
+  std::size_t points_ = 0;
+};
+
+}  // namespace sb

@@ -1,0 +1,75 @@
+#include "reconstruction/motion_mask.h"
+
+#include <opencv2/core.hpp>
+
+#include <stdexcept>
+
+#include "reconstruction/internal.h"
+
+namespace sb {
+namespace detail {
+
+std::string check_motion_inputs(const cv::Mat& previous, const cv::Mat& current) {
+  if (previous.empty() || current.empty()) return "motion mask: an image is missing";
+  if (previous.type() != CV_8UC1 || current.type() != CV_8UC1) return "motion mask: images must be mono8";
+  if (previous.size() != current.size()) return "motion mask: images differ in size";
+  return {};
+}
+
+void finish_motion_result(MotionMaskResult& result, const MotionMaskOptions& options) {
+  result.moving_pixels = static_cast<std::size_t>(cv::countNonZero(result.mask));
+  result.ok = result.moving_pixels >= options.min_moving_pixels;
+  if (!result.ok) {
+    result.failure = "motion mask: all pixels static (" + std::to_string(result.moving_pixels) + " moving, fewer than " +
+                     std::to_string(options.min_moving_pixels) + ")";
+  }
+}
+
+}  // namespace detail
+
+using detail::Clock;
+using detail::ms_since;
+
+MotionMaskResult CpuMotionMask::run(const cv::Mat& previous, const cv::Mat& current) {
+  const auto start = Clock::now();
+  MotionMaskResult result;
+  result.failure = detail::check_motion_inputs(previous, current);
+  if (!result.failure.empty()) return result;
+  const int w = previous.cols, h = previous.rows, r = static_cast<int>(options_.radius);
+  cv::Mat diff;
+  cv::absdiff(previous, current, diff);
+  result.mask = cv::Mat::zeros(h, w, CV_8UC1);
+  for (int y = 0; y < h; ++y) {
+    std::uint8_t* out = result.mask.ptr<std::uint8_t>(y);
+    for (int x = 0; x < w; ++x) {
+      int largest = 0;
+      for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
+        const std::uint8_t* row = diff.ptr<std::uint8_t>(yy);
+        for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) largest = std::max(largest, int(row[xx]));
+      }
+      out[x] = largest > static_cast<int>(options_.threshold) ? 255 : 0;
+    }
+  }
+  detail::finish_motion_result(result, options_);
+  result.wall_ms = ms_since(start);
+  return result;
+}
+
+PruneResult prune_by_mask(const PointCloud& cloud, const cv::Mat& mask) {
+  const auto start = Clock::now();
+  if (!cloud.has_pixels() && !cloud.points.empty()) throw std::invalid_argument("prune_by_mask: the cloud has no pixels");
+  PruneResult result;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const Pixel& p = cloud.pixels[i];
+    if (p.u < 0 || p.v < 0 || p.u >= mask.cols || p.v >= mask.rows || mask.at<std::uint8_t>(p.v, p.u) == 0) continue;
+    result.kept.push_back(static_cast<std::uint32_t>(i));
+    result.cloud.points.push_back(cloud.points[i]);
+    result.cloud.pixels.push_back(p);
+    if (cloud.has_normals()) result.cloud.normals.push_back(cloud.normals[i]);
+  }
+  result.removed = cloud.size() - result.kept.size();
+  result.wall_ms = ms_since(start);
+  return result;
+}
+
+}  // namespace sb

@@ -1,0 +1,55 @@
+#include <chrono>
+#include <cstring>
+#include <vector>
+
+#include "compute_shaders/motion_mask.h"
+#include "embedded_shaders.h"
+#include "reconstruction/internal.h"
+#include "reconstruction/motion_mask.h"
+#include "runtime/batch.h"
+
+namespace sb {
+
+namespace {
+
+std::vector<std::uint32_t> pack(const cv::Mat& image) {
+  const std::size_t bytes = image.total();
+  std::vector<std::uint32_t> words((bytes + 3) / 4, 0u);
+  const cv::Mat continuous = image.isContinuous() ? image : image.clone();
+  std::memcpy(words.data(), continuous.data, bytes);  // little-endian: byte k of a word is pixel 4w+k
+  return words;
+}
+
+}  // namespace
+
+GpuMotionMask::GpuMotionMask(gpu::Context& context, MotionMaskOptions options, std::uint32_t workgroup_size)
+    : options_(options),
+      context_(context),
+      pipeline_(context, {shaders::motion_mask(), 3, sizeof(MotionMaskPush), workgroup_size}) {}
+
+MotionMaskResult GpuMotionMask::run(const cv::Mat& previous, const cv::Mat& current) {
+  const auto start = std::chrono::steady_clock::now();
+  MotionMaskResult result;
+  result.failure = detail::check_motion_inputs(previous, current);
+  if (!result.failure.empty()) return result;
+  const std::vector<std::uint32_t> a = pack(previous), b = pack(current);
+  const std::size_t bytes = a.size() * sizeof(std::uint32_t);
+  gpu::Buffer& pb = gpu::ensure_capacity(context_, previous_, bytes);
+  gpu::Buffer& cb = gpu::ensure_capacity(context_, current_, bytes);
+  gpu::Buffer& mb = gpu::ensure_capacity(context_, mask_, bytes);
+  pb.upload<std::uint32_t>(a);
+  cb.upload<std::uint32_t>(b);
+  const MotionMaskPush push{static_cast<std::uint32_t>(previous.cols), static_cast<std::uint32_t>(previous.rows),
+                            options_.radius, options_.threshold, static_cast<std::uint32_t>(a.size())};
+  const gpu::BatchTimings timings =
+      gpu::Batch(context_).dispatch_1d(pipeline_, {pb, cb, mb}, push, push.word_count, "motion_mask").submit();
+  const std::vector<std::uint32_t> words = mb.download<std::uint32_t>(a.size());
+  result.mask = cv::Mat(previous.rows, previous.cols, CV_8UC1);
+  std::memcpy(result.mask.data, words.data(), previous.total());
+  detail::finish_motion_result(result, options_);
+  if (timings.gpu_timestamps) result.gpu_ms = timings.total_gpu_ms();
+  result.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace sb

@@ -1,0 +1,165 @@
+#include "reconstruction/stereo.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace sb {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+cv::Mat to_mono(const cv::Mat& image) {
+  if (image.channels() == 1) return image;
+  cv::Mat grey;
+  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  return grey;
+}
+
+}  // namespace
+
+cv::Mat compute_disparity(const cv::Mat& left_rectified, const cv::Mat& right_rectified, const SgbmOptions& o) {
+  const int area = o.block_size * o.block_size;
+  cv::Ptr<cv::StereoSGBM> sgbm =
+      cv::StereoSGBM::create(o.min_disparity, o.num_disparities, o.block_size, o.p1_factor * area, o.p2_factor * area,
+                             o.disp12_max_diff, o.pre_filter_cap, o.uniqueness_ratio, o.speckle_window_size,
+                             o.speckle_range, cv::StereoSGBM::MODE_SGBM_3WAY);
+  cv::Mat fixed;
+  sgbm->compute(to_mono(left_rectified), to_mono(right_rectified), fixed);
+  cv::Mat disparity;
+  fixed.convertTo(disparity, CV_32F, 1.0 / 16.0);
+  // SGBM marks invalid pixels with (min_disparity - 1) * 16.
+  const float invalid = static_cast<float>(o.min_disparity - 1);
+  disparity.setTo(std::numeric_limits<float>::quiet_NaN(), disparity <= invalid + 0.5f);
+  return disparity;
+}
+
+StereoRectification make_rectification(const StereoCalibration& c) {
+  StereoRectification r;
+  cv::Mat K0, K1, R, T;
+  cv::eigen2cv(c.K0, K0);
+  cv::eigen2cv(c.K1, K1);
+  cv::eigen2cv(c.R, R);
+  cv::eigen2cv(Eigen::Matrix<double, 3, 1>(c.T), T);
+  const cv::Size size(c.image_width, c.image_height);
+  cv::Mat R1;
+  // No CALIB_ZERO_DISPARITY: each rectified view keeps its own principal point, so converging
+  // cameras keep the stick near zero disparity and SGBM's invalid left border stays narrow.
+  cv::stereoRectify(K0, c.D0, K1, c.D1, size, R, T, r.R0, R1, r.P0, r.P1, r.Q, 0, -1, size);
+  if (std::abs(r.P1.at<double>(1, 3)) > std::abs(r.P1.at<double>(0, 3))) {
+    throw std::invalid_argument("stereo: the cameras are stacked vertically; only horizontal rigs are supported");
+  }
+  r.focal_px = r.P0.at<double>(0, 0);
+  r.baseline_m = -r.P1.at<double>(0, 3) / r.P1.at<double>(0, 0);
+  cv::initUndistortRectifyMap(K0, c.D0, r.R0, r.P0, size, CV_32FC1, r.map0x, r.map0y);
+  cv::initUndistortRectifyMap(K1, c.D1, R1, r.P1, size, CV_32FC1, r.map1x, r.map1y);
+  return r;
+}
+
+void disparity_window(const StereoRectification& r, const StereoOptions& o, int& min_disparity, int& num_disparities) {
+  // x_left - x_right = f B / Z + (cx0 - cx1) in the rectified pair.
+  const double shift = r.P0.at<double>(0, 2) - r.P1.at<double>(0, 2);
+  const double near_d = r.focal_px * std::abs(r.baseline_m) / o.min_depth_m + shift;
+  const double far_d = r.focal_px * std::abs(r.baseline_m) / o.max_depth_m + shift;
+  const double lo = std::min(near_d, far_d), hi = std::max(near_d, far_d);
+  min_disparity = static_cast<int>(std::floor(lo));
+  num_disparities = std::max(16, static_cast<int>(std::ceil((hi - min_disparity + 1) / 16.0)) * 16);
+}
+
+StereoResult reproject_disparity(const StereoRectification& r, const StereoCalibration& c, const cv::Mat& disparity,
+                                 const StereoOptions& o) {
+  const auto start = Clock::now();
+  StereoResult result;
+  result.disparity = disparity;
+  if (disparity.empty() || disparity.type() != CV_32F) {
+    result.failure = "no disparity map (empty or not CV_32F)";
+    return result;
+  }
+  cv::Mat xyz;
+  cv::reprojectImageTo3D(disparity, xyz, r.Q, false, CV_32F);
+  Eigen::Matrix3d R0;
+  cv::cv2eigen(r.R0, R0);
+  const Eigen::Matrix3d rect_to_cam0 = R0.transpose();
+  std::vector<Vec3> points;
+  points.reserve(static_cast<std::size_t>(disparity.total()) / 4);
+  for (int v = 0; v < disparity.rows; ++v) {
+    const float* d = disparity.ptr<float>(v);
+    const cv::Vec3f* p = xyz.ptr<cv::Vec3f>(v);
+    for (int u = 0; u < disparity.cols; ++u) {
+      if (!std::isfinite(d[u])) {
+        ++result.dropped_non_finite;
+        continue;
+      }
+      ++result.valid_disparities;
+      const cv::Vec3f& x = p[u];
+      if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2]) || x[2] <= 0.0f) {
+        ++result.dropped_non_finite;
+        continue;
+      }
+      const Vec3 cam0 = rect_to_cam0 * Vec3(x[0], x[1], x[2]);
+      if (o.clip_to_depth_range && (cam0.z() < o.min_depth_m || cam0.z() > o.max_depth_m)) {
+        ++result.dropped_out_of_range;
+        continue;
+      }
+      points.push_back(cam0);
+    }
+  }
+  result.cloud.points = std::move(points);
+  // The left-image pixel of each point: project through camera 0's own intrinsics and distortion.
+  if (!result.cloud.points.empty()) {
+    std::vector<cv::Point3d> object(result.cloud.points.size());
+    for (std::size_t i = 0; i < object.size(); ++i) {
+      const Vec3& x = result.cloud.points[i];
+      object[i] = {x.x(), x.y(), x.z()};
+    }
+    cv::Mat K0;
+    cv::eigen2cv(c.K0, K0);
+    std::vector<cv::Point2d> image;
+    cv::projectPoints(object, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K0, c.D0, image);
+    result.cloud.pixels.resize(image.size());
+    for (std::size_t i = 0; i < image.size(); ++i) {
+      const int u = static_cast<int>(std::lround(image[i].x)), v = static_cast<int>(std::lround(image[i].y));
+      result.cloud.pixels[i] = {std::clamp(u, 0, c.image_width - 1), std::clamp(v, 0, c.image_height - 1)};
+    }
+  }
+  result.ok = !result.cloud.points.empty();
+  if (!result.ok) result.failure = "stereo: no valid disparity in the depth range";
+  result.reproject_ms = ms_since(start);
+  result.wall_ms = result.reproject_ms;
+  return result;
+}
+
+StereoResult compute_stereo_cloud(const StereoRectification& r, const StereoCalibration& c, const cv::Mat& left,
+                                  const cv::Mat& right, const StereoOptions& o) {
+  const auto start = Clock::now();
+  if (left.empty() || right.empty() || left.cols != c.image_width || left.rows != c.image_height ||
+      right.size() != left.size()) {
+    StereoResult failed;
+    failed.failure = "stereo: images missing or not at the calibration's size";
+    return failed;
+  }
+  cv::Mat left_rect, right_rect;
+  cv::remap(to_mono(left), left_rect, r.map0x, r.map0y, cv::INTER_LINEAR);
+  cv::remap(to_mono(right), right_rect, r.map1x, r.map1y, cv::INTER_LINEAR);
+  const double rectify_ms = ms_since(start);
+  const auto sgbm_start = Clock::now();
+  SgbmOptions sgbm = o.sgbm;
+  disparity_window(r, o, sgbm.min_disparity, sgbm.num_disparities);
+  const cv::Mat disparity = compute_disparity(left_rect, right_rect, sgbm);
+  const double sgbm_ms = ms_since(sgbm_start);
+  StereoResult result = reproject_disparity(r, c, disparity, o);
+  result.min_disparity = sgbm.min_disparity;
+  result.num_disparities = sgbm.num_disparities;
+  result.rectify_ms = rectify_ms;
+  result.sgbm_ms = sgbm_ms;
+  result.wall_ms = ms_since(start);
+  return result;
+}
+
+}  // namespace sb

@@ -1,0 +1,79 @@
+// Stereo point cloud of one frame: rectify from the calibration, OpenCV StereoSGBM (3-way),
+// reproject into camera-0 coordinates. Every point keeps the left-image (unrectified camera-0)
+// pixel it projects to, so image-space masks apply to it.
+#pragma once
+
+#include <opencv2/core/mat.hpp>
+
+#include <string>
+
+#include "capture/stereo_calibration.h"
+#include "geometry/types.h"
+
+namespace sb {
+
+struct SgbmOptions {
+  int min_disparity = 0;
+  int num_disparities = 64;  // a multiple of 16
+  int block_size = 5;        // odd
+  int p1_factor = 8;         // P1 = p1_factor * block_size^2 (mono), OpenCV's usual choice
+  int p2_factor = 32;        // P2 = p2_factor * block_size^2
+  int disp12_max_diff = 1;
+  int uniqueness_ratio = 10;
+  int speckle_window_size = 100;
+  int speckle_range = 2;
+  int pre_filter_cap = 63;
+};
+
+// Disparity of an already rectified pair (mono8): CV_32F in pixels, NaN where SGBM had no
+// valid match. Used on its own for the Middlebury check.
+cv::Mat compute_disparity(const cv::Mat& left_rectified, const cv::Mat& right_rectified, const SgbmOptions& options);
+
+struct StereoOptions {
+  // Working depth range (m, along camera 0's axis): sets SGBM's disparity window from the
+  // rectified focal length and baseline, so no disparity is hard-coded.
+  double min_depth_m = 1.8;
+  double max_depth_m = 4.5;
+  SgbmOptions sgbm;  // min_disparity / num_disparities are overwritten from the depth range
+  // Points outside the depth range after reprojection are dropped too.
+  bool clip_to_depth_range = true;
+};
+
+// Rectification maps computed once per calibration.
+struct StereoRectification {
+  cv::Mat map0x, map0y, map1x, map1y;
+  cv::Mat R0;        // rotation camera 0 -> rectified camera 0
+  cv::Mat P0, P1;    // rectified projections
+  cv::Mat Q;         // disparity-to-depth
+  double focal_px = 0;    // rectified focal length
+  double baseline_m = 0;
+  bool vertical = false;  // rectified pair is vertical (not supported: throws)
+};
+StereoRectification make_rectification(const StereoCalibration& calibration);
+
+struct StereoResult {
+  bool ok = false;
+  std::string failure;     // why the frame produced no cloud
+  PointCloud cloud;        // camera-0 frame, meters; pixels = left (unrectified) image pixels
+  cv::Mat disparity;       // CV_32F, rectified left geometry, NaN = invalid
+  int min_disparity = 0, num_disparities = 0;
+  std::size_t valid_disparities = 0;
+  std::size_t dropped_non_finite = 0;  // NaN/inf disparities or reprojections
+  std::size_t dropped_out_of_range = 0;
+  double rectify_ms = 0, sgbm_ms = 0, reproject_ms = 0, wall_ms = 0;
+};
+
+// The SGBM disparity window [min, min + num) that covers [min_depth, max_depth].
+void disparity_window(const StereoRectification& rectification, const StereoOptions& options, int& min_disparity,
+                      int& num_disparities);
+
+// left/right: mono8 (or BGR, converted) images of cameras 0 and 1 at the calibration's size.
+StereoResult compute_stereo_cloud(const StereoRectification& rectification, const StereoCalibration& calibration,
+                                  const cv::Mat& left, const cv::Mat& right, const StereoOptions& options = {});
+
+// Reprojection on its own (exposed so bad disparities can be tested): disparity in rectified
+// left geometry, CV_32F, NaN/inf/<= 0 entries dropped.
+StereoResult reproject_disparity(const StereoRectification& rectification, const StereoCalibration& calibration,
+                                 const cv::Mat& disparity, const StereoOptions& options = {});
+
+}  // namespace sb

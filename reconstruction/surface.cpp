@@ -1,0 +1,262 @@
+#include "reconstruction/surface.h"
+
+#include <embree3/rtcore.h>
+#include <nanoflann.hpp>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "reconstruction/internal.h"
+
+namespace sb {
+
+using detail::Clock;
+using detail::ms_since;
+
+SurfaceModel SurfaceModel::from_mesh(const TriangleMesh& mesh) {
+  SurfaceModel m;
+  m.vertices = mesh.vertices;
+  m.triangles = mesh.triangles;
+  m.ring_offsets.assign(m.vertices.size() + 1, 0u);
+  for (const Triangle& t : m.triangles) {
+    for (std::int32_t v : t) {
+      if (v < 0 || static_cast<std::size_t>(v) >= m.vertices.size()) throw std::invalid_argument("surface: bad vertex index");
+      ++m.ring_offsets[static_cast<std::size_t>(v) + 1];
+    }
+  }
+  for (std::size_t v = 0; v < m.vertices.size(); ++v) m.ring_offsets[v + 1] += m.ring_offsets[v];
+  m.ring_triangles.resize(m.ring_offsets.back());
+  std::vector<std::uint32_t> fill(m.ring_offsets.begin(), m.ring_offsets.end() - 1);
+  for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+    for (std::int32_t v : m.triangles[t]) m.ring_triangles[fill[static_cast<std::size_t>(v)]++] = static_cast<std::uint32_t>(t);
+  }
+  return m;
+}
+
+Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+namespace {
+
+Vec3 triangle_normal(const SurfaceModel& m, std::size_t t) {
+  const Triangle& f = m.triangles[t];
+  const Vec3& a = m.vertices[static_cast<std::size_t>(f[0])];
+  const Vec3& b = m.vertices[static_cast<std::size_t>(f[1])];
+  const Vec3& c = m.vertices[static_cast<std::size_t>(f[2])];
+  return (b - a).cross(c - a).normalized();
+}
+
+struct VertexCloud {
+  const std::vector<Vec3>* vertices;
+  std::size_t kdtree_get_point_count() const { return vertices->size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t dim) const { return (*vertices)[i][static_cast<Eigen::Index>(dim)]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+using VertexTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, VertexCloud>, VertexCloud, 3,
+                                                        std::uint32_t>;
+
+}  // namespace
+
+struct CpuSurfaceCorrespondence::Tree {
+  VertexCloud cloud;
+  VertexTree tree;
+  explicit Tree(const std::vector<Vec3>& v) : cloud{&v}, tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
+};
+
+CpuSurfaceCorrespondence::CpuSurfaceCorrespondence() = default;
+CpuSurfaceCorrespondence::~CpuSurfaceCorrespondence() = default;
+
+void CpuSurfaceCorrespondence::set_surface(const TriangleMesh& surface) {
+  tree_.reset();
+  model_ = SurfaceModel::from_mesh(surface);
+  if (!model_.vertices.empty()) tree_ = std::make_unique<Tree>(model_.vertices);
+}
+
+SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p) const {
+  SurfacePoint out;
+  if (!tree_) {
+    out.distance = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  // The same search as the shader: the rings of the CORRESPONDENCE_NEAREST nearest vertices.
+  constexpr std::size_t k_nearest = 4;
+  std::uint32_t nearest[k_nearest] = {};
+  double d2[k_nearest] = {};
+  const std::size_t found = tree_->tree.knnSearch(p.data(), k_nearest, nearest, d2);
+  out.point = model_.vertices[nearest[0]];
+  double best = d2[0];
+  for (std::size_t m = 0; m < found; ++m) {
+    for (std::uint32_t k = model_.ring_offsets[nearest[m]]; k < model_.ring_offsets[nearest[m] + 1]; ++k) {
+      const std::uint32_t t = model_.ring_triangles[k];
+      const Triangle& f = model_.triangles[t];
+      const Vec3 x = closest_point_on_triangle(p, model_.vertices[static_cast<std::size_t>(f[0])],
+                                               model_.vertices[static_cast<std::size_t>(f[1])],
+                                               model_.vertices[static_cast<std::size_t>(f[2])]);
+      const double e = (p - x).squaredNorm();
+      if (out.triangle < 0 || e < best) {
+        best = e;
+        out.point = x;
+        out.triangle = static_cast<std::int32_t>(t);
+      }
+    }
+  }
+  if (out.triangle >= 0) out.normal = triangle_normal(model_, static_cast<std::size_t>(out.triangle));
+  out.distance = std::sqrt(best);
+  return out;
+}
+
+CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose) {
+  const auto start = Clock::now();
+  CorrespondenceResult result;
+  const RigidPose to_template = pose.inverse();
+  result.closest.resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) result.closest[i] = closest(to_template.apply(points[i]));
+  result.wall_ms = ms_since(start);
+  return result;
+}
+
+// ---- Embree --------------------------------------------------------------------------------
+
+struct EmbreeClosestPoint::Scene {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  SurfaceModel model;
+  ~Scene() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+namespace {
+
+struct QueryState {
+  const SurfaceModel* model;
+  Vec3 p;
+  SurfacePoint best;
+};
+
+bool closest_point_callback(RTCPointQueryFunctionArguments* args) {
+  auto* state = static_cast<QueryState*>(args->userPtr);
+  const SurfaceModel& m = *state->model;
+  const Triangle& f = m.triangles[args->primID];
+  const Vec3 x = closest_point_on_triangle(state->p, m.vertices[static_cast<std::size_t>(f[0])],
+                                           m.vertices[static_cast<std::size_t>(f[1])],
+                                           m.vertices[static_cast<std::size_t>(f[2])]);
+  const double d = (state->p - x).norm();
+  if (d < state->best.distance) {
+    state->best.distance = d;
+    state->best.point = x;
+    state->best.triangle = static_cast<std::int32_t>(args->primID);
+    args->query->radius = static_cast<float>(d) * (1.0f + 1e-6f) + 1e-9f;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+EmbreeClosestPoint::EmbreeClosestPoint() = default;
+EmbreeClosestPoint::~EmbreeClosestPoint() = default;
+
+void EmbreeClosestPoint::set_surface(const TriangleMesh& surface) {
+  auto s = std::make_unique<Scene>();
+  s->model = SurfaceModel::from_mesh(surface);
+  s->device = rtcNewDevice("threads=1");
+  if (!s->device) throw std::runtime_error("embree: rtcNewDevice failed");
+  s->scene = rtcNewScene(s->device);
+  RTCGeometry geometry = rtcNewGeometry(s->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                         3 * sizeof(float), s->model.vertices.size()));
+  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                            3 * sizeof(unsigned), s->model.triangles.size()));
+  for (std::size_t v = 0; v < s->model.vertices.size(); ++v)
+    for (int k = 0; k < 3; ++k) vb[3 * v + static_cast<std::size_t>(k)] = static_cast<float>(s->model.vertices[v][k]);
+  for (std::size_t t = 0; t < s->model.triangles.size(); ++t)
+    for (std::size_t k = 0; k < 3; ++k) ib[3 * t + k] = static_cast<unsigned>(s->model.triangles[t][k]);
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometry(s->scene, geometry);
+  rtcReleaseGeometry(geometry);
+  rtcCommitScene(s->scene);
+  scene_ = std::move(s);
+}
+
+CorrespondenceResult EmbreeClosestPoint::run(const std::vector<Vec3>& points, const RigidPose& pose) {
+  const auto start = Clock::now();
+  if (!scene_) throw std::logic_error("EmbreeClosestPoint: set_surface first");
+  CorrespondenceResult result;
+  const RigidPose to_template = pose.inverse();
+  result.closest.resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    QueryState state{&scene_->model, to_template.apply(points[i]), {}};
+    state.best.distance = std::numeric_limits<double>::infinity();
+    RTCPointQuery query;
+    query.x = static_cast<float>(state.p.x());
+    query.y = static_cast<float>(state.p.y());
+    query.z = static_cast<float>(state.p.z());
+    query.radius = std::numeric_limits<float>::infinity();
+    query.time = 0.0f;
+    RTCPointQueryContext context;
+    rtcInitPointQueryContext(&context);
+    rtcPointQuery(scene_->scene, &query, &context, closest_point_callback, &state);
+    if (state.best.triangle >= 0) state.best.normal = triangle_normal(scene_->model, static_cast<std::size_t>(state.best.triangle));
+    result.closest[i] = state.best;
+  }
+  result.wall_ms = ms_since(start);
+  return result;
+}
+
+// ---- Second pruning ------------------------------------------------------------------------
+
+SurfacePruneResult SurfacePrune::run(const PointCloud& cloud, const RigidPose& pose) {
+  const auto start = Clock::now();
+  SurfacePruneResult result;
+  if (cloud.points.empty()) {
+    result.failure = "surface prune: empty cloud (the stick is out of view)";
+    result.wall_ms = ms_since(start);
+    return result;
+  }
+  CorrespondenceResult closest = closest_.run(cloud.points, pose);
+  result.gpu_ms = closest.gpu_ms;
+  result.distances.resize(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const SurfacePoint& s = closest.closest[i];
+    result.distances[i] = static_cast<float>(s.distance);
+    if (!(s.distance <= options_.max_distance)) continue;
+    result.kept.push_back(static_cast<std::uint32_t>(i));
+    result.cloud.points.push_back(cloud.points[i]);
+    result.cloud.normals.push_back(pose.rotation * s.normal);
+    if (cloud.has_pixels()) result.cloud.pixels.push_back(cloud.pixels[i]);
+    result.surface.push_back(s);
+  }
+  result.ok = result.kept.size() >= options_.min_points;
+  if (!result.ok) {
+    result.failure = "surface prune: " + std::to_string(result.kept.size()) + " points within " +
+                     std::to_string(options_.max_distance * 1000) + " mm of the template (fewer than " +
+                     std::to_string(options_.min_points) + "): the stick is out of view or the pose is lost";
+  }
+  result.wall_ms = ms_since(start);
+  return result;
+}
+
+}  // namespace sb

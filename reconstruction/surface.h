@@ -1,0 +1,132 @@
+// Closest points on the template surface, and the second pruning that keeps cloud points near
+// the aligned template (removing gloves and arms that move with the stick).
+//
+//   CpuSurfaceCorrespondence / GpuSurfaceCorrespondence: nearest template vertex, then the
+//     closest point on that vertex's one-ring of triangles (the ICP correspondence; the same
+//     algorithm, double on the CPU, float in compute_shaders/surface_correspondence.comp).
+//   EmbreeClosestPoint: the exact closest point on the whole surface (rtcPointQuery), an
+//     independent reference.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "geometry/types.h"
+#include "runtime/buffer.h"
+#include "runtime/pipeline.h"
+
+namespace sb {
+
+// A triangle mesh with its vertex-to-triangle adjacency (CSR).
+struct SurfaceModel {
+  std::vector<Vec3> vertices;
+  std::vector<Triangle> triangles;
+  std::vector<std::uint32_t> ring_offsets;    // vertices.size() + 1
+  std::vector<std::uint32_t> ring_triangles;  // triangles around vertex v: [offsets[v], offsets[v+1])
+  static SurfaceModel from_mesh(const TriangleMesh& mesh);
+};
+
+// Closest point on triangle abc to p (Ericson's region test).
+Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
+
+struct SurfacePoint {
+  Vec3 point = Vec3::Zero();   // on the surface, template frame
+  Vec3 normal = Vec3::Zero();  // of its triangle, unit, template frame
+  double distance = 0.0;       // from the (template-frame) cloud point
+  std::int32_t triangle = -1;
+};
+
+struct CorrespondenceResult {
+  std::vector<SurfacePoint> closest;  // one per cloud point
+  double wall_ms = 0.0;
+  std::optional<double> gpu_ms;
+};
+
+// points: camera frame; pose: template -> camera. Correspondences are in the template frame.
+class SurfaceCorrespondenceStage {
+ public:
+  virtual ~SurfaceCorrespondenceStage() = default;
+  virtual void set_surface(const TriangleMesh& surface) = 0;
+  virtual CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose) = 0;
+};
+
+class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
+ public:
+  CpuSurfaceCorrespondence();
+  ~CpuSurfaceCorrespondence() override;
+  void set_surface(const TriangleMesh& surface) override;
+  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose) override;
+  // One point, template frame (used by the CPU ICP).
+  SurfacePoint closest(const Vec3& template_point) const;
+
+ private:
+  struct Tree;
+  SurfaceModel model_;
+  std::unique_ptr<Tree> tree_;
+};
+
+class EmbreeClosestPoint final : public SurfaceCorrespondenceStage {
+ public:
+  EmbreeClosestPoint();
+  ~EmbreeClosestPoint() override;
+  void set_surface(const TriangleMesh& surface) override;
+  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose) override;
+
+ private:
+  struct Scene;
+  std::unique_ptr<Scene> scene_;
+};
+
+class GpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
+ public:
+  explicit GpuSurfaceCorrespondence(gpu::Context& context, std::uint32_t workgroup_size = 64);
+  void set_surface(const TriangleMesh& surface) override;
+  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose) override;
+
+  // For GpuIcp: the buffers and pipeline it dispatches into.
+  struct Buffers;
+  gpu::Context& context() { return context_; }
+
+ private:
+  friend class GpuIcp;
+  void upload_points(const std::vector<Vec3>& points);
+  gpu::Context& context_;
+  gpu::ComputePipeline pipeline_;
+  std::size_t vertex_count_ = 0;
+  std::size_t point_count_ = 0;
+  std::optional<gpu::Buffer> points_, vertices_, triangles_, ring_offsets_, ring_triangles_, result_, contributions_;
+};
+
+struct SurfacePruneOptions {
+  double max_distance = 0.010;    // keep points within this of the aligned template (m)
+  std::size_t min_points = 100;   // fewer kept and the frame fails
+};
+
+struct SurfacePruneResult {
+  bool ok = false;
+  std::string failure;
+  PointCloud cloud;                      // kept points; normals: template normals in camera frame
+  std::vector<std::uint32_t> kept;       // indices into the input
+  std::vector<SurfacePoint> surface;     // the kept points' closest template points (template frame)
+  std::vector<float> distances;          // per input point (m)
+  double wall_ms = 0.0;
+  std::optional<double> gpu_ms;
+};
+
+// Second pruning over any correspondence stage: Embree (CPU reference) or the GPU shader.
+class SurfacePrune {
+ public:
+  SurfacePrune(SurfaceCorrespondenceStage& closest, SurfacePruneOptions options = {})
+      : closest_(closest), options_(options) {}
+  // cloud: camera frame; pose: template -> camera (the aligned template).
+  SurfacePruneResult run(const PointCloud& cloud, const RigidPose& pose);
+
+ private:
+  SurfaceCorrespondenceStage& closest_;
+  SurfacePruneOptions options_;
+};
+
+}  // namespace sb

@@ -1,0 +1,70 @@
+// Several dispatches recorded into one command buffer and submitted once, with timestamps.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <initializer_list>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace sb::gpu {
+
+class Buffer;
+class ComputePipeline;
+class Context;
+
+struct DispatchTiming {
+  std::string label;
+  // GPU time from the batch's first timestamp (timestampPeriod applied); 0 when unavailable.
+  double start_ms = 0.0;
+  double end_ms = 0.0;
+  double gpu_ms() const { return end_ms - start_ms; }
+};
+
+struct BatchTimings {
+  bool gpu_timestamps = false;  // false: the queue has no timestamps, GPU times are unavailable
+  double wall_ms = 0.0;         // record, submit and wait, on the host
+  std::vector<DispatchTiming> dispatches;
+  double total_gpu_ms() const;
+};
+
+// Dispatches run in the order added. Before each one a barrier makes earlier shader writes
+// (this batch's or earlier submissions') visible to it; after the last, a barrier makes them
+// visible to the host and to transfers, so Buffer::download needs nothing more.
+class Batch {
+ public:
+  explicit Batch(Context& context);
+  ~Batch();
+  Batch(const Batch&) = delete;
+  Batch& operator=(const Batch&) = delete;
+
+  // `item_count` invocations of a 1D kernel; buffers bind to bindings 0, 1, ... in order. More
+  // than 65,535 workgroups spill into the y axis (compute_shaders/grid.glsl undoes it).
+  Batch& dispatch_1d(const ComputePipeline& pipeline, std::initializer_list<std::reference_wrapper<Buffer>> buffers,
+                     std::span<const std::byte> push_constants, std::uint32_t item_count, std::string label);
+  template <class Push>
+  Batch& dispatch_1d(const ComputePipeline& pipeline, std::initializer_list<std::reference_wrapper<Buffer>> buffers,
+                     const Push& push, std::uint32_t item_count, std::string label) {
+    return dispatch_1d(pipeline, buffers, std::as_bytes(std::span(&push, 1)), item_count, std::move(label));
+  }
+
+  // Records everything added since the last submit, submits, waits on a fence.
+  BatchTimings submit();
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// The (x, y) workgroup grid for `groups` workgroups with at most `max_per_axis` per axis.
+struct Grid {
+  std::uint32_t x = 0;
+  std::uint32_t y = 0;
+};
+Grid grid_for(std::uint64_t groups, std::uint32_t max_per_axis);
+
+}  // namespace sb::gpu

@@ -1,0 +1,134 @@
+#include <cstring>
+
+#include "runtime/vulkan_impl.h"
+
+namespace sb::gpu {
+namespace {
+
+constexpr vk::BufferUsageFlags kStorageUsage =
+    vk::BufferUsageFlagBits::eStorageBuffer | vk::BufferUsageFlagBits::eTransferSrc | vk::BufferUsageFlagBits::eTransferDst;
+
+Allocation allocate(const Context::Impl& ctx, std::size_t size_bytes, vk::BufferUsageFlags usage,
+                    std::initializer_list<vk::MemoryPropertyFlags> candidates) {
+  Allocation a;
+  // Vulkan has no empty buffers; an empty sb::gpu::Buffer still owns a small one.
+  a.buffer = vk::raii::Buffer(ctx.device, {{}, std::max<vk::DeviceSize>(size_bytes, 4), usage});
+  const vk::MemoryRequirements req = a.buffer.getMemoryRequirements();
+  const auto type = ctx.find_memory_type(req.memoryTypeBits, candidates);
+  if (!type) throw std::runtime_error("no Vulkan memory type with " + vk::to_string(*candidates.begin()) + " for a buffer");
+  a.size = req.size;
+  a.properties = ctx.memory.memoryTypes[*type].propertyFlags;
+  a.memory = vk::raii::DeviceMemory(ctx.device, {req.size, *type});
+  a.buffer.bindMemory(*a.memory, 0);
+  return a;
+}
+
+void map(const Context::Impl& ctx, Allocation& a) {
+  a.coherent = (a.properties & vk::MemoryPropertyFlagBits::eHostCoherent) && !ctx.options.force_flush;
+  a.mapped = static_cast<std::byte*>(a.memory.mapMemory(0, VK_WHOLE_SIZE));
+}
+
+// [offset, offset + size) widened to whole non-coherent atoms, as flush and invalidate require.
+vk::MappedMemoryRange atom_range(const Allocation& a, std::size_t offset, std::size_t size, vk::DeviceSize atom) {
+  const vk::DeviceSize begin = offset / atom * atom;
+  const vk::DeviceSize end = (offset + size + atom - 1) / atom * atom;
+  return {*a.memory, begin, end >= a.size ? VK_WHOLE_SIZE : end - begin};
+}
+
+void flush(const Context::Impl& ctx, const Allocation& a, std::size_t offset, std::size_t size) {
+  if (!a.coherent) ctx.device.flushMappedMemoryRanges(atom_range(a, offset, size, ctx.non_coherent_atom));
+}
+
+void invalidate(const Context::Impl& ctx, const Allocation& a, std::size_t offset, std::size_t size) {
+  if (!a.coherent) ctx.device.invalidateMappedMemoryRanges(atom_range(a, offset, size, ctx.non_coherent_atom));
+}
+
+void memory_barrier(const vk::raii::CommandBuffer& cmd, vk::PipelineStageFlags src_stage, vk::AccessFlags src_access,
+                    vk::PipelineStageFlags dst_stage, vk::AccessFlags dst_access) {
+  const vk::MemoryBarrier barrier(src_access, dst_access);
+  cmd.pipelineBarrier(src_stage, dst_stage, {}, barrier, {}, {});
+}
+
+void check_range(std::size_t offset, std::size_t size, std::size_t buffer_size) {
+  if (offset > buffer_size || size > buffer_size - offset) {
+    throw std::out_of_range("buffer transfer of " + std::to_string(size) + " bytes at " + std::to_string(offset) +
+                            " exceeds the buffer's " + std::to_string(buffer_size) + " bytes");
+  }
+}
+
+}  // namespace
+
+Buffer::Buffer(Context& context, std::size_t size_bytes) : impl_(std::make_unique<Impl>()) {
+  using M = vk::MemoryPropertyFlagBits;
+  const Context::Impl& ctx = context.impl();
+  impl_->context = &context.impl();
+  impl_->size_bytes = size_bytes;
+  // Map device memory directly only where it is also host-cached (unified memory): reading back
+  // through uncached write-combined memory, as on a discrete GPU's BAR, is slow.
+  const vk::MemoryPropertyFlags direct = M::eDeviceLocal | M::eHostVisible | M::eHostCached;
+  if (ctx.options.force_staging) {
+    impl_->device = allocate(ctx, size_bytes, kStorageUsage, {M::eDeviceLocal});
+  } else {
+    impl_->device = allocate(ctx, size_bytes, kStorageUsage, {direct, M::eDeviceLocal});
+    if ((impl_->device.properties & direct) == direct) {
+      map(ctx, impl_->device);
+      return;
+    }
+  }
+  impl_->staging = allocate(ctx, size_bytes, vk::BufferUsageFlagBits::eTransferSrc | vk::BufferUsageFlagBits::eTransferDst,
+                            {M::eHostVisible | M::eHostCached, M::eHostVisible});
+  map(ctx, *impl_->staging);
+}
+
+Buffer::~Buffer() = default;
+Buffer::Buffer(Buffer&&) noexcept = default;
+Buffer& Buffer::operator=(Buffer&&) noexcept = default;
+
+std::size_t Buffer::size_bytes() const { return impl_->size_bytes; }
+bool Buffer::staged() const { return impl_->staging.has_value(); }
+
+void Buffer::upload(std::span<const std::byte> data, std::size_t offset) {
+  check_range(offset, data.size(), impl_->size_bytes);
+  if (data.empty()) return;
+  const Context::Impl& ctx = *impl_->context;
+  const Allocation& host = impl_->staging ? *impl_->staging : impl_->device;
+  std::memcpy(host.mapped + offset, data.data(), data.size());
+  flush(ctx, host, offset, data.size());
+  if (!impl_->staging) return;  // queue submission makes host writes visible to the device
+  using S = vk::PipelineStageFlagBits;
+  using A = vk::AccessFlagBits;
+  ctx.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+    // After earlier shader and transfer accesses of the device buffer (write after read/write).
+    memory_barrier(cmd, S::eComputeShader | S::eTransfer, A::eShaderWrite | A::eTransferWrite, S::eTransfer,
+                   A::eTransferWrite);
+    cmd.copyBuffer(*host.buffer, *impl_->device.buffer, vk::BufferCopy(offset, offset, data.size()));
+    memory_barrier(cmd, S::eTransfer, A::eTransferWrite, S::eComputeShader | S::eTransfer,
+                   A::eShaderRead | A::eShaderWrite | A::eTransferRead);
+  });
+}
+
+void Buffer::download(std::span<std::byte> out, std::size_t offset) const {
+  check_range(offset, out.size(), impl_->size_bytes);
+  if (out.empty()) return;
+  const Context::Impl& ctx = *impl_->context;
+  const Allocation& host = impl_->staging ? *impl_->staging : impl_->device;
+  if (impl_->staging) {
+    using S = vk::PipelineStageFlagBits;
+    using A = vk::AccessFlagBits;
+    ctx.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
+      memory_barrier(cmd, S::eComputeShader | S::eTransfer, A::eShaderWrite | A::eTransferWrite, S::eTransfer,
+                     A::eTransferRead | A::eTransferWrite);
+      cmd.copyBuffer(*impl_->device.buffer, *host.buffer, vk::BufferCopy(offset, offset, out.size()));
+      memory_barrier(cmd, S::eTransfer, A::eTransferWrite, S::eHost, A::eHostRead);
+    });
+  }
+  invalidate(ctx, host, offset, out.size());
+  std::memcpy(out.data(), host.mapped + offset, out.size());
+}
+
+Buffer& ensure_capacity(Context& context, std::optional<Buffer>& buffer, std::size_t size_bytes) {
+  if (!buffer || buffer->size_bytes() < size_bytes) buffer.emplace(context, size_bytes);
+  return *buffer;
+}
+
+}  // namespace sb::gpu

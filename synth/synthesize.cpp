@@ -1,0 +1,122 @@
+#include "synth/synthesize.h"
+
+#include "analysis/bend_angles.h"
+#include "capture/shot.h"
+#include "geometry/mesh_io.h"
+#include "stick_template/procedural.h"
+#include "synth/rink_scene.h"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+namespace sb::synth {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+StickTemplate load_or_build_template(const SynthOptions& options) {
+  if (options.template_dir) return load_template(*options.template_dir);
+  return build_template(make_procedural_stick(StickParams{})).stick;
+}
+
+std::uint64_t frame_seed(std::uint64_t seed, int frame, int camera) {
+  return seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(frame) * 2 + static_cast<std::uint64_t>(camera) + 1;
+}
+
+}  // namespace
+
+SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
+  const auto start = std::chrono::steady_clock::now();
+  if (options.frames < 1 || options.frames > 100000) throw std::invalid_argument("synth: --frames must be 1 to 100000");
+  if (options.noise_sigma < 0 || options.samples_per_pixel < 1) {
+    throw std::invalid_argument("synth: noise must be >= 0 and samples per pixel >= 1");
+  }
+  const ShotPreset preset = shot_preset(options.preset);
+  const StickTemplate stick = load_or_build_template(options);
+  const RinkScene scene(stick, preset);
+  const StereoRig rig = make_stereo_rig(options.rig, scene.aim_point());
+  const RigidPose world_to_cam0 = rig.camera0.world_to_camera;
+
+  ShotInfo info;
+  info.fps = options.rig.fps;
+  info.width = options.rig.width;
+  info.height = options.rig.height;
+  info.pixel_format = PixelFormat::mono8;
+  info.extra["template"] = "truth/template";
+  info.extra["synthetic"] = {{"preset", options.preset}, {"seed", options.seed},
+                             {"noise_sigma", options.noise_sigma},
+                             {"samples_per_pixel", options.samples_per_pixel}, {"rig", to_json(options.rig)}};
+  ShotWriter writer(out, info, rig.calibration);
+  const fs::path truth = writer.staging_dir() / "truth";
+  fs::create_directories(truth / "meshes");
+  save_template(truth / "template", stick);
+
+  SynthReport report;
+  report.frames = options.frames;
+  report.template_vertices = static_cast<int>(stick.surface.vertices.size());
+  const int peak_frame = static_cast<int>(std::lround(preset.peak_at * (options.frames - 1)));
+  std::ofstream angles(truth / "angles.csv"), poses(truth / "poses.csv");
+  angles << "frame,angle_ab_deg,angle_ac_deg\n";
+  poses << "frame,r00,r01,r02,t0,r10,r11,r12,t1,r20,r21,r22,t2\n";
+  angles.precision(10);
+  poses.precision(12);
+
+  RayRenderer renderer;
+  for (int f = 0; f < options.frames; ++f) {
+    const double t = (f - peak_frame) / options.rig.fps;
+    const SceneFrame frame = scene.frame_at(t);
+    const std::vector<RenderMesh> meshes = scene.render_meshes(frame);
+    renderer.set_scene(meshes);
+    const auto render_start = std::chrono::steady_clock::now();
+    StereoPair pair;
+    for (int cam = 0; cam < 2; ++cam) {
+      RenderOptions ro;
+      ro.samples_per_pixel = options.samples_per_pixel;
+      ro.noise_sigma = options.noise_sigma;
+      ro.seed = frame_seed(options.seed, f, cam);
+      const RenderedView view = renderer.render(cam == 0 ? rig.camera0 : rig.camera1, ro, options.threads);
+      report.stick_pixels[cam].push_back(cv::countNonZero(view.labels == kStick));
+      (cam == 0 ? pair.left : pair.right) = view.image;
+    }
+    report.render_seconds += seconds_since(render_start);
+    const auto t0_ns = static_cast<std::int64_t>(std::llround(f * 1e9 / options.rig.fps));
+    writer.write_frame(pair, t0_ns, t0_ns + 40, false);  // a hardware trigger: tens of ns apart
+
+    TriangleMesh truth_mesh = frame.stick;
+    for (Vec3& v : truth_mesh.vertices) v = world_to_cam0.apply(v);
+    write_triangle_mesh(truth / "meshes" / frame_file_name(f, ".ply"), truth_mesh);
+    const BendAngles truth_angles = bend_angles(stick, truth_mesh.vertices);
+    const double ab = truth_angles.ab_deg, ac = truth_angles.ac_deg;
+    angles << f << ',' << ab << ',' << ac << '\n';
+    const Eigen::Matrix4d m = (world_to_cam0 * frame.stick_to_world).matrix();
+    poses << f;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) poses << ',' << m(r, c);
+    poses << '\n';
+    report.max_angle_ab_deg = std::max(report.max_angle_ab_deg, ab);
+    if (ac > report.max_angle_ac_deg) {
+      report.max_angle_ac_deg = ac;
+      report.max_angle_ac_frame = f;
+    }
+    if (options.progress) options.progress(f + 1, options.frames);
+  }
+  angles.close();
+  poses.close();
+  if (!angles || !poses) throw FileError(truth, "cannot write angles.csv or poses.csv (disk full?)");
+  writer.finish();
+  report.shot_dir = out;
+  report.total_seconds = seconds_since(start);
+  return report;
+}
+
+}  // namespace sb::synth

@@ -1,0 +1,45 @@
+// `stickbend synth`: a synthetic shot in the shot format, with exact ground truth.
+#pragma once
+
+#include "synth/rig.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace sb::synth {
+
+struct SynthOptions {
+  std::string preset = "slapshot";
+  int frames = 40;
+  std::uint64_t seed = 1;
+  double noise_sigma = 2.0;  // grey levels
+  int samples_per_pixel = 3;
+  RigParams rig;
+  // The template bundle to bend; empty: the procedural stick, built on the fly.
+  std::optional<std::filesystem::path> template_dir;
+  int threads = 0;  // 0: all cores
+  // Called after each frame with (frames done, frames in all).
+  std::function<void(int, int)> progress;
+};
+
+struct SynthReport {
+  std::filesystem::path shot_dir;
+  int frames = 0;
+  int template_vertices = 0;
+  std::vector<int> stick_pixels[2];  // per camera, per frame
+  double max_angle_ab_deg = 0;       // from the truth meshes' marker frames
+  double max_angle_ac_deg = 0;
+  int max_angle_ac_frame = 0;
+  double render_seconds = 0;
+  double total_seconds = 0;
+};
+
+// Writes the shot into `out` (atomically: `out.partial` until it is complete). Throws
+// std::invalid_argument for bad options and FileError for files it cannot write.
+SynthReport synthesize_shot(const SynthOptions& options, const std::filesystem::path& out);
+
+}  // namespace sb::synth

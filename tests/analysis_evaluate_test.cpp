@@ -1,0 +1,101 @@
+#include "analysis/evaluate.h"
+
+#include "capture/shot.h"
+#include "geometry/mesh_io.h"
+#include "stick_template/stick_template.h"
+#include "synth/synthesize.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// One tiny shot per test process (ctest runs each test in its own process).
+fs::path tiny_shot() {
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("eval_shot_" + std::to_string(::getpid()));
+  if (!fs::exists(dir)) {
+    sb::synth::SynthOptions o;
+    o.frames = 4;
+    o.samples_per_pixel = 1;
+    o.rig.width = 96;
+    o.rig.height = 80;
+    o.rig.focal_px = 140;
+    sb::synth::synthesize_shot(o, dir);
+  }
+  return dir;
+}
+
+// An output directory whose meshes are the truth meshes passed through `change`.
+fs::path output_from_truth(const fs::path& shot, const std::string& name,
+                           const std::function<void(int, sb::TriangleMesh&)>& change) {
+  const fs::path out = shot.parent_path() / (shot.filename().string() + "_" + name);
+  fs::remove_all(out);
+  fs::create_directories(out / "meshes");
+  for (int f = 0; f < 4; ++f) {
+    sb::TriangleMesh m = sb::read_triangle_mesh(shot / "truth" / "meshes" / sb::frame_file_name(f, ".ply"));
+    change(f, m);
+    if (!m.vertices.empty()) sb::write_triangle_mesh(out / "meshes" / sb::frame_file_name(f, ".ply"), m);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Evaluate, TruthAgainstItselfHasNoError) {
+  const fs::path shot = tiny_shot();
+  const sb::ShotEvaluation e = sb::evaluate_reconstruction(output_from_truth(shot, "same", [](int, sb::TriangleMesh&) {}), shot);
+  EXPECT_EQ(e.failed_frames, 0);
+  EXPECT_EQ(e.max_vertex_error_mm, 0.0);
+  EXPECT_NEAR(e.max_angle_ac_error_deg, 0.0, 1e-6);  // truth angles are stored with 10 digits
+  EXPECT_NEAR(e.max_angle_ab_error_deg, 0.0, 1e-6);
+  EXPECT_GT(e.truth_max_angle_ac_deg, 5.0);
+}
+
+TEST(Evaluate, KnownPerturbationGivesKnownError) {
+  const fs::path shot = tiny_shot();
+  const sb::StickTemplate stick = sb::load_template(shot / "truth" / "template");
+  // Shaft vertices moved 2 mm sideways, blade 3 mm; a rigid shift leaves the angles alone.
+  const fs::path out = output_from_truth(shot, "shifted", [&](int, sb::TriangleMesh& m) {
+    for (std::int32_t v : stick.labels.shaft_vertices) m.vertices[static_cast<std::size_t>(v)].x() += 0.002;
+    for (std::int32_t v : stick.labels.blade_vertices) m.vertices[static_cast<std::size_t>(v)].y() += 0.003;
+  });
+  const sb::ShotEvaluation e = sb::evaluate_reconstruction(out, shot);
+  EXPECT_NEAR(e.mean_shaft_rms_mm, 2.0, 1e-6);
+  EXPECT_NEAR(e.mean_blade_rms_mm, 3.0, 1e-6);
+  EXPECT_NEAR(e.max_vertex_error_mm, 3.0, 1e-6);
+  EXPECT_NEAR(e.max_angle_ac_error_deg, 0.0, 1e-6);
+}
+
+TEST(Evaluate, AngleErrorAndFailedFrames) {
+  const fs::path shot = tiny_shot();
+  const sb::StickTemplate stick = sb::load_template(shot / "truth" / "template");
+  // Frame 1 missing; frames rotated about marker A's origin by 1 degree below it shift the A-C
+  // angle by up to 1 degree: rotate every vertex beyond marker B's origin.
+  const fs::path out = output_from_truth(shot, "bent", [&](int f, sb::TriangleMesh& m) {
+    if (f == 1) {
+      m.vertices.clear();
+      return;
+    }
+    const auto& c = stick.labels.markers[2];
+    const sb::Vec3 origin = m.vertices[static_cast<std::size_t>(c.vertices[0])];
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(M_PI / 180, sb::Vec3::UnitZ()).toRotationMatrix();
+    for (std::int32_t v : c.vertices) {
+      auto& p = m.vertices[static_cast<std::size_t>(v)];
+      p = origin + r * (p - origin);
+    }
+  });
+  const sb::ShotEvaluation e = sb::evaluate_reconstruction(out, shot);
+  EXPECT_EQ(e.failed_frames, 1);
+  EXPECT_TRUE(e.frames[1].failed);
+  EXPECT_NE(e.frames[1].failure.find("no mesh"), std::string::npos);
+  // Marker C's frame turned by 1 degree about camera z: its shaft direction turns by at most 1.
+  for (int f : {0, 2, 3}) {
+    EXPECT_LE(std::abs(e.frames[static_cast<std::size_t>(f)].angle_ac_error_deg), 1.0 + 1e-9);
+    EXPECT_GT(std::abs(e.frames[static_cast<std::size_t>(f)].angle_ac_error_deg), 0.2);
+    EXPECT_NEAR(e.frames[static_cast<std::size_t>(f)].angle_ab_error_deg, 0.0, 1e-6);
+  }
+}

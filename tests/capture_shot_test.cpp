@@ -1,0 +1,143 @@
+#include "capture/shot.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <fstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+sb::StereoCalibration small_calibration(int w, int h) {
+  sb::StereoCalibration c;
+  c.image_width = w;
+  c.image_height = h;
+  c.K0 << 500, 0, w / 2.0, 0, 500, h / 2.0, 0, 0, 1;
+  c.K1 = c.K0;
+  c.D0 = {0.01, -0.02, 0, 0, 0};
+  c.D1 = {0, 0, 0, 0, 0};
+  c.R = Eigen::AngleAxisd(0.1, sb::Vec3::UnitY()).toRotationMatrix();
+  c.T = sb::Vec3(-0.7, 0.01, 0.02);
+  return c;
+}
+
+// Writes a 3-frame 64x48 mono shot with frame 1 marked dropped.
+fs::path write_small_shot(const std::string& name) {
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("shot_" + name);
+  fs::remove_all(dir);
+  sb::ShotInfo info;
+  info.width = 64;
+  info.height = 48;
+  info.extra["notes"] = "test";
+  sb::ShotWriter writer(dir, info, small_calibration(64, 48));
+  for (int i = 0; i < 3; ++i) {
+    sb::StereoPair pair;
+    if (i != 1) {
+      pair.left = cv::Mat(48, 64, CV_8UC1, cv::Scalar(10 * i));
+      pair.right = cv::Mat(48, 64, CV_8UC1, cv::Scalar(10 * i + 1));
+    }
+    writer.write_frame(pair, 1000 * i, 1000 * i + 3, i == 1);
+  }
+  EXPECT_FALSE(fs::exists(dir)) << "a shot must not appear under its name before finish()";
+  writer.finish();
+  return dir;
+}
+
+std::string open_error(const fs::path& dir) {
+  try {
+    sb::open_shot(dir);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void replace_in_file(const fs::path& p, const std::string& from, const std::string& to) {
+  std::ifstream in(p);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto at = text.find(from);
+  ASSERT_NE(at, std::string::npos) << from;
+  text.replace(at, from.size(), to);
+  std::ofstream(p) << text;
+}
+
+}  // namespace
+
+TEST(ShotFormat, WriteThenReadRoundTrip) {
+  const fs::path dir = write_small_shot("roundtrip");
+  const sb::Shot shot = sb::open_shot(dir);
+  EXPECT_EQ(shot.info.frame_count, 3);
+  EXPECT_EQ(shot.info.extra.at("notes"), "test");
+  EXPECT_TRUE(shot.warnings.empty());
+  EXPECT_TRUE(shot.frames[1].dropped);
+  EXPECT_EQ(shot.frames[2].t1_ns, 2003);
+  EXPECT_NEAR((shot.calibration.T - sb::Vec3(-0.7, 0.01, 0.02)).norm(), 0, 1e-12);
+  EXPECT_NEAR(shot.calibration.D0[1], -0.02, 1e-12);
+  const sb::StereoPair pair = sb::read_stereo_pair(shot, 2);
+  EXPECT_EQ(pair.left.at<unsigned char>(5, 5), 20);
+  EXPECT_EQ(pair.right.at<unsigned char>(5, 5), 21);
+  EXPECT_THROW(sb::read_stereo_pair(shot, 1), sb::FrameError);
+}
+
+TEST(ShotFormat, MissingFrameIsReportedAndSkipped) {
+  const fs::path dir = write_small_shot("missing");
+  fs::remove(dir / "cam1" / "000002.png");
+  const sb::Shot shot = sb::open_shot(dir);
+  ASSERT_EQ(shot.warnings.size(), 1u);
+  EXPECT_NE(shot.warnings[0].find("frame 2"), std::string::npos);
+  EXPECT_FALSE(shot.frames[2].usable());
+  EXPECT_TRUE(shot.frames[0].usable());
+}
+
+TEST(ShotFormat, CorruptAndWrongSizeImagesAreFrameErrors) {
+  const fs::path dir = write_small_shot("corrupt");
+  std::ofstream(dir / "cam0" / "000000.png") << "not a png";
+  cv::imwrite((dir / "cam1" / "000002.png").string(), cv::Mat(10, 10, CV_8UC1, cv::Scalar(0)));
+  const sb::Shot shot = sb::open_shot(dir);
+  try {
+    sb::read_stereo_pair(shot, 0);
+    FAIL() << "corrupt PNG accepted";
+  } catch (const sb::FrameError& e) {
+    EXPECT_NE(std::string(e.what()).find("corrupt"), std::string::npos) << e.what();
+  }
+  try {
+    sb::read_stereo_pair(shot, 2);
+    FAIL() << "wrong-size image accepted";
+  } catch (const sb::FrameError& e) {
+    EXPECT_NE(std::string(e.what()).find("10x10"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ShotFormat, UnusableShotsAreClearErrors) {
+  {
+    const fs::path dir = write_small_shot("version");
+    replace_in_file(dir / "shot.json", "\"version\": 1", "\"version\": 7");
+    EXPECT_NE(open_error(dir).find("version 7 is unknown"), std::string::npos) << open_error(dir);
+  }
+  {
+    const fs::path dir = write_small_shot("calsize");
+    sb::write_stereo_calibration(dir / "calibration.yml", small_calibration(640, 480));
+    EXPECT_NE(open_error(dir).find("calibration is for 640x480"), std::string::npos) << open_error(dir);
+  }
+  {
+    const fs::path dir = write_small_shot("rows");
+    replace_in_file(dir / "shot.json", "\"frame_count\": 3", "\"frame_count\": 4");
+    EXPECT_NE(open_error(dir).find("3 rows"), std::string::npos) << open_error(dir);
+  }
+  EXPECT_NE(open_error(fs::path(STICKBEND_TEST_TMP) / "no_such_shot").find("not a directory"),
+            std::string::npos);
+}
+
+TEST(ShotFormat, UnfinishedWriterLeavesOnlyPartialDirectory) {
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / "shot_unfinished";
+  fs::remove_all(dir);
+  {
+    sb::ShotInfo info;
+    info.width = 8;
+    info.height = 8;
+    sb::ShotWriter writer(dir, info, small_calibration(8, 8));
+    writer.write_frame({cv::Mat(8, 8, CV_8UC1), cv::Mat(8, 8, CV_8UC1)}, 0, 0);
+  }
+  EXPECT_FALSE(fs::exists(dir));
+}

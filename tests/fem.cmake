@@ -1,0 +1,9 @@
+# Bend step (fem_gpu/; ctest -R Fem): the CPU co-rotational solver, checked against Euler-Bernoulli beam theory
+# and against CalculiX on the same mesh (needs `ccx` on PATH; the test fails without it).
+stickbend_add_test(fem_tests
+  SOURCES
+    ${CMAKE_CURRENT_LIST_DIR}/fem_solver_test.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/fem_euler_bernoulli_test.cpp
+    ${CMAKE_CURRENT_LIST_DIR}/fem_calculix_test.cpp
+  LIBS stickbend_fem stickbend_fem_calculix
+  LABELS cpu)

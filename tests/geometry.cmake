@@ -1,0 +1,1 @@
+stickbend_add_test(geometry_tests SOURCES geometry_mesh_io_test.cpp LIBS stickbend_geometry LABELS cpu)

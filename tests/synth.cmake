@@ -1,0 +1,2 @@
+stickbend_add_test(synth_renderer_tests SOURCES synth_renderer_test.cpp LIBS stickbend_synth LABELS cpu)
+stickbend_add_test(synth_shot_tests SOURCES synth_shot_test.cpp LIBS stickbend_synth opencv_calib3d LABELS cpu)

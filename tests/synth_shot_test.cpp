@@ -1,0 +1,105 @@
+// A synthetic shot end to end: the shot is valid, the calibration written matches the renderer
+// (truth vertices project onto stick pixels in both views), and the bend follows the preset.
+#include "capture/shot.h"
+#include "geometry/mesh_io.h"
+#include "synth/synthesize.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include <fstream>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const fs::path& small_shot() {
+  static const fs::path dir = [] {
+    // One shot per test process: ctest runs each TEST in its own process, maybe in parallel.
+    fs::path d = fs::path(STICKBEND_TEST_TMP) / ("synth_small_shot_" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    sb::synth::SynthOptions o;
+    o.frames = 12;
+    o.samples_per_pixel = 1;
+    sb::synth::synthesize_shot(o, d);
+    return d;
+  }();
+  return dir;
+}
+
+// Stick pixels are the textured, brighter-than-sky pixels; project and sample the image.
+int hits_on_bright_pixels(const sb::Shot& shot, int frame, int camera) {
+  const sb::TriangleMesh truth = sb::read_triangle_mesh(shot.dir / "truth" / "meshes" / "000005.ply");
+  (void)frame;
+  const sb::StereoCalibration& c = shot.calibration;
+  std::vector<cv::Point3d> points;
+  for (const auto& v : truth.vertices) points.emplace_back(v.x(), v.y(), v.z());
+  cv::Mat K, R = cv::Mat::eye(3, 3, CV_64F), T = cv::Mat::zeros(3, 1, CV_64F);
+  cv::eigen2cv(camera == 0 ? c.K0 : c.K1, K);
+  if (camera == 1) {
+    cv::eigen2cv(c.R, R);
+    cv::eigen2cv(Eigen::Matrix<double, 3, 1>(c.T), T);
+  }
+  cv::Mat rvec;
+  cv::Rodrigues(R, rvec);
+  std::vector<cv::Point2d> pixels;
+  cv::projectPoints(points, rvec, T, K, camera == 0 ? c.D0 : c.D1, pixels);
+  const sb::StereoPair pair = sb::read_stereo_pair(shot, 5);
+  const cv::Mat& image = camera == 0 ? pair.left : pair.right;
+  int inside = 0, bright = 0;
+  for (const auto& p : pixels) {
+    const int u = static_cast<int>(p.x), v = static_cast<int>(p.y);
+    if (u < 0 || v < 0 || u >= image.cols || v >= image.rows) continue;
+    ++inside;
+    if (image.at<std::uint8_t>(v, u) > 15) ++bright;
+  }
+  EXPECT_GT(inside, static_cast<int>(0.95 * static_cast<double>(points.size()))) << "the stick must stay in view";
+  return inside > 0 ? 100 * bright / inside : 0;
+}
+
+}  // namespace
+
+TEST(SynthShot, WritesAValidShotWithTruth) {
+  const sb::Shot shot = sb::open_shot(small_shot());
+  EXPECT_EQ(shot.info.frame_count, 12);
+  EXPECT_EQ(shot.info.width, 672);
+  EXPECT_EQ(shot.info.height, 608);
+  EXPECT_TRUE(shot.warnings.empty());
+  const sb::TriangleMesh truth0 = sb::read_triangle_mesh(shot.dir / "truth" / "meshes" / "000000.ply");
+  const sb::TriangleMesh truth11 = sb::read_triangle_mesh(shot.dir / "truth" / "meshes" / "000011.ply");
+  EXPECT_EQ(truth0.vertices.size(), truth11.vertices.size());
+  EXPECT_EQ(truth0.triangles, truth11.triangles);
+  EXPECT_TRUE(fs::exists(shot.dir / "truth" / "template" / "template.json"));
+  EXPECT_TRUE(fs::exists(shot.dir / "truth" / "poses.csv"));
+}
+
+TEST(SynthShot, CalibrationMatchesTheRenderer) {
+  const sb::Shot shot = sb::open_shot(small_shot());
+  // Every projected truth vertex must land on a lit surface, not on the black sky; and the
+  // sky fraction of the image must be small enough that "lit" means something.
+  EXPECT_GT(hits_on_bright_pixels(shot, 5, 0), 97);
+  EXPECT_GT(hits_on_bright_pixels(shot, 5, 1), 97);
+}
+
+TEST(SynthShot, TruthAnglesFollowThePreset) {
+  std::ifstream in(small_shot() / "truth" / "angles.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "frame,angle_ab_deg,angle_ac_deg");
+  double max_ac = 0, first_ac = -1, last_ac = 0;
+  while (std::getline(in, line)) {
+    int f;
+    double ab, ac;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%d,%lf,%lf", &f, &ab, &ac), 3) << line;
+    if (first_ac < 0) first_ac = ac;
+    max_ac = std::max(max_ac, ac);
+    last_ac = ac;
+    EXPECT_LE(ab, ac + 0.5) << "A-B spans less shaft than A-C";
+  }
+  EXPECT_NEAR(max_ac, 26.5, 1.5) << "slapshot preset peaks at about 26.5 degrees A-C";
+  EXPECT_LT(first_ac, max_ac - 3.0) << "the bend is still rising at the first frame";
+  EXPECT_LT(last_ac, 0.3 * max_ac) << "22 ms after the peak the puck has left and the shaft recoiled";
+}

@@ -1,0 +1,99 @@
+// `stickbend template` and `stickbend check-template` through CLI11, as main() runs them.
+#include "app/template_command.h"
+#include "geometry/mesh_io.h"
+#include "stick_template/procedural.h"
+#include "stick_template/stick_template.h"
+#include "template_test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+
+namespace sb {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Parses and runs like main(); returns the error message, empty on success.
+std::string run_cli(std::vector<std::string> args) {
+  CLI::App app("stickbend");
+  app.require_subcommand(1);
+  add_template_command(app);
+  args.insert(args.begin(), "stickbend");
+  std::reverse(args.begin(), args.end());  // CLI11 takes the arguments last to first
+  args.pop_back();
+  try {
+    app.parse(args);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return {};
+}
+
+// Nothing at `dir` nor any sibling that could pass for it.
+void expect_no_output(const fs::path& dir) {
+  EXPECT_FALSE(fs::exists(dir));
+  for (const auto& entry : fs::directory_iterator(dir.parent_path()))
+    EXPECT_EQ(entry.path().filename().string().find(dir.filename().string()), std::string::npos) << entry.path();
+}
+
+TEST(TemplateCli, ProceduralWritesACheckedTemplate) {
+  const fs::path out = test::scratch_dir("cli-ok") / "stick";
+  ASSERT_EQ(run_cli({"template", "--procedural", "--out", out.string()}), "");
+  const StickTemplate t = load_template(out);
+  EXPECT_GE(t.surface.vertices.size(), 2000u);
+  EXPECT_LE(t.surface.vertices.size(), 2400u);
+  EXPECT_EQ(run_cli({"check-template", out.string()}), "");
+
+  // A truncated tet file fails the check with a clear message.
+  {
+    std::ofstream(out / "volume.ele") << "1 4 0\n0 0 1 2 3\n";
+  }
+  EXPECT_NE(run_cli({"check-template", out.string()}).find("counts"), std::string::npos);
+}
+
+TEST(TemplateCli, TenVerticesFailsWithoutOutput) {
+  const fs::path out = test::scratch_dir("cli-ten") / "stick";
+  const std::string e = run_cli({"template", "--procedural", "--vertices", "10", "--out", out.string()});
+  EXPECT_NE(e.find("target of 10 vertices is out of range"), std::string::npos) << e;
+  expect_no_output(out);
+}
+
+TEST(TemplateCli, OpenMeshFailsWithoutOutput) {
+  const fs::path dir = test::scratch_dir("cli-open");
+  TriangleMesh open = make_procedural_stick({});
+  open.triangles.resize(open.triangles.size() - 5);
+  write_triangle_mesh(dir / "open.ply", open);
+  const fs::path out = dir / "stick";
+  const std::string e = run_cli({"template", "--mesh", (dir / "open.ply").string(), "--out", out.string()});
+  EXPECT_NE(e.find("mesh is not closed"), std::string::npos) << e;
+  expect_no_output(out);
+}
+
+TEST(TemplateCli, ImportedMeshInMillimetres) {
+  const fs::path dir = test::scratch_dir("cli-mm");
+  TriangleMesh mm = make_procedural_stick({});
+  for (Vec3& p : mm.vertices) p *= 1000;
+  write_triangle_mesh(dir / "stick_mm.obj", mm);
+  const fs::path out = dir / "bundle";
+  // Without --scale the size check names the likely unit mistake.
+  EXPECT_NE(run_cli({"template", "--mesh", (dir / "stick_mm.obj").string(), "--out", out.string()}).find("is it in meters"),
+            std::string::npos);
+  expect_no_output(out);
+  ASSERT_EQ(run_cli({"template", "--mesh", (dir / "stick_mm.obj").string(), "--scale", "0.001", "--vertices", "2000",
+                     "--out", out.string()}),
+            "");
+  const StickTemplate t = load_template(out);
+  EXPECT_NEAR(static_cast<double>(t.surface.vertices.size()), 2000, 100);
+  EXPECT_TRUE(check_template(t).ok);
+}
+
+TEST(TemplateCli, NeedsASource) {
+  const fs::path out = test::scratch_dir("cli-none") / "stick";
+  EXPECT_NE(run_cli({"template", "--out", out.string()}).find("--procedural or --mesh"), std::string::npos);
+  expect_no_output(out);
+}
+
+}  // namespace
+}  // namespace sb

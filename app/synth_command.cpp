@@ -22,6 +22,9 @@ void add_synth_command(CLI::App& app) {
   cmd->add_option("--seed", options->seed, "seed of the sensor noise")->capture_default_str();
   cmd->add_option("--noise", options->noise_sigma, "sensor noise sigma, grey levels")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--samples", options->samples_per_pixel, "rays per pixel")->check(CLI::Range(1, 64))->capture_default_str();
+  cmd->add_option("--exposure", options->exposure_s, "shutter time in seconds for motion blur (0: none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--rig", *rig_file, "rig JSON (distance_m, baseline_m, height_m, azimuth_deg, focal_px, width, height, fps)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--template", *template_dir, "template bundle to bend (default: the procedural stick)")

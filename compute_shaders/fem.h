@@ -18,10 +18,12 @@ SB_CONSTANT(FEM_BINDING_X, 8)              // positions
 SB_CONSTANT(FEM_BINDING_R, 9)              // residual b - K x
 SB_CONSTANT(FEM_BINDING_P, 10)             // search direction (PCG) or update (Chebyshev)
 SB_CONSTANT(FEM_BINDING_Q, 11)             // K p
-SB_CONSTANT(FEM_BINDING_STATS, 12)         // float: FEM_STATS_PER_ROUND per round, then the history
+SB_CONSTANT(FEM_BINDING_STATS, 12)         // float: the carried state, the rounds' stats, the history
 SB_CONSTANT(FEM_BUFFER_COUNT, 13)
 
-// Per round (one rotation refresh and the linear iterations after it), at 8 * round:
+// State carried from one round to the next, at 0: r.z of the last PCG iteration.
+SB_CONSTANT(FEM_STAT_CARRIED_RZ, 0)
+// Per round (one rotation refresh and the linear iterations after it), at 8 * (round + 1):
 SB_CONSTANT(FEM_STAT_INITIAL_RESIDUAL_SQ, 0)  // |b - K x|^2 right after the refresh
 SB_CONSTANT(FEM_STAT_FINAL_RESIDUAL_SQ, 1)    // |b - K x|^2 at the end (recurrence for PCG)
 SB_CONSTANT(FEM_STAT_ITERATIONS, 2)           // linear iterations done
@@ -41,6 +43,7 @@ SB_PUSH_CONSTANTS_BEGIN(FemPush)
   uint history_offset;         // float index of the (alpha, beta) history; 0: not recorded
   uint rotation_iterations;    // most Mueller et al. 2016 steps per rotation refresh
   uint reset_rotations;        // 1: start the rotation iteration from the identity
+  uint continue_direction;     // PCG: 1 keeps the last round's direction (Polak-Ribiere), 0 restarts
   float mu;                    // Lame parameters (Pa)
   float lambda;
   float stop_residual_sq;      // a round ends once |r|^2 falls below this

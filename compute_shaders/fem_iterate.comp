@@ -12,10 +12,20 @@
 // corners through the CSR list in a fixed order (no atomics) and adds W p. Dot products: each
 // invocation sums its own vertices in index order, then a shared-memory tree: bitwise
 // reproducible for a given workgroup size.
+//
+// PCG across rounds: the refresh changes K, so a round recomputes the true residual and, with
+// pc.continue_direction, keeps the last direction with the Polak-Ribiere+ coefficient
+// beta = max(0, z.(r - r_last) / (r_last.z_last)), as nonlinear CG would (b - K(R(x)) x is the
+// exact negative gradient of the corotated energy). Restarting from p = z every round instead
+// throws away the slow bending modes CG had built up and stalled at millimetres.
+//
+// lavapipe ends every loop of an invocation once 65,535 iterations were counted over ALL its
+// loops (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop of a shader): the host keeps rounds
+// short enough (GpuCorotationalSolver::max_round_iterations).
 #include "grid.glsl"
 #include "fem_common.glsl"
 
-shared vec2 partial[gl_WorkGroupSize.x];
+shared vec3 partial[gl_WorkGroupSize.x];
 
 // Buffer writes of every invocation visible to all of them.
 void sync_buffers() {
@@ -52,7 +62,7 @@ vec3 gathered(uint v) {
 
 // Fixed-order tree sum over the workgroup (the pattern of reduce_sum.comp); every invocation
 // gets the total.
-vec2 workgroup_sum(vec2 value) {
+vec3 workgroup_sum(vec3 value) {
   const uint i = gl_LocalInvocationID.x;
   partial[i] = value;
   barrier();
@@ -60,7 +70,7 @@ vec2 workgroup_sum(vec2 value) {
     if (i < stride) partial[i] += partial[i + stride];
     barrier();
   }
-  const vec2 total = partial[0];
+  const vec3 total = partial[0];
   barrier();  // everyone has read it before the next sum overwrites it
   return total;
 }
@@ -68,22 +78,28 @@ vec2 workgroup_sum(vec2 value) {
 void main() {
   const uint first = gl_LocalInvocationID.x, stride = gl_WorkGroupSize.x, n = pc.vertex_count;
   const bool pcg = pc.method == FEM_METHOD_PCG;
-  const uint stats_at = FEM_STATS_PER_ROUND * pc.round;
+  const uint stats_at = FEM_STATS_PER_ROUND * (pc.round + 1);
   // Chebyshev (Saad, Iterative Methods, Alg. 12.1) on D^-1 K with spectrum in center +- half_width.
   const float sigma = pc.chebyshev_center / pc.chebyshev_half_width;
   float rho = 1.0 / sigma;
+  const float carried_rz = stats[FEM_STAT_CARRIED_RZ];  // read before tet_pass's barrier; written last
 
   tet_pass(true);
-  vec2 local = vec2(0.0);
+  vec3 local = vec3(0.0);
   for (uint v = first; v < n; v += stride) {
     const vec3 rv = constraint[v].rhs.xyz - constraint_matrix(v) * x[v].xyz - gathered(v);
     const vec3 zv = preconditioner_matrix(v) * rv;
+    local += vec3(dot(rv, zv), dot(rv, rv), dot(r[v].xyz, zv));
     r[v] = vec4(rv, 0.0);
-    p[v] = vec4(pcg ? zv : zv / pc.chebyshev_center, 0.0);
-    local += vec2(dot(rv, zv), dot(rv, rv));
   }
-  vec2 sums = workgroup_sum(local);
+  vec3 sums = workgroup_sum(local);
   float rz = sums.x, rr = sums.y;
+  const float restart_beta =
+      pcg && pc.continue_direction != 0 && carried_rz > 0.0 ? max(0.0, (rz - sums.z) / carried_rz) : 0.0;
+  for (uint v = first; v < n; v += stride) {
+    const vec3 zv = preconditioner_matrix(v) * r[v].xyz;
+    p[v].xyz = pcg ? zv + restart_beta * p[v].xyz : zv / pc.chebyshev_center;
+  }
   if (first == 0) stats[stats_at + FEM_STAT_INITIAL_RESIDUAL_SQ] = rr;
 
   uint done = 0;
@@ -96,14 +112,14 @@ void main() {
       q[v] = vec4(qv, 0.0);
       pq += dot(p[v].xyz, qv);
     }
-    local = vec2(0.0);
+    local = vec3(0.0);
     if (pcg) {
-      const float alpha = rz / workgroup_sum(vec2(pq, 0.0)).x;
+      const float alpha = rz / workgroup_sum(vec3(pq, 0.0, 0.0)).x;
       for (uint v = first; v < n; v += stride) {
         x[v].xyz += alpha * p[v].xyz;
         r[v].xyz -= alpha * q[v].xyz;
         const vec3 zv = preconditioner_matrix(v) * r[v].xyz;
-        local += vec2(dot(r[v].xyz, zv), dot(r[v].xyz, r[v].xyz));
+        local.xy += vec2(dot(r[v].xyz, zv), dot(r[v].xyz, r[v].xyz));
       }
       sums = workgroup_sum(local);
       const float beta = sums.x / rz;
@@ -130,6 +146,7 @@ void main() {
     ++done;
   }
   if (first == 0) {
+    stats[FEM_STAT_CARRIED_RZ] = rz;
     stats[stats_at + FEM_STAT_FINAL_RESIDUAL_SQ] = rr;
     stats[stats_at + FEM_STAT_ITERATIONS] = float(done);
   }

@@ -23,6 +23,7 @@ struct GpuCorotationalSolver::Round {
   std::uint32_t index = 0;           // within its submit: where its stats go
   std::uint32_t history_offset = 0;  // 0: no Lanczos history
   bool reset_rotations = false;
+  bool continue_direction = false;
   float stop_residual_sq = 0.0f;
 };
 
@@ -36,9 +37,9 @@ Vec4f vec4(const Vec3& v, double w = 0.0) {
   return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z()), static_cast<float>(w)};
 }
 
-// Stats floats: FEM_STATS_PER_ROUND per round of a submit, then the Lanczos history.
+// Stats floats: the carried state, FEM_STATS_PER_ROUND per round of a submit, the Lanczos history.
 std::uint32_t history_offset(const GpuSolveOptions& o) {
-  return FEM_STATS_PER_ROUND * static_cast<std::uint32_t>(o.rounds_per_submit);
+  return FEM_STATS_PER_ROUND * static_cast<std::uint32_t>(o.rounds_per_submit + 1);
 }
 std::size_t stats_floats(const GpuSolveOptions& o) {
   return history_offset(o) + 2 * static_cast<std::size_t>(std::max(o.spectrum_iterations, 1));
@@ -53,6 +54,24 @@ void check(const GpuSolveOptions& o) {
   if (!std::has_single_bit(o.workgroup_size)) {
     throw std::invalid_argument("fem gpu: the workgroup size must be a power of two");
   }
+}
+
+// lavapipe stops every loop of an invocation after 65,535 loop iterations counted over all the
+// shader's loops. Invocation i of fem_iterate runs, per linear iteration, one loop pass per own
+// tet, three per own vertex, one per incident corner of its vertices (the gather), two tree sums
+// and the loop itself; the residual pass about one iteration's worth. lavapipe counts more than
+// this (it stopped a 40x3x2 beam at 79% of the estimate), so only 60% of the budget is used.
+int round_iteration_limit(const TetMesh& mesh, std::uint32_t workgroup_size) {
+  constexpr double kLoopBudget = 65535 * 0.6;
+  std::vector<std::int64_t> per_invocation(workgroup_size, 0);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    per_invocation[t % workgroup_size] += 1;
+    for (std::int32_t v : mesh.tets[t]) per_invocation[static_cast<std::size_t>(v) % workgroup_size] += 1;
+  }
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) per_invocation[v % workgroup_size] += 3;
+  const double per_iteration = static_cast<double>(*std::max_element(per_invocation.begin(), per_invocation.end())) +
+                               2.0 * std::bit_width(workgroup_size) + 1.0;
+  return std::max(1, static_cast<int>(kLoopBudget / per_iteration) - 1);
 }
 
 }  // namespace
@@ -116,6 +135,7 @@ void GpuCorotationalSolver::set_options(const GpuSolveOptions& options) {
     iterate_.emplace(context_, gpu::PipelineDesc{shaders::fem_iterate(), FEM_BUFFER_COUNT, sizeof(FemPush),
                                                  options.workgroup_size});
   }
+  max_round_iterations_ = round_iteration_limit(mesh_, options.workgroup_size);
   const std::size_t stats_bytes = stats_floats(options) * sizeof(float);
   if (buffers_[FEM_BINDING_STATS].size_bytes() < stats_bytes) buffers_[FEM_BINDING_STATS] = gpu::Buffer(context_, stats_bytes);
   options_ = options;
@@ -153,6 +173,7 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
   push.history_offset = round.history_offset;
   push.rotation_iterations = static_cast<std::uint32_t>(options_.rotation_iterations);
   push.reset_rotations = round.reset_rotations ? 1u : 0u;
+  push.continue_direction = round.continue_direction ? 1u : 0u;
   push.mu = mu_;
   push.lambda = lambda_;
   push.stop_residual_sq = round.stop_residual_sq;
@@ -173,12 +194,12 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
 
 int GpuCorotationalSolver::estimate_spectrum(bool reset_rotations, double& gpu_ms) {
   gpu::Batch batch(context_);
-  record_round(batch, {FEM_METHOD_PCG, static_cast<std::uint32_t>(options_.spectrum_iterations), 0,
-                       history_offset(options_), reset_rotations, 0.0f});
+  const auto iterations = static_cast<std::uint32_t>(std::min(options_.spectrum_iterations, max_round_iterations_));
+  record_round(batch, {FEM_METHOD_PCG, iterations, 0, history_offset(options_), reset_rotations, false, 0.0f});
   const gpu::BatchTimings timings = batch.submit();
   gpu_ms += timings.total_gpu_ms();
   const auto stats = buffers_[FEM_BINDING_STATS].download<float>(stats_floats(options_));
-  const int done = static_cast<int>(stats[FEM_STAT_ITERATIONS]);
+  const int done = static_cast<int>(stats[FEM_STATS_PER_ROUND + FEM_STAT_ITERATIONS]);
   if (done < 2) throw FemError("fem gpu: the spectrum estimate ran fewer than 2 PCG iterations");
   // Lanczos tridiagonal of D^-1 K from the CG coefficients (Saad, Iterative Methods, 6.7.3):
   // T_jj = 1/alpha_j + beta_{j-1}/alpha_{j-1}, T_j,j+1 = sqrt(beta_j)/alpha_j. Its Ritz values lie
@@ -227,21 +248,24 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
   const double stop = options_.tolerance * load_norm_;
   const auto stop_sq = static_cast<float>(stop * stop);
   const auto rounds = static_cast<std::uint32_t>(options_.rounds_per_submit);
+  bool first_round = true;  // PCG starts from p = z, later rounds keep the direction
   while (!result.converged && result.linear_iterations < options_.max_iterations) {
     gpu::Batch batch(context_);
     int planned = result.linear_iterations;
     std::uint32_t recorded = 0;
     for (; recorded < rounds && planned < options_.max_iterations; ++recorded) {
-      const int iterations = std::min(options_.rotation_refresh_every, options_.max_iterations - planned);
+      const int iterations = std::min({options_.rotation_refresh_every, max_round_iterations_,
+                                       options_.max_iterations - planned});
       record_round(batch, {chebyshev ? FEM_METHOD_CHEBYSHEV : FEM_METHOD_PCG, static_cast<std::uint32_t>(iterations),
-                           recorded, 0, reset && recorded == 0, stop_sq});
+                           recorded, 0, reset && recorded == 0, !first_round, stop_sq});
       planned += iterations;
+      first_round = false;
     }
     reset = false;
     gpu_ms += batch.submit().total_gpu_ms();
-    const auto stats = buffers_[FEM_BINDING_STATS].download<float>(FEM_STATS_PER_ROUND * recorded);
+    const auto stats = buffers_[FEM_BINDING_STATS].download<float>(FEM_STATS_PER_ROUND * (recorded + 1));
     for (std::uint32_t j = 0; j < recorded; ++j) {
-      const float* s = stats.data() + FEM_STATS_PER_ROUND * j;
+      const float* s = stats.data() + FEM_STATS_PER_ROUND * (j + 1);
       const int done = static_cast<int>(s[FEM_STAT_ITERATIONS]);
       ++result.outer_iterations;
       if (std::getenv("FEMDBG")) std::fprintf(stderr, "round %d: r0 %.4g r1 %.4g it %d\n", result.outer_iterations, std::sqrt(s[0]) / load_norm_, std::sqrt(s[1]) / load_norm_, done);

@@ -71,6 +71,8 @@ class GpuCorotationalSolver final : public BendSolver {
     double lambda_max = 0.0;
   };
   const std::optional<Spectrum>& spectrum() const { return spectrum_; }
+  // Longest round the persistent kernel can run (lavapipe's loop limit, see the .cpp).
+  int max_round_iterations() const { return max_round_iterations_; }
 
  private:
   struct Round;
@@ -86,6 +88,7 @@ class GpuCorotationalSolver final : public BendSolver {
   float mu_ = 0.0f;
   float lambda_ = 0.0f;
   double load_norm_ = 1.0;  // |W t + f| of the current solve
+  int max_round_iterations_ = 1;  // lavapipe's loop limit (see round_iteration_limit)
   std::optional<Spectrum> spectrum_;
   gpu::ComputePipeline rotations_;
   gpu::ComputePipeline preconditioner_;

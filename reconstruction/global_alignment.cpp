@@ -8,6 +8,9 @@
 #include <open3d/pipelines/registration/Feature.h>
 #include <open3d/pipelines/registration/Registration.h>
 #include <open3d/utility/Random.h>
+#include <open3d/utility/Logging.h>
+#include <cstdlib>
+#include <iostream>
 
 #include <Eigen/Geometry>
 
@@ -63,13 +66,18 @@ GlobalAlignmentResult align_global(const TriangleMesh& template_surface, const S
   const auto target_fpfh = reg::ComputeFPFHFeature(*target, feature_param);
   result.features_ms = ms_since(features_start);
 
+  if (std::getenv("SB_O3D_DEBUG")) {
+    open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Debug);
+    std::cerr << "source " << source->points_.size() << " normals " << source->normals_.size() << " fpfh " << source_fpfh->Num() << "x" << source_fpfh->Dimension()
+              << "; target " << target->points_.size() << " normals " << target->normals_.size() << " fpfh " << target_fpfh->Num() << "\n";
+  }
   const auto ransac_start = Clock::now();
   const double distance = o.ransac_distance_factor * o.voxel_size;
   const reg::CorrespondenceCheckerBasedOnEdgeLength edge(o.edge_length_similarity);
   const reg::CorrespondenceCheckerBasedOnDistance close(distance);
   open3d::utility::random::Seed(o.seed);
   const reg::RegistrationResult ransac = reg::RegistrationRANSACBasedOnFeatureMatching(
-      *source, *target, *source_fpfh, *target_fpfh, true, distance, reg::TransformationEstimationPointToPoint(false),
+      *source, *target, *source_fpfh, *target_fpfh, false, distance, reg::TransformationEstimationPointToPoint(false),
       o.ransac_n, {edge, close}, reg::RANSACConvergenceCriteria(o.ransac_iterations, o.ransac_confidence));
   result.ransac_ms = ms_since(ransac_start);
   result.ransac_fitness = ransac.fitness_;

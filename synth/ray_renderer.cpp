@@ -117,10 +117,47 @@ void RayRenderer::set_scene(std::span<const RenderMesh> meshes) {
   impl_->check("building the scene");
 }
 
+namespace {
+
+std::uint64_t pixel_seed(std::uint64_t seed, int u, int v) {
+  return mix64(seed ^ mix64((static_cast<std::uint64_t>(v) << 32) | static_cast<std::uint64_t>(u)));
+}
+
+// Runs rows [begin, end) of an image on up to `threads` threads.
+template <typename RowFn>
+void parallel_rows(int rows, int threads, RowFn&& fn) {
+  const int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (int t = 0; t < n; ++t) pool.emplace_back(fn, rows * t / n, rows * (t + 1) / n);
+  for (std::thread& t : pool) t.join();
+}
+
+}  // namespace
+
+cv::Mat to_sensor_image(const cv::Mat& radiance, double noise_sigma, std::uint64_t seed) {
+  cv::Mat image(radiance.rows, radiance.cols, CV_8UC1);
+  parallel_rows(radiance.rows, 0, [&](int row_begin, int row_end) {
+    for (int v = row_begin; v < row_end; ++v) {
+      for (int u = 0; u < radiance.cols; ++u) {
+        // A stream of its own (the pixel seed is offset), independent of the sampling stream.
+        SampleRandom random{pixel_seed(seed ^ 0x5bd1e995u, u, v)};
+        const double grey = radiance.at<float>(v, u) + noise_sigma * random.gaussian();
+        image.at<std::uint8_t>(v, u) = static_cast<std::uint8_t>(std::clamp(std::lround(grey), 0L, 255L));
+      }
+    }
+  });
+  return image;
+}
+
 RenderedView RayRenderer::render(const PinholeCamera& camera, const RenderOptions& options, int threads) const {
+  RadianceView r = render_radiance(camera, options, threads);
+  return {to_sensor_image(r.radiance, options.noise_sigma, options.seed), std::move(r.labels)};
+}
+
+RadianceView RayRenderer::render_radiance(const PinholeCamera& camera, const RenderOptions& options, int threads) const {
   if (!impl_->scene) throw std::logic_error("RayRenderer: render before set_scene");
-  RenderedView view;
-  view.image = cv::Mat(camera.height, camera.width, CV_8UC1);
+  RadianceView view;
+  view.radiance = cv::Mat(camera.height, camera.width, CV_32FC1);
   view.labels = cv::Mat(camera.height, camera.width, CV_8UC1);
   const RigidPose camera_to_world = camera.world_to_camera.inverse();
   const Eigen::Matrix3d K_inv = camera.K.inverse();
@@ -133,7 +170,7 @@ RenderedView RayRenderer::render(const PinholeCamera& camera, const RenderOption
     rtcInitIntersectContext(&context);
     for (int v = row_begin; v < row_end; ++v) {
       for (int u = 0; u < camera.width; ++u) {
-        SampleRandom random{mix64(options.seed ^ mix64((static_cast<std::uint64_t>(v) << 32) | static_cast<std::uint64_t>(u)))};
+        SampleRandom random{pixel_seed(options.seed, u, v)};
         double radiance = 0;
         std::uint8_t centre_label = 0;
         for (int s = 0; s < spp; ++s) {
@@ -167,19 +204,13 @@ RenderedView RayRenderer::render(const PinholeCamera& camera, const RenderOption
           const double shade = options.ambient + (1 - options.ambient) * std::max(0.0, normal.dot(light));
           radiance += albedo * shade;
         }
-        const double grey = 255.0 * radiance / spp + options.noise_sigma * random.gaussian();
-        view.image.at<std::uint8_t>(v, u) = static_cast<std::uint8_t>(std::clamp(std::lround(grey), 0L, 255L));
+        view.radiance.at<float>(v, u) = static_cast<float>(255.0 * radiance / spp);
         view.labels.at<std::uint8_t>(v, u) = centre_label;
       }
     }
   };
 
-  const int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < n; ++t) {
-    pool.emplace_back(render_rows, camera.height * t / n, camera.height * (t + 1) / n);
-  }
-  for (std::thread& t : pool) t.join();
+  parallel_rows(camera.height, threads, render_rows);
   return view;
 }
 

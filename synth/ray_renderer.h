@@ -53,6 +53,12 @@ struct RenderedView {
   cv::Mat labels;  // CV_8UC1, label of the mesh hit by the pixel's centre ray
 };
 
+// Light reaching each pixel before the sensor: the mean of the samples, in grey levels.
+struct RadianceView {
+  cv::Mat radiance;  // CV_32FC1
+  cv::Mat labels;    // CV_8UC1
+};
+
 class RayRenderer {
  public:
   RayRenderer();
@@ -64,11 +70,17 @@ class RayRenderer {
   void set_scene(std::span<const RenderMesh> meshes);
   // Renders with up to `threads` threads; the result does not depend on the thread count.
   RenderedView render(const PinholeCamera& camera, const RenderOptions& options, int threads = 0) const;
+  // The same without the sensor (no noise, no quantization), so that several instants of an
+  // exposure can be averaged into one motion-blurred image by to_sensor_image().
+  RadianceView render_radiance(const PinholeCamera& camera, const RenderOptions& options, int threads = 0) const;
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// Adds Gaussian sensor noise (seeded per pixel) and quantizes to 8 bits.
+cv::Mat to_sensor_image(const cv::Mat& radiance, double noise_sigma, std::uint64_t seed);
 
 // 3D value noise in [0, 1], smooth, deterministic; two octaves.
 double texture_noise(const Vec3& p, std::uint32_t seed);

@@ -38,8 +38,9 @@ std::uint64_t frame_seed(std::uint64_t seed, int frame, int camera) {
 SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
   const auto start = std::chrono::steady_clock::now();
   if (options.frames < 1 || options.frames > 100000) throw std::invalid_argument("synth: --frames must be 1 to 100000");
-  if (options.noise_sigma < 0 || options.samples_per_pixel < 1) {
-    throw std::invalid_argument("synth: noise must be >= 0 and samples per pixel >= 1");
+  if (options.noise_sigma < 0 || options.samples_per_pixel < 1 || options.exposure_s < 0 ||
+      options.exposure_s > 1 / options.rig.fps) {
+    throw std::invalid_argument("synth: noise must be >= 0, samples per pixel >= 1 and the exposure within one frame period");
   }
   const ShotPreset preset = shot_preset(options.preset);
   const StickTemplate stick = load_or_build_template(options);
@@ -55,7 +56,8 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
   info.extra["template"] = "truth/template";
   info.extra["synthetic"] = {{"preset", options.preset}, {"seed", options.seed},
                              {"noise_sigma", options.noise_sigma},
-                             {"samples_per_pixel", options.samples_per_pixel}, {"rig", to_json(options.rig)}};
+                             {"samples_per_pixel", options.samples_per_pixel}, {"exposure_s", options.exposure_s},
+                             {"rig", to_json(options.rig)}};
   ShotWriter writer(out, info, rig.calibration);
   const fs::path truth = writer.staging_dir() / "truth";
   fs::create_directories(truth / "meshes");
@@ -75,18 +77,30 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
   for (int f = 0; f < options.frames; ++f) {
     const double t = (f - peak_frame) / options.rig.fps;
     const SceneFrame frame = scene.frame_at(t);
-    const std::vector<RenderMesh> meshes = scene.render_meshes(frame);
-    renderer.set_scene(meshes);
     const auto render_start = std::chrono::steady_clock::now();
+    // Without blur one instant with all samples; with blur one sample at each of several
+    // instants across the exposure, averaged before the sensor adds its noise.
+    const bool blur = options.exposure_s > 0;
+    const int instants = blur ? options.samples_per_pixel : 1;
+    cv::Mat radiance[2], labels[2];
+    for (int k = 0; k < instants; ++k) {
+      const SceneFrame moment = blur ? scene.frame_at(t + options.exposure_s * ((k + 0.5) / instants - 0.5)) : frame;
+      const std::vector<RenderMesh> meshes = scene.render_meshes(moment);
+      renderer.set_scene(meshes);
+      for (int cam = 0; cam < 2; ++cam) {
+        RenderOptions ro;
+        ro.samples_per_pixel = blur ? 1 : options.samples_per_pixel;
+        ro.seed = frame_seed(options.seed, f, cam) + static_cast<std::uint64_t>(k) * 0x100000001ull;
+        RadianceView view = renderer.render_radiance(cam == 0 ? rig.camera0 : rig.camera1, ro, options.threads);
+        if (k == 0) radiance[cam] = view.radiance / instants;
+        else radiance[cam] += view.radiance / instants;
+        if (k == instants / 2) labels[cam] = view.labels;
+      }
+    }
     StereoPair pair;
     for (int cam = 0; cam < 2; ++cam) {
-      RenderOptions ro;
-      ro.samples_per_pixel = options.samples_per_pixel;
-      ro.noise_sigma = options.noise_sigma;
-      ro.seed = frame_seed(options.seed, f, cam);
-      const RenderedView view = renderer.render(cam == 0 ? rig.camera0 : rig.camera1, ro, options.threads);
-      report.stick_pixels[cam].push_back(cv::countNonZero(view.labels == kStick));
-      (cam == 0 ? pair.left : pair.right) = view.image;
+      report.stick_pixels[cam].push_back(cv::countNonZero(labels[cam] == kStick));
+      (cam == 0 ? pair.left : pair.right) = to_sensor_image(radiance[cam], options.noise_sigma, frame_seed(options.seed, f, cam));
     }
     report.render_seconds += seconds_since(render_start);
     const auto t0_ns = static_cast<std::int64_t>(std::llround(f * 1e9 / options.rig.fps));

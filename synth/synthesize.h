@@ -18,6 +18,9 @@ struct SynthOptions {
   std::uint64_t seed = 1;
   double noise_sigma = 2.0;  // grey levels
   int samples_per_pixel = 3;
+  // Shutter time for motion blur (s); 0: an instantaneous shutter. With blur, the samples of a
+  // pixel are spread over the exposure, one scene instant each.
+  double exposure_s = 0;
   RigParams rig;
   // The template bundle to bend; empty: the procedural stick, built on the fly.
   std::optional<std::filesystem::path> template_dir;

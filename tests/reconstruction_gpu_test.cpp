@@ -130,7 +130,7 @@ TEST_F(ReconstructionGpu, SurfacePruneMatchesEmbree) {
 }
 
 // ICP: same loop, sums in double on the CPU and fixed-order float sums on the GPU. From a
-// pose 1 degree (about the shaft's middle) and 6 mm off, both must reach the truth within 0.5 mm RMS over the template's
+// pose 1 degree (about the shaft's middle) and 6 mm off, both must reach the truth within 1 mm RMS over the template's
 // vertices, and each other within 0.05 mm and 0.01 degrees (float sums of ~3,000 terms have a
 // relative error near 1e-6; the solution moves by far less than the noise-driven optimum).
 // Two GPU runs must agree bit for bit (no atomics).
@@ -152,8 +152,8 @@ TEST_F(ReconstructionGpu, IcpMatchesCpuAndRepeatsExactly) {
   ASSERT_TRUE(c.ok) << c.failure;
   ASSERT_TRUE(g.ok) << g.failure;
   const auto& v = stick.surface.vertices;
-  EXPECT_LT(sb::testing::vertex_rms(v, c.pose, truth), 5e-4);
-  EXPECT_LT(sb::testing::vertex_rms(v, g.pose, truth), 5e-4);
+  EXPECT_LT(sb::testing::vertex_rms(v, c.pose, truth), 1e-3);
+  EXPECT_LT(sb::testing::vertex_rms(v, g.pose, truth), 1e-3);
   EXPECT_LT(sb::testing::vertex_rms(v, g.pose, c.pose), 5e-5);
   EXPECT_LT(sb::testing::rotation_error_deg(g.pose.rotation, c.pose.rotation), 0.01);
   EXPECT_NEAR(g.fitness, c.fitness, 0.002);

@@ -103,3 +103,24 @@ TEST(SynthShot, TruthAnglesFollowThePreset) {
   EXPECT_LT(first_ac, max_ac - 3.0) << "the bend is still rising at the first frame";
   EXPECT_LT(last_ac, 0.3 * max_ac) << "22 ms after the peak the puck has left and the shaft recoiled";
 }
+
+TEST(SynthShot, MotionBlurChangesOnlyWhatMoves) {
+  const fs::path base = fs::path(STICKBEND_TEST_TMP) / ("synth_blur_" + std::to_string(::getpid()));
+  sb::synth::SynthOptions o;
+  o.frames = 3;
+  o.rig.width = 320;
+  o.rig.height = 290;
+  o.rig.focal_px = 480;
+  o.noise_sigma = 0;
+  sb::synth::synthesize_shot(o, base / "sharp");
+  o.exposure_s = 1.0 / 300;  // nearly the whole frame period: the swing moves the blade ~1 cm
+  sb::synth::synthesize_shot(o, base / "blurred");
+  const sb::StereoPair sharp = sb::read_stereo_pair(sb::open_shot(base / "sharp"), 1);
+  const sb::StereoPair blurred = sb::read_stereo_pair(sb::open_shot(base / "blurred"), 1);
+  cv::Mat diff;
+  cv::absdiff(sharp.left, blurred.left, diff);
+  double max_diff = 0;
+  cv::minMaxLoc(diff, nullptr, &max_diff);
+  EXPECT_GT(max_diff, 40) << "the moving stick must smear";
+  EXPECT_LT(cv::countNonZero(diff > 20), diff.total() / 50) << "the still rink must not";
+}

@@ -1,0 +1,93 @@
+// Runs the stickbend program itself: help texts, a small synth + eval round, and bad input.
+#include "capture/shot.h"
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CommandRun {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+};
+
+CommandRun run(const std::string& args) {
+  CommandRun r;
+  const std::string command = std::string(STICKBEND_EXE) + " " + args + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buffer{};
+  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::path(STICKBEND_TEST_TMP) / (name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+void write_text(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+}  // namespace
+
+TEST(AppCli, HelpListsEverySubcommand) {
+  const CommandRun help = run("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* sub : {"template", "check-template", "synth", "eval", "demo", "devices"}) {
+    EXPECT_NE(help.output.find(sub), std::string::npos) << sub << " missing from:\n" << help.output;
+    const CommandRun sub_help = run(std::string(sub) + " --help");
+    EXPECT_EQ(sub_help.exit_code, 0) << sub;
+    EXPECT_NE(sub_help.output.find("Usage"), std::string::npos) << sub;
+  }
+  const CommandRun none = run("");
+  EXPECT_NE(none.exit_code, 0) << "a subcommand is required";
+}
+
+TEST(AppCli, SynthThenEvalTruthAgainstItself) {
+  const fs::path dir = temp_dir("cli_synth");
+  write_text(dir / "rig.json", R"({"width": 160, "height": 144, "focal_px": 240})");
+  const CommandRun synth = run("synth --preset wristshot --frames 3 --samples 1 --rig " + (dir / "rig.json").string() +
+                        " --out " + (dir / "shot").string());
+  ASSERT_EQ(synth.exit_code, 0) << synth.output;
+  EXPECT_NE(synth.output.find("stick pixels per frame"), std::string::npos) << synth.output;
+  EXPECT_NE(synth.output.find("maximum bend: A-B"), std::string::npos) << synth.output;
+  const sb::Shot shot = sb::open_shot(dir / "shot");
+  EXPECT_EQ(shot.info.frame_count, 3);
+
+  fs::create_directories(dir / "out");
+  fs::copy(dir / "shot" / "truth" / "meshes", dir / "out" / "meshes");
+  const CommandRun eval = run("eval " + (dir / "out").string() + " --truth " + (dir / "shot").string() + " --json " +
+                       (dir / "eval.json").string());
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  EXPECT_NE(eval.output.find("failed: 0"), std::string::npos) << eval.output;
+  EXPECT_NE(eval.output.find("shaft 0.00 mm"), std::string::npos) << eval.output;
+  EXPECT_TRUE(fs::exists(dir / "eval.json"));
+}
+
+TEST(AppCli, BadInputGivesClearErrorsAndNoOutput) {
+  const fs::path dir = temp_dir("cli_bad");
+  const CommandRun preset = run("synth --preset curling --out " + (dir / "a").string());
+  EXPECT_NE(preset.exit_code, 0);
+  EXPECT_NE(preset.output.find("curling"), std::string::npos) << preset.output;
+
+  write_text(dir / "rig.json", R"({"baseline": 0.7})");
+  const CommandRun rig = run("synth --frames 1 --rig " + (dir / "rig.json").string() + " --out " + (dir / "b").string());
+  EXPECT_NE(rig.exit_code, 0);
+  EXPECT_NE(rig.output.find("unknown key 'baseline'"), std::string::npos) << rig.output;
+  EXPECT_FALSE(fs::exists(dir / "b"));
+
+  const CommandRun eval = run("eval " + dir.string() + " --truth " + dir.string());
+  EXPECT_NE(eval.exit_code, 0);
+  EXPECT_NE(eval.output.find("shot.json"), std::string::npos) << eval.output;
+}

@@ -1,0 +1,106 @@
+// Stereo stage: OpenCV SGBM (3-way) on the real Middlebury 2003 pairs against their ground
+// truth, and the failure paths of reprojection (NaN disparities).
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <filesystem>
+#include <iostream>
+#include <limits>
+
+#include "reconstruction/stereo.h"
+
+namespace sb {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct BadPixels {
+  double bad_rate = 0;      // |d - gt| > 1 px among pixels with known truth and a valid disparity
+  double bad_or_invalid = 0;  // ... counting invalid disparities as bad too
+  double invalid_rate = 0;
+};
+
+BadPixels middlebury(const std::string& scene) {
+  const fs::path dir = fs::path(STICKBEND_SHARED_DATA) / "stereo" / "middlebury-2003" / scene;
+  const cv::Mat left = cv::imread((dir / "im2.png").string(), cv::IMREAD_GRAYSCALE);
+  const cv::Mat right = cv::imread((dir / "im6.png").string(), cv::IMREAD_GRAYSCALE);
+  const cv::Mat truth = cv::imread((dir / "disp2.pgm").string(), cv::IMREAD_UNCHANGED);
+  EXPECT_FALSE(left.empty() || right.empty() || truth.empty()) << dir;
+  if (left.empty() || right.empty() || truth.empty()) return {};
+  SgbmOptions o;
+  o.min_disparity = 0;
+  o.num_disparities = 64;  // the 2003 quarter-size pairs reach about 60 px
+  o.block_size = 5;
+  const cv::Mat d = compute_disparity(left, right, o);
+  std::size_t known = 0, valid = 0, bad = 0, invalid = 0;
+  for (int v = 0; v < d.rows; ++v)
+    for (int u = 0; u < d.cols; ++u) {
+      const int gt = truth.at<std::uint8_t>(v, u);
+      if (gt == 0) continue;
+      ++known;
+      const float x = d.at<float>(v, u);
+      if (!std::isfinite(x)) {
+        ++invalid;
+        continue;
+      }
+      ++valid;
+      if (std::abs(x - static_cast<float>(gt) / 4.0f) > 1.0f) ++bad;
+    }
+  BadPixels b;
+  b.bad_rate = static_cast<double>(bad) / static_cast<double>(valid);
+  b.bad_or_invalid = static_cast<double>(bad + invalid) / static_cast<double>(known);
+  b.invalid_rate = static_cast<double>(invalid) / static_cast<double>(known);
+  std::cout << scene << ": " << 100 * b.bad_rate << "% of valid pixels off by > 1 px, " << 100 * b.invalid_rate
+            << "% invalid, " << 100 * b.bad_or_invalid << "% bad or invalid\n";
+  return b;
+}
+
+// OpenCV's SGBM gets about 10% of cones wrong by more than 1 px; the bounds leave room for
+// OpenCV versions, not for a broken stage (a wrong sign or scale gives > 80%).
+TEST(ReconstructionStereo, MiddleburyBadPixelRate) {
+  const BadPixels cones = middlebury("cones");
+  EXPECT_LT(cones.bad_rate, 0.09);
+  EXPECT_LT(cones.bad_or_invalid, 0.27);
+  const BadPixels teddy = middlebury("teddy");
+  EXPECT_LT(teddy.bad_rate, 0.12);
+  EXPECT_LT(teddy.bad_or_invalid, 0.30);
+}
+
+StereoCalibration toy_calibration() {
+  StereoCalibration c;
+  c.image_width = 64;
+  c.image_height = 48;
+  c.K0 << 100, 0, 32, 0, 100, 24, 0, 0, 1;
+  c.K1 = c.K0;
+  c.T = Vec3(-0.5, 0, 0);
+  return c;
+}
+
+TEST(ReconstructionStereo, NanDisparitiesAreDroppedOrFailTheFrame) {
+  const StereoCalibration c = toy_calibration();
+  const StereoRectification r = make_rectification(c);
+  StereoOptions o;
+  o.min_depth_m = 1;
+  o.max_depth_m = 100;
+  cv::Mat nan(48, 64, CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  const StereoResult all_nan = reproject_disparity(r, c, nan, o);
+  EXPECT_FALSE(all_nan.ok);
+  EXPECT_FALSE(all_nan.failure.empty());
+  EXPECT_EQ(all_nan.dropped_non_finite, 64u * 48u);
+  cv::Mat some = nan.clone();
+  some(cv::Rect(10, 10, 5, 5)).setTo(10.0f);  // 10 px: Z = f B / d = 5 m
+  some.at<float>(0, 0) = std::numeric_limits<float>::infinity();
+  const StereoResult partial = reproject_disparity(r, c, some, o);
+  ASSERT_TRUE(partial.ok) << partial.failure;
+  EXPECT_EQ(partial.cloud.size(), 25u);
+  EXPECT_EQ(partial.cloud.pixels.size(), 25u);
+  for (const Vec3& p : partial.cloud.points) EXPECT_NEAR(p.z(), 5.0, 1e-3);
+  // Missing images fail with the reason too.
+  const StereoResult empty = compute_stereo_cloud(r, c, cv::Mat(), cv::Mat(), o);
+  EXPECT_FALSE(empty.ok);
+  EXPECT_FALSE(empty.failure.empty());
+}
+
+}  // namespace
+}  // namespace sb

@@ -94,7 +94,9 @@ ChessboardCalibrationResult calibrate_chessboard(const std::vector<fs::path>& le
   for (int i = 0; i < n; ++i) {
     const Detection& dl = det[static_cast<std::size_t>(i)];
     const Detection& dr = det[static_cast<std::size_t>(n + i)];
-    CalibrationPair pair{left[static_cast<std::size_t>(i)], right[static_cast<std::size_t>(i)]};
+    CalibrationPair pair;
+    pair.left = left[static_cast<std::size_t>(i)];
+    pair.right = right[static_cast<std::size_t>(i)];
     for (const auto& [d, path] : {std::pair{&dl, &pair.left}, std::pair{&dr, &pair.right}}) {
       if (d->size != image_size) {
         throw CalibrationError(path->string() + ": image is " + std::to_string(d->size.width) + "x" +

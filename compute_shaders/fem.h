@@ -15,8 +15,8 @@ SB_CONSTANT(FEM_BINDING_VERTEX_CORNERS, 5) // uint 4 * tet + corner, per vertex 
 SB_CONSTANT(FEM_BINDING_CONSTRAINT, 6)     // 4 vec4 per vertex: W's columns, then W t + f
 SB_CONSTANT(FEM_BINDING_PRECONDITIONER, 7) // 3 vec4 per vertex: the inverse diagonal block's columns
 SB_CONSTANT(FEM_BINDING_X, 8)              // positions
-SB_CONSTANT(FEM_BINDING_R, 9)              // residual b - K x
-SB_CONSTANT(FEM_BINDING_P, 10)             // search direction (PCG) or update (Chebyshev)
+SB_CONSTANT(FEM_BINDING_R, 9)              // residual b - K(R) x
+SB_CONSTANT(FEM_BINDING_P, 10)             // search direction (PCG) or the previous x (Chebyshev)
 SB_CONSTANT(FEM_BINDING_Q, 11)             // K p
 SB_CONSTANT(FEM_BINDING_STATS, 12)         // float: the carried state, the rounds' stats, the history
 SB_CONSTANT(FEM_BUFFER_COUNT, 13)
@@ -25,7 +25,7 @@ SB_CONSTANT(FEM_BUFFER_COUNT, 13)
 SB_CONSTANT(FEM_STAT_CARRIED_RZ, 0)
 // Per round (one rotation refresh and the linear iterations after it), at 8 * (round + 1):
 SB_CONSTANT(FEM_STAT_INITIAL_RESIDUAL_SQ, 0)  // |b - K x|^2 right after the refresh
-SB_CONSTANT(FEM_STAT_FINAL_RESIDUAL_SQ, 1)    // |b - K x|^2 at the end (recurrence for PCG)
+SB_CONSTANT(FEM_STAT_FINAL_RESIDUAL_SQ, 1)    // |b - K x|^2 at the end
 SB_CONSTANT(FEM_STAT_ITERATIONS, 2)           // linear iterations done
 SB_CONSTANT(FEM_STATS_PER_ROUND, 8)
 // PCG also writes (alpha_j, beta_j) of each iteration at FEM_HISTORY_OFFSET + 2 j (the Lanczos
@@ -44,6 +44,7 @@ SB_PUSH_CONSTANTS_BEGIN(FemPush)
   uint rotation_iterations;    // most Mueller et al. 2016 steps per rotation refresh
   uint reset_rotations;        // 1: start the rotation iteration from the identity
   uint continue_direction;     // PCG: 1 keeps the last round's direction (Polak-Ribiere), 0 restarts
+  uint rotation_refresh_every; // fem_iterate refreshes the rotations every this many iterations; 0: never
   float mu;                    // Lame parameters (Pa)
   float lambda;
   float stop_residual_sq;      // a round ends once |r|^2 falls below this

@@ -1,10 +1,16 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// One round of the linear solve with the rotations fixed: r = b - K x from the current x, then up
-// to pc.max_iterations of block-Jacobi PCG or Chebyshev, ending early once |r|^2 is below
-// pc.stop_residual_sq. Dispatched as ONE persistent workgroup that loops with barriers: the
-// mesh is small (thousands of vertices), and one dispatch per iteration would cost more than
-// the iteration. Invocation i owns tets i, i + WG, ... and vertices i, i + WG, ...
+// One round of the bend solve: up to pc.max_iterations of block-Jacobi preconditioned nonlinear
+// CG or of Chebyshev-accelerated block Jacobi on the corotated energy, ending once |r|^2 is
+// below pc.stop_residual_sq. r = b - K(R(x)) x is the exact negative gradient of that energy
+// (with polar R), so both are descent methods on one energy; the rotations are refreshed in the
+// residual pass every pc.rotation_refresh_every iterations, the preconditioner stays the
+// round's. Every iteration computes the true residual from x (no recurrence): in float, a
+// recurrence drifts away from b - K x, and a changed R would make it wrong anyway.
+//
+// Dispatched as ONE persistent workgroup that loops with barriers: the mesh is small (thousands
+// of vertices), and a dispatch per iteration would cost more than the iteration. Invocation i
+// owns tets i, i + WG, ... and vertices i, i + WG, ...
 //
 // K p, matrix-free: per tet, with F = sum_b p_b g_b^T and G = F R^T (the gradient in the rotated
 // frame), the corner forces are V P R g_a with the linear stress P = mu (G + G^T) + lambda tr(G) I;
@@ -13,11 +19,11 @@
 // invocation sums its own vertices in index order, then a shared-memory tree: bitwise
 // reproducible for a given workgroup size.
 //
-// PCG across rounds: the refresh changes K, so a round recomputes the true residual and, with
-// pc.continue_direction, keeps the last direction with the Polak-Ribiere+ coefficient
-// beta = max(0, z.(r - r_last) / (r_last.z_last)), as nonlinear CG would (b - K(R(x)) x is the
-// exact negative gradient of the corotated energy). Restarting from p = z every round instead
-// throws away the slow bending modes CG had built up and stalled at millimetres.
+// CG: alpha = r.p / p.K p (a Newton step along p with K(R)), beta = max(0, z.(r - r_last) /
+// (r_last.z_last)) (Polak-Ribiere+), carried across rounds with pc.continue_direction.
+// Chebyshev (the semi-iterative form of Wang and Yang 2016): x' = omega (x + gamma D^-1 r -
+// x_last) + x_last, gamma = 1 / center, rho = half_width / center, omega_1 = 1,
+// omega_2 = 2 / (2 - rho^2), omega_k+1 = 4 / (4 - rho^2 omega_k).
 //
 // lavapipe ends every loop of an invocation once 65,535 iterations were counted over ALL its
 // loops (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop of a shader): the host keeps rounds
@@ -33,13 +39,14 @@ void sync_buffers() {
   barrier();
 }
 
-// Corner forces of the positions x (elastic force, rest shape subtracted) or of the direction p.
-void tet_pass(bool positions) {
+// Corner forces of the positions x (elastic force, rest shape subtracted; rotations refreshed
+// first when asked) or of the direction p.
+void tet_pass(bool positions, bool refresh) {
   for (uint t = gl_LocalInvocationID.x; t < pc.tet_count; t += gl_WorkGroupSize.x) {
     const ivec4 v = tet_vertices[t];
     const mat3 f = positions ? tet_gradient_of(t, x[v.x].xyz, x[v.y].xyz, x[v.z].xyz, x[v.w].xyz)
                              : tet_gradient_of(t, p[v.x].xyz, p[v.y].xyz, p[v.z].xyz, p[v.w].xyz);
-    const mat3 rot = tet_rotation_matrix(t);
+    const mat3 rot = refresh ? refresh_rotation(t, f, false) : tet_rotation_matrix(t);
     mat3 g = f * transpose(rot);
     if (positions) g -= mat3(1.0);
     const mat3 stress = pc.mu * (g + transpose(g)) + pc.lambda * (g[0][0] + g[1][1] + g[2][2]) * mat3(1.0);
@@ -75,75 +82,63 @@ vec3 workgroup_sum(vec3 value) {
   return total;
 }
 
-void main() {
-  const uint first = gl_LocalInvocationID.x, stride = gl_WorkGroupSize.x, n = pc.vertex_count;
-  const bool pcg = pc.method == FEM_METHOD_PCG;
-  const uint stats_at = FEM_STATS_PER_ROUND * (pc.round + 1);
-  // Chebyshev (Saad, Iterative Methods, Alg. 12.1) on D^-1 K with spectrum in center +- half_width.
-  const float sigma = pc.chebyshev_center / pc.chebyshev_half_width;
-  float rho = 1.0 / sigma;
-  const float carried_rz = stats[FEM_STAT_CARRIED_RZ];  // read before tet_pass's barrier; written last
-
-  tet_pass(true);
+// r = b - K(R) x into the r buffer; returns (r.z, r.r, r_last.z) with z = D^-1 r.
+vec3 residual_pass(bool refresh) {
+  tet_pass(true, refresh);
   vec3 local = vec3(0.0);
-  for (uint v = first; v < n; v += stride) {
+  for (uint v = gl_LocalInvocationID.x; v < pc.vertex_count; v += gl_WorkGroupSize.x) {
     const vec3 rv = constraint[v].rhs.xyz - constraint_matrix(v) * x[v].xyz - gathered(v);
     const vec3 zv = preconditioner_matrix(v) * rv;
     local += vec3(dot(rv, zv), dot(rv, rv), dot(r[v].xyz, zv));
     r[v] = vec4(rv, 0.0);
   }
-  vec3 sums = workgroup_sum(local);
-  float rz = sums.x, rr = sums.y;
-  const float restart_beta =
-      pcg && pc.continue_direction != 0 && carried_rz > 0.0 ? max(0.0, (rz - sums.z) / carried_rz) : 0.0;
-  for (uint v = first; v < n; v += stride) {
-    const vec3 zv = preconditioner_matrix(v) * r[v].xyz;
-    p[v].xyz = pcg ? zv + restart_beta * p[v].xyz : zv / pc.chebyshev_center;
-  }
-  if (first == 0) stats[stats_at + FEM_STAT_INITIAL_RESIDUAL_SQ] = rr;
+  return workgroup_sum(local);
+}
 
+void main() {
+  const uint first = gl_LocalInvocationID.x, stride = gl_WorkGroupSize.x, n = pc.vertex_count;
+  const uint stats_at = FEM_STATS_PER_ROUND * (pc.round + 1);
+  const float carried_rz = stats[FEM_STAT_CARRIED_RZ];  // read before the first barrier; written last
+  float rz_last = pc.continue_direction != 0 ? carried_rz : 0.0;
+  const float rho = pc.chebyshev_half_width / pc.chebyshev_center;
+  float omega = 1.0;
+
+  vec3 sums = residual_pass(false);  // the round's rotations come from fem_rotations
+  float rz = sums.x, rr = sums.y;
+  if (first == 0) stats[stats_at + FEM_STAT_INITIAL_RESIDUAL_SQ] = rr;
   uint done = 0;
   while (done < pc.max_iterations && rr >= pc.stop_residual_sq && rz > 0.0) {
-    sync_buffers();
-    tet_pass(false);
-    float pq = 0.0;
-    for (uint v = first; v < n; v += stride) {
-      const vec3 qv = constraint_matrix(v) * p[v].xyz + gathered(v);
-      q[v] = vec4(qv, 0.0);
-      pq += dot(p[v].xyz, qv);
-    }
-    local = vec3(0.0);
-    if (pcg) {
-      const float alpha = rz / workgroup_sum(vec3(pq, 0.0, 0.0)).x;
-      for (uint v = first; v < n; v += stride) {
-        x[v].xyz += alpha * p[v].xyz;
-        r[v].xyz -= alpha * q[v].xyz;
-        const vec3 zv = preconditioner_matrix(v) * r[v].xyz;
-        local.xy += vec2(dot(r[v].xyz, zv), dot(r[v].xyz, r[v].xyz));
-      }
-      sums = workgroup_sum(local);
-      const float beta = sums.x / rz;
-      rz = sums.x;
-      rr = sums.y;
+    if (pc.method == FEM_METHOD_PCG) {
+      const float beta = rz_last > 0.0 ? max(0.0, (rz - sums.z) / rz_last) : 0.0;
       for (uint v = first; v < n; v += stride) p[v].xyz = preconditioner_matrix(v) * r[v].xyz + beta * p[v].xyz;
+      sync_buffers();
+      tet_pass(false, false);
+      vec3 local = vec3(0.0);
+      for (uint v = first; v < n; v += stride) {
+        const vec3 qv = constraint_matrix(v) * p[v].xyz + gathered(v);
+        local.xy += vec2(dot(p[v].xyz, qv), dot(r[v].xyz, p[v].xyz));
+      }
+      const vec3 curvature = workgroup_sum(local);
+      const float alpha = curvature.y / curvature.x;
+      for (uint v = first; v < n; v += stride) x[v].xyz += alpha * p[v].xyz;
       if (pc.history_offset != 0 && first == 0) {
         stats[pc.history_offset + 2 * done] = alpha;
-        stats[pc.history_offset + 2 * done + 1] = beta;
+        if (done > 0) stats[pc.history_offset + 2 * done - 1] = beta;
       }
     } else {
-      const float next_rho = 1.0 / (2.0 * sigma - rho);
+      omega = done == 0 ? 1.0 : (done == 1 ? 2.0 / (2.0 - rho * rho) : 4.0 / (4.0 - rho * rho * omega));
       for (uint v = first; v < n; v += stride) {
-        x[v].xyz += p[v].xyz;
-        r[v].xyz -= q[v].xyz;
-        const vec3 zv = preconditioner_matrix(v) * r[v].xyz;
-        p[v].xyz = next_rho * rho * p[v].xyz + (2.0 * next_rho / pc.chebyshev_half_width) * zv;
-        local.y += dot(r[v].xyz, r[v].xyz);
+        const vec3 last = done == 0 ? x[v].xyz : p[v].xyz;
+        p[v].xyz = x[v].xyz;
+        x[v].xyz = omega * (x[v].xyz + preconditioner_matrix(v) * r[v].xyz / pc.chebyshev_center - last) + last;
       }
-      rho = next_rho;
-      // Chebyshev needs no dot products; the stopping test takes one every 32 iterations.
-      if ((done + 1) % 32 == 0 || done + 1 == pc.max_iterations) rr = workgroup_sum(local).y;
     }
+    sync_buffers();
     ++done;
+    rz_last = rz;
+    sums = residual_pass(pc.rotation_refresh_every != 0 && done % pc.rotation_refresh_every == 0);
+    rz = sums.x;
+    rr = sums.y;
   }
   if (first == 0) {
     stats[FEM_STAT_CARRIED_RZ] = rz;

@@ -24,6 +24,7 @@ struct GpuCorotationalSolver::Round {
   std::uint32_t history_offset = 0;  // 0: no Lanczos history
   bool reset_rotations = false;
   bool continue_direction = false;
+  std::uint32_t rotation_refresh_every = 0;  // in fem_iterate; 0: never
   float stop_residual_sq = 0.0f;
 };
 
@@ -46,7 +47,7 @@ std::size_t stats_floats(const GpuSolveOptions& o) {
 }
 
 void check(const GpuSolveOptions& o) {
-  if (o.rotation_refresh_every < 1 || o.max_iterations < 0 || o.rounds_per_submit < 1 ||
+  if (o.rotation_refresh_every < 0 || o.max_iterations < 0 || o.rounds_per_submit < 1 ||
       o.rotation_iterations < 0 || o.spectrum_iterations < 2 || !(o.tolerance >= 0.0) ||
       !(o.lambda_max_margin >= 1.0) || !(o.lambda_min_fraction > 0.0)) {
     throw std::invalid_argument("fem gpu: invalid GpuSolveOptions");
@@ -57,20 +58,22 @@ void check(const GpuSolveOptions& o) {
 }
 
 // lavapipe stops every loop of an invocation after 65,535 loop iterations counted over all the
-// shader's loops. Invocation i of fem_iterate runs, per linear iteration, one loop pass per own
-// tet, three per own vertex, one per incident corner of its vertices (the gather), two tree sums
-// and the loop itself; the residual pass about one iteration's worth. lavapipe counts more than
-// this (it stopped a 40x3x2 beam at 79% of the estimate), so only 60% of the budget is used.
-int round_iteration_limit(const TetMesh& mesh, std::uint32_t workgroup_size) {
+// shader's loops. Invocation i of fem_iterate runs, per iteration, two tet passes over its own
+// tets (plus the Mueller steps when refreshing), two gathers over its vertices' corners, four
+// vertex loops, two tree sums and the loop itself. lavapipe counts more than this (an earlier
+// kernel stopped at 79% of such an estimate), so only 60% of the budget is used.
+int round_iteration_limit(const TetMesh& mesh, const GpuSolveOptions& options) {
   constexpr double kLoopBudget = 65535 * 0.6;
-  std::vector<std::int64_t> per_invocation(workgroup_size, 0);
+  const std::uint32_t wg = options.workgroup_size;
+  const std::int64_t per_tet = 2 + options.rotation_iterations;
+  std::vector<std::int64_t> per_invocation(wg, 0);
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    per_invocation[t % workgroup_size] += 1;
-    for (std::int32_t v : mesh.tets[t]) per_invocation[static_cast<std::size_t>(v) % workgroup_size] += 1;
+    per_invocation[t % wg] += per_tet;
+    for (std::int32_t v : mesh.tets[t]) per_invocation[static_cast<std::size_t>(v) % wg] += 2;
   }
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) per_invocation[v % workgroup_size] += 3;
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) per_invocation[v % wg] += 4;
   const double per_iteration = static_cast<double>(*std::max_element(per_invocation.begin(), per_invocation.end())) +
-                               2.0 * std::bit_width(workgroup_size) + 1.0;
+                               2.0 * std::bit_width(wg) + 1.0;
   return std::max(1, static_cast<int>(kLoopBudget / per_iteration) - 1);
 }
 
@@ -135,7 +138,7 @@ void GpuCorotationalSolver::set_options(const GpuSolveOptions& options) {
     iterate_.emplace(context_, gpu::PipelineDesc{shaders::fem_iterate(), FEM_BUFFER_COUNT, sizeof(FemPush),
                                                  options.workgroup_size});
   }
-  max_round_iterations_ = round_iteration_limit(mesh_, options.workgroup_size);
+  max_round_iterations_ = round_iteration_limit(mesh_, options);
   const std::size_t stats_bytes = stats_floats(options) * sizeof(float);
   if (buffers_[FEM_BINDING_STATS].size_bytes() < stats_bytes) buffers_[FEM_BINDING_STATS] = gpu::Buffer(context_, stats_bytes);
   options_ = options;
@@ -174,6 +177,7 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
   push.rotation_iterations = static_cast<std::uint32_t>(options_.rotation_iterations);
   push.reset_rotations = round.reset_rotations ? 1u : 0u;
   push.continue_direction = round.continue_direction ? 1u : 0u;
+  push.rotation_refresh_every = round.rotation_refresh_every;
   push.mu = mu_;
   push.lambda = lambda_;
   push.stop_residual_sq = round.stop_residual_sq;
@@ -195,7 +199,7 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
 int GpuCorotationalSolver::estimate_spectrum(bool reset_rotations, double& gpu_ms) {
   gpu::Batch batch(context_);
   const auto iterations = static_cast<std::uint32_t>(std::min(options_.spectrum_iterations, max_round_iterations_));
-  record_round(batch, {FEM_METHOD_PCG, iterations, 0, history_offset(options_), reset_rotations, false, 0.0f});
+  record_round(batch, {FEM_METHOD_PCG, iterations, 0, history_offset(options_), reset_rotations, false, 0, 0.0f});
   const gpu::BatchTimings timings = batch.submit();
   gpu_ms += timings.total_gpu_ms();
   const auto stats = buffers_[FEM_BINDING_STATS].download<float>(stats_floats(options_));
@@ -249,15 +253,16 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
   const auto stop_sq = static_cast<float>(stop * stop);
   const auto rounds = static_cast<std::uint32_t>(options_.rounds_per_submit);
   bool first_round = true;  // PCG starts from p = z, later rounds keep the direction
-  while (!result.converged && result.linear_iterations < options_.max_iterations) {
+  while (!result.converged && result.linear_iterations < options_.max_iterations &&
+         std::isfinite(result.relative_residual)) {
     gpu::Batch batch(context_);
     int planned = result.linear_iterations;
     std::uint32_t recorded = 0;
     for (; recorded < rounds && planned < options_.max_iterations; ++recorded) {
-      const int iterations = std::min({options_.rotation_refresh_every, max_round_iterations_,
-                                       options_.max_iterations - planned});
+      const int iterations = std::min(max_round_iterations_, options_.max_iterations - planned);
       record_round(batch, {chebyshev ? FEM_METHOD_CHEBYSHEV : FEM_METHOD_PCG, static_cast<std::uint32_t>(iterations),
-                           recorded, 0, reset && recorded == 0, !first_round, stop_sq});
+                           recorded, 0, reset && recorded == 0, !first_round,
+                           static_cast<std::uint32_t>(options_.rotation_refresh_every), stop_sq});
       planned += iterations;
       first_round = false;
     }
@@ -268,11 +273,13 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
       const float* s = stats.data() + FEM_STATS_PER_ROUND * (j + 1);
       const int done = static_cast<int>(s[FEM_STAT_ITERATIONS]);
       ++result.outer_iterations;
-      if (std::getenv("FEMDBG")) std::fprintf(stderr, "round %d: r0 %.4g r1 %.4g it %d\n", result.outer_iterations, std::sqrt(s[0]) / load_norm_, std::sqrt(s[1]) / load_norm_, done);
       result.linear_iterations += done;
-      result.relative_residual = std::sqrt(double{done == 0 ? s[FEM_STAT_INITIAL_RESIDUAL_SQ] : s[FEM_STAT_FINAL_RESIDUAL_SQ]}) / load_norm_;
-      // Below the tolerance right after a refresh: x is the fixed point to the tolerance.
-      if (s[FEM_STAT_INITIAL_RESIDUAL_SQ] < stop_sq) {
+      result.relative_residual = std::sqrt(double{s[FEM_STAT_FINAL_RESIDUAL_SQ]}) / load_norm_;
+      if (!std::isfinite(result.relative_residual)) {
+        result.message = "diverged (non-finite residual)";
+        break;
+      }
+      if (s[FEM_STAT_FINAL_RESIDUAL_SQ] < stop_sq) {
         result.converged = true;
         result.message = "converged";
       }

@@ -32,8 +32,9 @@ enum class GpuMethod {
 
 struct GpuSolveOptions {
   GpuMethod method = GpuMethod::pcg;
-  // Linear iterations per round, i.e. between rotation refreshes.
-  int rotation_refresh_every = 100;
+  // Iterations between rotation refreshes inside a round (1: every iteration, the exact
+  // gradient; 0: only at the start of each round).
+  int rotation_refresh_every = 1;
   int max_iterations = 5000;  // linear iterations in all
   // On |b - K(R(x)) x| / |W t + f| (b includes the rotated rest forces R K X), measured right
   // after a rotation refresh. 2e-6 lands within 0.1 mm of the CPU reference on DESIGN's beam.

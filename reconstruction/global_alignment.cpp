@@ -8,9 +8,6 @@
 #include <open3d/pipelines/registration/Feature.h>
 #include <open3d/pipelines/registration/Registration.h>
 #include <open3d/utility/Random.h>
-#include <open3d/utility/Logging.h>
-#include <cstdlib>
-#include <iostream>
 
 #include <Eigen/Geometry>
 
@@ -66,19 +63,23 @@ GlobalAlignmentResult align_global(const TriangleMesh& template_surface, const S
   const auto target_fpfh = reg::ComputeFPFHFeature(*target, feature_param);
   result.features_ms = ms_since(features_start);
 
-  if (std::getenv("SB_O3D_DEBUG")) {
-    open3d::utility::SetVerbosityLevel(open3d::utility::VerbosityLevel::Debug);
-    std::cerr << "source " << source->points_.size() << " normals " << source->normals_.size() << " fpfh " << source_fpfh->Num() << "x" << source_fpfh->Dimension()
-              << "; target " << target->points_.size() << " normals " << target->normals_.size() << " fpfh " << target_fpfh->Num() << "\n";
-  }
   const auto ransac_start = Clock::now();
   const double distance = o.ransac_distance_factor * o.voxel_size;
   const reg::CorrespondenceCheckerBasedOnEdgeLength edge(o.edge_length_similarity);
   const reg::CorrespondenceCheckerBasedOnDistance close(distance);
-  open3d::utility::random::Seed(o.seed);
-  const reg::RegistrationResult ransac = reg::RegistrationRANSACBasedOnFeatureMatching(
-      *source, *target, *source_fpfh, *target_fpfh, false, distance, reg::TransformationEstimationPointToPoint(false),
-      o.ransac_n, {edge, close}, reg::RANSACConvergenceCriteria(o.ransac_iterations, o.ransac_confidence));
+  const auto run_ransac = [&](int n) {
+    open3d::utility::random::Seed(o.seed);
+    return reg::RegistrationRANSACBasedOnFeatureMatching(
+        *source, *target, *source_fpfh, *target_fpfh, o.mutual_filter, distance,
+        reg::TransformationEstimationPointToPoint(false), n, {edge, close},
+        reg::RANSACConvergenceCriteria(o.ransac_iterations, o.ransac_confidence));
+  };
+  reg::RegistrationResult ransac = run_ransac(o.ransac_n);
+  result.ransac_n_used = o.ransac_n;
+  if (ransac.correspondence_set_.empty() && o.fallback_ransac_n > 0 && o.fallback_ransac_n != o.ransac_n) {
+    ransac = run_ransac(o.fallback_ransac_n);
+    result.ransac_n_used = o.fallback_ransac_n;
+  }
   result.ransac_ms = ms_since(ransac_start);
   result.ransac_fitness = ransac.fitness_;
   result.ransac_correspondences = ransac.correspondence_set_.size();

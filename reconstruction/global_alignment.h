@@ -16,8 +16,13 @@ namespace sb {
 struct GlobalAlignmentOptions {
   double voxel_size = 0.010;           // downsampling for features (m); DESIGN: 5 mm fragile, 10 mm works
   double normal_radius_factor = 2.0;   // normals: radius = factor * voxel
-  double feature_radius_factor = 5.0;  // FPFH radius
+  double feature_radius_factor = 5.0;  // FPFH radius (10x gave more end-for-end flips)
   int ransac_n = 4;
+  // On the stick, whose shaft FPFH features all look alike, 4-point hypotheses often pass no
+  // check at all in 40,000 iterations (measured: 0 validations at 10 mm voxels, even on an
+  // ideal sampled cloud); then RANSAC is rerun with this many (0: never).
+  int fallback_ransac_n = 3;
+  bool mutual_filter = false;
   int ransac_iterations = 40000;
   double ransac_confidence = 0.999;
   double ransac_distance_factor = 1.5;  // max correspondence distance = factor * voxel
@@ -37,6 +42,7 @@ struct GlobalAlignmentResult {
   RigidPose ransac_pose;               // before ICP
   double ransac_fitness = 0;           // Open3D's, on the downsampled clouds
   std::size_t ransac_correspondences = 0;
+  int ransac_n_used = 0;               // 4, or the fallback
   double fitness = 0, rmse = 0;        // of the kept ICP
   bool flipped = false;                // the 180-degree turn won
   double fitness_direct = 0, fitness_flipped = 0;

@@ -24,8 +24,8 @@ struct ShaftAxis {
 
 struct MedialAxisOptions {
   double slice_length = 0.025;       // m along the axis
-  std::size_t min_slice_points = 8;  // fewer: the slice is dropped
-  double max_slice_spread = 0.006;   // median distance to the slice median (m); above: dropped
+  std::size_t min_slice_points = 5;  // fewer: the slice is dropped
+  double max_slice_spread = 0.010;   // median distance to the slice median (m); above: dropped
   double start_margin = 0.02;        // ignore the butt cap ...
   double end_margin = 0.05;          // ... and the hosel, where the shaft turns into the blade
   std::size_t min_slices = 6;        // fewer kept slices: the frame fails

@@ -9,7 +9,11 @@
 #include <open3d/pipelines/registration/Registration.h>
 #include <open3d/utility/Random.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+
+#include <algorithm>
+#include <random>
 
 #include "reconstruction/internal.h"
 
@@ -25,6 +29,94 @@ RigidPose flipped_about_axis(const RigidPose& pose, const ShaftAxis& axis) {
   turn.translation = axis.origin - turn.rotation * axis.origin;
   return pose * turn;
 }
+
+namespace {
+
+// Starting poses from the shaft's line in the cloud: the longest straight run of points (RANSAC
+// over point pairs, then least squares), moved off the camera by the shaft's typical radius
+// (the cloud sees only its near side); the template's axis laid on it either way round, with
+// either end of the run as the butt or the hosel, and rolled in steps about it. Each is scored
+// by the share of cloud points near the template; the best few go on to ICP.
+std::vector<RigidPose> shaft_line_candidates(const TriangleMesh& surface, const ShaftAxis& axis,
+                                             const std::vector<Vec3>& points, const GlobalAlignmentOptions& o) {
+  const std::size_t stride = std::max<std::size_t>(1, points.size() / 4000);
+  std::vector<Vec3> sample;
+  for (std::size_t i = 0; i < points.size(); i += stride) sample.push_back(points[i]);
+  const double r = o.shaft_line_distance;
+  std::mt19937 rng(static_cast<std::uint32_t>(o.seed));
+  std::uniform_int_distribution<std::size_t> pick(0, sample.size() - 1);
+  std::size_t best_count = 0;
+  Vec3 best_point = Vec3::Zero(), best_direction = Vec3::UnitX();
+  for (int it = 0; it < o.shaft_line_iterations; ++it) {
+    const Vec3 a = sample[pick(rng)], b = sample[pick(rng)];
+    if ((b - a).norm() < 0.25 * axis.length) continue;
+    const Vec3 d = (b - a).normalized();
+    std::size_t count = 0;
+    for (const Vec3& p : sample) count += (p - a).cross(d).squaredNorm() < r * r;
+    if (count > best_count) best_count = count, best_point = a, best_direction = d;
+  }
+  if (best_count < 10) return {};
+  std::vector<Vec3> inliers;
+  for (const Vec3& p : points)
+    if ((p - best_point).cross(best_direction).squaredNorm() < r * r) inliers.push_back(p);
+  Vec3 centre = Vec3::Zero();
+  for (const Vec3& p : inliers) centre += p;
+  centre /= static_cast<double>(inliers.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Vec3& p : inliers) scatter += (p - centre) * (p - centre).transpose();
+  const Vec3 d = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(2);
+  // The longest run of inliers along the line without a gap wider than a hand.
+  std::vector<double> t;
+  for (const Vec3& p : inliers) t.push_back((p - centre).dot(d));
+  std::sort(t.begin(), t.end());
+  double run_start = t.front(), best_start = t.front(), best_end = t.front();
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    if (t[i] - t[i - 1] > 0.12) run_start = t[i];
+    if (t[i] - run_start > best_end - best_start) best_start = run_start, best_end = t[i];
+  }
+  // The template's typical shaft radius: the median distance of shaft vertices from the axis.
+  const Vec3 a = axis.direction.normalized();
+  std::vector<double> radii;
+  for (const Vec3& x : surface.vertices) {
+    const double s = (x - axis.origin).dot(a);
+    if (s > 0 && s < axis.length) radii.push_back(((x - axis.origin) - s * a).norm());
+  }
+  std::nth_element(radii.begin(), radii.begin() + static_cast<std::ptrdiff_t>(radii.size() / 2), radii.end());
+  const Vec3 line_origin = centre + radii[radii.size() / 2] * centre.normalized();
+
+  struct Scored {
+    double score;
+    RigidPose pose;
+  };
+  std::vector<Scored> scored;
+  CpuSurfaceCorrespondence closest;
+  closest.set_surface(surface);
+  const double near = o.icp.max_distance;
+  for (int sign : {+1, -1}) {
+    const Vec3 direction = sign * d;
+    const Eigen::Matrix3d onto = Eigen::Quaterniond::FromTwoVectors(a, direction).toRotationMatrix();
+    // The butt at the run's start, or the hosel at its end.
+    const double start_t = sign > 0 ? best_start : -best_end, end_t = sign > 0 ? best_end : -best_start;
+    for (double butt_t : {start_t, end_t - axis.length}) {
+      for (int step = 0; step < o.shaft_line_roll_steps; ++step) {
+        RigidPose pose;
+        pose.rotation = Eigen::AngleAxisd(2 * M_PI * step / o.shaft_line_roll_steps, direction).toRotationMatrix() * onto;
+        pose.translation = line_origin + butt_t * direction - pose.rotation * axis.origin;
+        const CorrespondenceResult c = closest.run(sample, pose);
+        std::size_t hits = 0;
+        for (const SurfacePoint& q : c.closest) hits += q.distance < near;
+        scored.push_back({static_cast<double>(hits), pose});
+      }
+    }
+  }
+  std::sort(scored.begin(), scored.end(), [](const Scored& x, const Scored& y) { return x.score > y.score; });
+  std::vector<RigidPose> out;
+  for (std::size_t i = 0; i < scored.size() && i < static_cast<std::size_t>(o.shaft_line_refined); ++i)
+    out.push_back(scored[i].pose);
+  return out;
+}
+
+}  // namespace
 
 GlobalAlignmentResult align_global(const TriangleMesh& template_surface, const ShaftAxis& axis, const PointCloud& cloud,
                                    const GlobalAlignmentOptions& o) {
@@ -85,23 +177,34 @@ GlobalAlignmentResult align_global(const TriangleMesh& template_surface, const S
   result.ransac_correspondences = ransac.correspondence_set_.size();
   // RANSAC maps cloud -> template; the pose maps template -> camera.
   result.ransac_pose = RigidPose::from_matrix(ransac.transformation_).inverse();
-  if (ransac.correspondence_set_.empty()) return fail("RANSAC found no consistent correspondences");
-
   const auto icp_start = Clock::now();
   CpuIcp icp(o.icp);
   icp.set_surface(template_surface);
-  const IcpResult direct = icp.run(finite, result.ransac_pose);
-  IcpResult best = direct;
-  result.fitness_direct = direct.fitness;
-  if (o.try_flipped) {
-    const IcpResult turned = icp.run(finite, flipped_about_axis(result.ransac_pose, axis));
-    result.fitness_flipped = turned.fitness;
-    if (turned.fitness > direct.fitness || (turned.fitness == direct.fitness && turned.rmse < direct.rmse)) {
-      best = turned;
-      result.flipped = true;
+  IcpResult best;
+  best.fitness = -1;
+  const auto refine = [&](const RigidPose& candidate) {
+    const IcpResult r = icp.run(finite, candidate);
+    if (r.fitness > best.fitness || (r.fitness == best.fitness && r.rmse < best.rmse)) best = r;
+    return r.fitness;
+  };
+  if (!ransac.correspondence_set_.empty()) {
+    result.method = "fpfh";
+    result.fitness_direct = refine(result.ransac_pose);
+    if (o.try_flipped) {
+      result.fitness_flipped = refine(flipped_about_axis(result.ransac_pose, axis));
+      result.flipped = result.fitness_flipped > result.fitness_direct;
     }
   }
+  // FPFH features along a plain shaft all look alike, and a wrong FPFH pose can score above
+  // min_fitness on a cloud that holds the player too; the shaft's line in the cloud gives
+  // candidates of its own, and the best fitness of all wins.
+  if (o.shaft_line_candidates) {
+    const IcpResult before = best;
+    for (const RigidPose& candidate : shaft_line_candidates(template_surface, axis, finite, o)) refine(candidate);
+    if (best.fitness > before.fitness) result.method = "shaft line";
+  }
   result.icp_ms = ms_since(icp_start);
+  if (best.fitness < 0) return fail("RANSAC found no consistent correspondences and no shaft line was found");
   result.pose = best.ok ? best.pose : result.ransac_pose;
   result.fitness = best.fitness;
   result.rmse = best.rmse;

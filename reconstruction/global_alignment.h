@@ -2,7 +2,9 @@
 // RANSAC (4 correspondences a hypothesis, 40,000 iterations, edge-length and distance
 // checkers), then our ICP. The stick is nearly symmetric about its shaft axis, so the pose
 // turned 180 degrees about that axis is refined too and the better ICP fitness kept; below a
-// fitness threshold the frame fails with that reason. Open3D stays inside the .cpp.
+// fitness threshold the frame fails with that reason. FPFH features along a plain shaft all look
+// alike, so candidate poses laid along the straightest long run of cloud points (the shaft) are
+// refined too and compete on fitness. Open3D stays inside the .cpp.
 #pragma once
 
 #include <string>
@@ -29,7 +31,17 @@ struct GlobalAlignmentOptions {
   double edge_length_similarity = 0.9;
   int template_samples = 20000;        // uniform samples of the template surface
   bool try_flipped = true;
-  double min_fitness = 0.5;            // ICP fitness below this: the frame fails
+  // Besides FPFH's: poses from the straightest long run of cloud points (the shaft), scored, the
+  // best few refined by ICP (measured on a slap shot: FPFH alone found a wrong pose scoring 0.39
+  // or none at all in most frames; the shaft line found the true one within 2 mm).
+  bool shaft_line_candidates = true;
+  double shaft_line_distance = 0.015;  // inlier distance from the line (m)
+  int shaft_line_iterations = 2000;
+  int shaft_line_roll_steps = 24;      // about the shaft axis (15 degrees)
+  int shaft_line_refined = 6;          // candidates refined by ICP
+  // ICP fitness below this: the frame fails. The moving cloud holds the player too: on a
+  // synthetic slap shot the true pose scores 0.34 to 0.59, wrong ones below 0.25.
+  double min_fitness = 0.3;
   std::size_t min_points = 200;        // fewer cloud points: fail before any work
   int seed = 1;                        // Open3D's global random seed
   IcpOptions icp{.max_iterations = 40, .max_distance = 0.015};
@@ -44,7 +56,8 @@ struct GlobalAlignmentResult {
   std::size_t ransac_correspondences = 0;
   int ransac_n_used = 0;               // 4, or the fallback
   double fitness = 0, rmse = 0;        // of the kept ICP
-  bool flipped = false;                // the 180-degree turn won
+  std::string method;                  // "fpfh" or "shaft line": where the kept pose came from
+  bool flipped = false;                // the 180-degree turn of the FPFH pose won
   double fitness_direct = 0, fitness_flipped = 0;
   double features_ms = 0, ransac_ms = 0, icp_ms = 0, wall_ms = 0;
 };

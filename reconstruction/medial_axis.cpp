@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <Eigen/Cholesky>
 
 #include "reconstruction/internal.h"
 
@@ -9,6 +10,7 @@ namespace sb {
 namespace {
 
 double median(std::vector<double> v) {
+  if (v.empty()) return 0;
   const std::size_t n = v.size();
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2), v.end());
   const double hi = v[n / 2];
@@ -16,10 +18,42 @@ double median(std::vector<double> v) {
   return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2)));
 }
 
+// The least-squares axis point of a slice's planes, with the weak prior; planes whose residual
+// is far above the slice's median are trimmed once.
+struct SliceFit {
+  Vec3 point = Vec3::Zero();
+  double spread = 0;
+};
+SliceFit fit_slice(const std::vector<const MedialSample*>& samples, double prior_weight) {
+  const auto solve = [&](const std::vector<bool>& use) {
+    Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+    Vec3 b = Vec3::Zero();
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (!use[i]) continue;
+      const MedialSample& m = *samples[i];
+      a += m.normal * m.normal.transpose() + prior_weight * Eigen::Matrix3d::Identity();
+      b += m.normal * (m.normal.dot(m.point) - m.depth) + prior_weight * m.prior;
+    }
+    return Vec3(a.ldlt().solve(b));
+  };
+  const auto residuals = [&](const Vec3& c) {
+    std::vector<double> r;
+    for (const MedialSample* m : samples) r.push_back(std::abs(m->normal.dot(m->point - c) - m->depth));
+    return r;
+  };
+  std::vector<bool> use(samples.size(), true);
+  Vec3 c = solve(use);
+  std::vector<double> r = residuals(c);
+  const double cut = 3.0 * std::max(median(r), 1e-4);
+  for (std::size_t i = 0; i < r.size(); ++i) use[i] = r[i] <= cut;
+  c = solve(use);
+  return {c, median(residuals(c))};
+}
+
 }  // namespace
 
-MedialAxisResult compute_medial_axis(const std::vector<Vec3>& points, const std::vector<SurfacePoint>& surface,
-                                     const RigidPose& pose, const ShaftAxis& axis, const MedialAxisOptions& o) {
+MedialAxisResult slice_medial_axis(const std::vector<MedialSample>& samples, double shaft_length,
+                                   const MedialAxisOptions& o) {
   const auto start = detail::Clock::now();
   MedialAxisResult result;
   const auto done = [&](std::string failure) {
@@ -28,34 +62,25 @@ MedialAxisResult compute_medial_axis(const std::vector<Vec3>& points, const std:
     result.wall_ms = detail::ms_since(start);
     return result;
   };
-  if (points.size() != surface.size()) return done("medial axis: points and surface points differ in number");
-  if (points.empty()) return done("medial axis: no shaft points");
-  const Vec3 d = axis.direction.normalized();
-  const double s0 = o.start_margin, s1 = axis.length - o.end_margin;
+  if (samples.empty()) return done("medial axis: no shaft points");
+  const double s0 = o.start_margin, s1 = shaft_length - o.end_margin;
   if (!(s1 > s0) || !(o.slice_length > 0)) return done("medial axis: the shaft is shorter than its margins");
   const auto slice_count = static_cast<std::size_t>(std::ceil((s1 - s0) / o.slice_length));
-  std::vector<std::vector<Vec3>> slices(slice_count);
-  const RigidPose to_template = pose.inverse();
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (!points[i].allFinite() || surface[i].triangle < 0) continue;
-    const double s = (to_template.apply(points[i]) - axis.origin).dot(d);
-    if (s < s0 || s >= s1) continue;
-    const Vec3& q = surface[i].point;
-    const Vec3 offset = (q - axis.origin) - ((q - axis.origin).dot(d)) * d;  // from the axis, template frame
-    slices[static_cast<std::size_t>((s - s0) / o.slice_length)].push_back(points[i] - pose.rotation * offset);
+  std::vector<std::vector<const MedialSample*>> slices(slice_count);
+  for (const MedialSample& m : samples) {
+    if (!std::isfinite(m.s) || !m.point.allFinite() || !m.normal.allFinite() || !std::isfinite(m.depth) ||
+        !m.prior.allFinite() || m.s < s0 || m.s >= s1)
+      continue;
+    slices[std::min(slice_count - 1, static_cast<std::size_t>((m.s - s0) / o.slice_length))].push_back(&m);
   }
   for (std::size_t k = 0; k < slice_count; ++k) {
     MedialSlice slice;
     slice.s = s0 + (static_cast<double>(k) + 0.5) * o.slice_length;
     slice.count = slices[k].size();
     if (slice.count > 0) {
-      std::vector<double> c[3];
-      for (const Vec3& p : slices[k])
-        for (int j = 0; j < 3; ++j) c[j].push_back(p[j]);
-      slice.point = Vec3(median(c[0]), median(c[1]), median(c[2]));
-      std::vector<double> dist;
-      for (const Vec3& p : slices[k]) dist.push_back((p - slice.point).norm());
-      slice.spread = median(dist);
+      const SliceFit fit = fit_slice(slices[k], o.prior_weight);
+      slice.point = fit.point;
+      slice.spread = fit.spread;
     }
     slice.kept = slice.count >= o.min_slice_points && slice.spread <= o.max_slice_spread;
     if (slice.kept) {
@@ -71,6 +96,26 @@ MedialAxisResult compute_medial_axis(const std::vector<Vec3>& points, const std:
                 std::to_string(o.min_slices));
   }
   return done("");
+}
+
+MedialAxisResult compute_medial_axis(const std::vector<Vec3>& points, const std::vector<SurfacePoint>& surface,
+                                     const RigidPose& pose, const ShaftAxis& axis, const MedialAxisOptions& o) {
+  if (points.size() != surface.size()) {
+    MedialAxisResult result;
+    result.failure = "medial axis: points and surface points differ in number";
+    return result;
+  }
+  const Vec3 d = axis.direction.normalized();
+  const RigidPose to_template = pose.inverse();
+  std::vector<MedialSample> samples;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!points[i].allFinite() || surface[i].triangle < 0) continue;
+    const Vec3& q = surface[i].point;
+    const Vec3 offset = (q - axis.origin) - ((q - axis.origin).dot(d)) * d;  // from the axis, template frame
+    samples.push_back({(to_template.apply(points[i]) - axis.origin).dot(d), points[i], pose.rotation * surface[i].normal,
+                       surface[i].normal.dot(offset), points[i] - pose.rotation * offset});
+  }
+  return slice_medial_axis(samples, axis.length, o);
 }
 
 }  // namespace sb

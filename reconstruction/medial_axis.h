@@ -1,9 +1,12 @@
-// Medial axis of the shaft points, robust to gloves and gaps: every shaft point is moved onto
-// the axis by the offset of its closest template point from the template's own axis (the
-// "inward shift along the normal by the half-thickness", but right for every face and edge of
-// a 30 x 20 mm section), the shifted points are cut into slices along the template axis, each
-// slice gives its component-wise median, and slices with too few points or too wide a spread
-// (a glove, a stray blob) are dropped.
+// Medial axis of the shaft points, robust to gloves and gaps. Each shaft point p, with the
+// normal n of its closest template point and that point's depth h = n . offset above the
+// template's own axis, says: the axis lies on the plane n . (p - c) = h (the "inward shift along
+// the normal by the half-thickness", right for every face and edge of a 30 x 20 mm section).
+// The points are cut into slices along the template axis and each slice's axis point is the
+// least-squares point of its planes, outliers trimmed; where the visible faces leave a
+// direction unseen (one flat face says nothing about where along it the axis is), a weak pull
+// toward p - offset (the template's own answer) decides. Slices with too few points or too
+// wide a spread of plane residuals (a glove, a stray blob) are dropped.
 #pragma once
 
 #include <string>
@@ -25,7 +28,8 @@ struct ShaftAxis {
 struct MedialAxisOptions {
   double slice_length = 0.025;       // m along the axis
   std::size_t min_slice_points = 5;  // fewer: the slice is dropped
-  double max_slice_spread = 0.010;   // median distance to the slice median (m); above: dropped
+  double max_slice_spread = 0.004;   // median |plane residual| in the slice (m); above: dropped
+  double prior_weight = 0.01;        // pull toward p - offset, relative to one plane
   double start_margin = 0.02;        // ignore the butt cap ...
   double end_margin = 0.05;          // ... and the hosel, where the shaft turns into the blade
   std::size_t min_slices = 6;        // fewer kept slices: the frame fails
@@ -48,6 +52,22 @@ struct MedialAxisResult {
   std::size_t dropped_slices = 0;
   double wall_ms = 0;
 };
+
+// One shaft point as the slicing sees it (camera frame): its axial position s (m from the butt),
+// the point, the unit normal of its surface point, the depth of that surface point above the
+// axis along the normal, and p - offset (the axis point the template alone would give).
+struct MedialSample {
+  double s = 0;
+  Vec3 point = Vec3::Zero();
+  Vec3 normal = Vec3::Zero();
+  double depth = 0;
+  Vec3 prior = Vec3::Zero();
+};
+
+// The slicing on its own; non-finite samples are skipped. The tracker uses it with normals and
+// offsets carried by the deformed shape of the previous frame.
+MedialAxisResult slice_medial_axis(const std::vector<MedialSample>& samples, double shaft_length,
+                                   const MedialAxisOptions& options = {});
 
 // points: camera frame; surface: each point's closest template point (template frame, e.g.
 // SurfacePruneResult::surface); pose: template -> camera.

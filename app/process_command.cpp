@@ -1,0 +1,86 @@
+#include "app/process_command.h"
+
+#include "app/progress.h"
+#include "pipeline/process_shot.h"
+#include "stick_template/procedural.h"
+
+#include <cstdio>
+#include <memory>
+
+namespace sb::app {
+
+namespace {
+
+// "A:B" (either side may be empty) into [first, end).
+void parse_range(const std::string& text, int& first, int& end) {
+  const auto colon = text.find(':');
+  if (colon == std::string::npos) throw CLI::ValidationError("--frames", "expected A:B, e.g. 0:60 or 10:");
+  try {
+    const std::string a = text.substr(0, colon), b = text.substr(colon + 1);
+    first = a.empty() ? 0 : std::stoi(a);
+    end = b.empty() ? -1 : std::stoi(b);
+  } catch (const std::exception&) {
+    throw CLI::ValidationError("--frames", "'" + text + "' is not A:B with whole numbers");
+  }
+}
+
+}  // namespace
+
+void add_process_command(CLI::App& app, const std::string& device) {
+  struct Args {
+    std::string shot, template_dir, out, backend = "cpu", frames, markers;
+    bool procedural = false, resume = false, no_final_alignment = false, gpu_fem = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("process", "Reconstruct the bending stick in every frame of a shot");
+  cmd->add_option("SHOT", args->shot, "shot directory (shot.json, calibration.yml, cam0/, cam1/)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  auto* tmpl = cmd->add_option("--template", args->template_dir, "template bundle ('stickbend template')")
+                   ->check(CLI::ExistingDirectory);
+  auto* proc = cmd->add_flag("--procedural", args->procedural, "use the built-in procedural stick as the template");
+  tmpl->excludes(proc);
+  cmd->add_option("--out", args->out, "result directory (see docs/output-format.md)")->required();
+  cmd->add_option("--backend", args->backend, "cpu (references) or gpu (Vulkan compute stages)")
+      ->check(CLI::IsMember({"cpu", "gpu"}))
+      ->capture_default_str();
+  cmd->add_option("--frames", args->frames, "frames A:B of the shot (B exclusive; default: all)");
+  cmd->add_option("--markers", args->markers, "marker frames A, B, C as JSON (default: the template's)")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--resume", args->resume, "continue an interrupted run in the same --out");
+  cmd->add_flag("--gpu-fem", args->gpu_fem,
+                "gpu backend: bend step on the GPU solver too (unfinished: slow and not yet within 0.1 mm)");
+  cmd->add_flag("--no-final-alignment", args->no_final_alignment, "skip the last rigid fit of the bent shape");
+  cmd->callback([args, &device] {
+    if (args->template_dir.empty() && !args->procedural)
+      throw CLI::ValidationError("process", "give a template: --template DIR or --procedural");
+    ProcessOptions options;
+    options.backend = backend_from_string(args->backend);
+    options.device = device;
+    if (!args->frames.empty()) parse_range(args->frames, options.first_frame, options.end_frame);
+    if (!args->markers.empty()) options.markers = args->markers;
+    options.resume = args->resume;
+    options.pipeline.final_alignment = !args->no_final_alignment;
+    options.pipeline.gpu_bend_solver = args->gpu_fem;
+    const StickTemplate stick =
+        args->procedural ? build_template(make_procedural_stick(StickParams{})).stick : load_template(args->template_dir);
+    ProgressLine progress("process");
+    options.progress = [&progress](int done, int total) { progress.update(done, total); };
+    const ProcessSummary s = process_shot(args->shot, stick, args->out, options);
+    progress.finish();
+    print_process_summary(s, args->out);
+  });
+}
+
+void print_process_summary(const ProcessSummary& s, const std::string& out) {
+  std::printf("processed %d frames (%d resumed) on %s (%s, bend solver %s) in %.1f s; %d failed\n", s.frames,
+              s.resumed_frames, s.backend.c_str(), s.device.c_str(), s.bend_solver.c_str(), s.seconds, s.failed_frames);
+  for (const std::string& f : s.failures) std::printf("  %s\n", f.c_str());
+  std::printf("maximum bend A-B %.2f deg (frame %d), A-C %.2f deg (frame %d)\n", s.max_angle_ab_deg,
+              s.max_angle_ab_frame, s.max_angle_ac_deg, s.max_angle_ac_frame);
+  std::printf("median ms per frame:");
+  for (const auto& [stage, ms] : s.median_ms) std::printf(" %s %.1f", stage.c_str(), ms);
+  std::printf("\nwrote %s (meshes/, angles.csv, markers.csv, strain/, report.json, bend.png)\n", out.c_str());
+}
+
+}  // namespace sb::app

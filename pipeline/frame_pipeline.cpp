@@ -1,0 +1,223 @@
+#include "pipeline/frame_pipeline.h"
+
+#include <chrono>
+#include <stdexcept>
+
+#include "analysis/strain.h"
+#include "fem_gpu/bend_solver.h"
+#include "fem_gpu/corotational_gpu.h"
+#include "pipeline/shaft_offsets.h"
+
+namespace sb {
+
+const char* to_string(Backend backend) { return backend == Backend::gpu ? "gpu" : "cpu"; }
+
+Backend backend_from_string(const std::string& name) {
+  if (name == "cpu") return Backend::cpu;
+  if (name == "gpu") return Backend::gpu;
+  throw std::invalid_argument("unknown backend '" + name + "' (expected cpu or gpu)");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+TriangleMesh with_positions(const TriangleMesh& surface, const std::vector<Vec3>& positions) {
+  return {positions, surface.triangles};
+}
+
+}  // namespace
+
+struct FramePipeline::Stages {
+  StereoRectification rectification;
+  AxialFrame axial;
+  ShaftAxis axis;
+  std::vector<std::int32_t> blade_constraint_vertices;  // blade vertices off the constraint line
+  std::unique_ptr<MotionMaskStage> motion;
+  std::unique_ptr<IcpStage> icp;
+  std::unique_ptr<SurfaceCorrespondenceStage> closest;
+  std::unique_ptr<CurveRansacStage> curve;
+  std::unique_ptr<fem::BendSolver> bend;
+};
+
+FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration& calibration, Backend backend,
+                             gpu::Context* context, PipelineOptions options)
+    : stick_(stick), calibration_(calibration), backend_(backend), options_(std::move(options)),
+      stages_(std::make_unique<Stages>()) {
+  if (backend == Backend::gpu && context == nullptr) throw std::invalid_argument("the gpu backend needs a Vulkan device");
+  if (stick.labels.constraint_line.empty()) throw std::invalid_argument("the template has no constraint line");
+  Stages& s = *stages_;
+  s.rectification = make_rectification(calibration);
+  s.axial = axial_frame(stick);
+  s.axis = {stick.labels.butt_end, stick.labels.axis_direction.normalized(), stick.labels.shaft_length};
+  std::vector<bool> on_line(stick.surface.vertices.size(), false);
+  for (std::int32_t v : stick.labels.constraint_line) on_line[static_cast<std::size_t>(v)] = true;
+  for (std::int32_t v : stick.labels.blade_vertices)
+    if (!on_line[static_cast<std::size_t>(v)]) s.blade_constraint_vertices.push_back(v);
+  if (backend == Backend::gpu) {
+    s.motion = std::make_unique<GpuMotionMask>(*context, options_.motion);
+    s.icp = std::make_unique<GpuIcp>(*context, options_.icp);
+    s.closest = std::make_unique<GpuSurfaceCorrespondence>(*context);
+    s.curve = std::make_unique<GpuCurveRansac>(*context, options_.curve);
+  } else {
+    s.motion = std::make_unique<CpuMotionMask>(options_.motion);
+    s.icp = std::make_unique<CpuIcp>(options_.icp);
+    s.closest = std::make_unique<EmbreeClosestPoint>();
+    s.curve = std::make_unique<CpuCurveRansac>(options_.curve);
+  }
+  if (backend == Backend::gpu && options_.gpu_bend_solver)
+    s.bend = std::make_unique<fem::GpuCorotationalSolver>(*context, stick.volume, options_.material);
+  else
+    s.bend = std::make_unique<fem::CpuBendSolver>(stick.volume, options_.material, options_.fem);
+}
+
+FramePipeline::~FramePipeline() = default;
+
+std::string FramePipeline::bend_solver_name() const { return stages_->bend->name(); }
+
+FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const cv::Mat& neighbour_left,
+                               const std::vector<Vec3>& previous_shape, const RigidPose& motion_guess) {
+  Stages& s = *stages_;
+  const auto frame_start = Clock::now();
+  FrameResult r;
+  for (const std::string& name : kStageNames) r.ms[name] = 0;
+  const auto fail = [&](const std::string& stage, const std::string& why) {
+    r.ok = false;
+    r.failure = stage + ": " + why;
+    r.ms["total"] = ms_since(frame_start);
+    return r;
+  };
+  const auto gpu_time = [&](const std::string& stage, const std::optional<double>& ms) {
+    if (ms) r.gpu_ms[stage] += *ms;
+  };
+  if (!previous_shape.empty() && previous_shape.size() != stick_.surface.vertices.size())
+    throw std::invalid_argument("previous shape has " + std::to_string(previous_shape.size()) +
+                                " vertices, the template " + std::to_string(stick_.surface.vertices.size()));
+
+  // Stereo cloud, then the points on moving pixels.
+  const StereoResult stereo = compute_stereo_cloud(s.rectification, calibration_, left, right, options_.stereo);
+  r.ms["stereo"] = stereo.wall_ms;
+  r.stereo_points = stereo.cloud.size();
+  if (!stereo.ok) return fail("stereo", stereo.failure);
+  const cv::Mat& mono_left = left;
+  const MotionMaskResult mask = s.motion->run(neighbour_left, mono_left);
+  r.ms["motion_mask"] = mask.wall_ms;
+  gpu_time("motion_mask", mask.gpu_ms);
+  if (!mask.ok) return fail("motion mask", mask.failure);
+  const PruneResult moving = prune_by_mask(stereo.cloud, mask.mask);
+  r.ms["motion_mask"] += moving.wall_ms;
+  r.moving_points = moving.cloud.size();
+
+  // The shape this frame starts from: the template aligned from scratch, or the previous shape
+  // moved rigidly onto this frame's cloud.
+  std::vector<Vec3> predicted;
+  if (previous_shape.empty()) {
+    const GlobalAlignmentResult g = align_global(stick_.surface, s.axis, moving.cloud, options_.global);
+    r.ms["global_alignment"] = g.wall_ms;
+    if (!g.ok) return fail("global alignment", g.failure);
+    r.global_alignment = true;
+    r.icp_fitness = g.fitness;
+    r.icp_rmse = g.rmse;
+    predicted.reserve(stick_.surface.vertices.size());
+    for (const Vec3& x : stick_.surface.vertices) predicted.push_back(g.pose.apply(x));
+  } else {
+    s.icp->set_surface(with_positions(stick_.surface, previous_shape));
+    const IcpResult icp = s.icp->run(moving.cloud.points, motion_guess);
+    r.ms["icp"] = icp.wall_ms;
+    gpu_time("icp", icp.gpu_ms);
+    r.icp_fitness = icp.fitness;
+    r.icp_rmse = icp.rmse;
+    r.icp_iterations = icp.iterations;
+    if (!icp.ok) return fail("icp", icp.failure);
+    r.motion = icp.pose;
+    predicted.reserve(previous_shape.size());
+    for (const Vec3& x : previous_shape) predicted.push_back(icp.pose.apply(x));
+  }
+
+  for (int pass = 0; pass < std::max(1, options_.passes); ++pass) {
+    // Second pruning: keep what lies on the predicted shape (drops gloves, arms, puck).
+    s.closest->set_surface(with_positions(stick_.surface, predicted));
+    const SurfacePruneResult near = SurfacePrune(*s.closest, options_.prune).run(moving.cloud, RigidPose{});
+    r.ms["prune"] += near.wall_ms;
+    gpu_time("prune", near.gpu_ms);
+    r.kept_points = near.cloud.size();
+    if (!near.ok) return fail("second pruning", near.failure);
+
+    // Medial axis: each kept point's plane through the axis, from its surface point's normal
+    // and offset on the predicted shape.
+    const auto medial_start = Clock::now();
+    const std::vector<Vec3> offsets =
+        deformed_offsets(s.axial, swing_rotations(stick_.volume, predicted, s.axis.direction));
+    std::vector<MedialSample> samples(near.cloud.size());
+    for (std::size_t i = 0; i < near.cloud.size(); ++i) {
+      const SurfacePoint& q = near.surface[i];
+      const Triangle& t = stick_.surface.triangles[static_cast<std::size_t>(q.triangle)];
+      const auto v = [&](int k) { return static_cast<std::size_t>(t[static_cast<std::size_t>(k)]); };
+      const Vec3 w = barycentric(q.point, predicted[v(0)], predicted[v(1)], predicted[v(2)]);
+      const Vec3 offset = w[0] * offsets[v(0)] + w[1] * offsets[v(1)] + w[2] * offsets[v(2)];
+      MedialSample& m = samples[i];
+      m.s = w[0] * s.axial.s[v(0)] + w[1] * s.axial.s[v(1)] + w[2] * s.axial.s[v(2)];
+      m.point = near.cloud.points[i];
+      m.normal = q.normal;
+      m.depth = q.normal.dot(offset);
+      m.prior = m.point - offset;
+    }
+    const MedialAxisResult medial = slice_medial_axis(samples, s.axis.length, options_.medial);
+    r.ms["medial_axis"] += ms_since(medial_start);
+    r.medial_slices = medial.points.size();
+    if (!medial.ok) return fail("medial axis", medial.failure);
+
+    const CurveRansacResult curve = s.curve->run(medial.s, medial.points);
+    r.ms["curve"] += curve.wall_ms;
+    gpu_time("curve", curve.gpu_ms);
+    r.ransac_inliers = curve.best_inliers;
+    r.curve_rmse = curve.rmse;
+    if (!curve.ok) return fail("curve", curve.failure);
+    r.curve = fit_shaft_curve(medial.s, medial.points, curve.inliers, options_.curve_degree);
+
+    // Bend step: the constraint line onto the curve (plus each vertex's offset), the blade
+    // held lightly where the predicted shape has it, so it cannot roll about the line.
+    fem::StickTargets targets;
+    for (std::int32_t v : stick_.labels.constraint_line) {
+      const auto i = static_cast<std::size_t>(v);
+      targets.line_vertices.push_back(v);
+      targets.line_curve_points.push_back(r.curve.at(s.axial.s[i]) + offsets[i]);
+    }
+    for (std::int32_t v : s.blade_constraint_vertices) {
+      targets.blade_vertices.push_back(v);
+      targets.blade_targets.push_back(predicted[static_cast<std::size_t>(v)]);
+    }
+    const std::vector<fem::PositionConstraint> constraints = fem::make_stick_constraints(targets, options_.weights);
+    const fem::SolveResult bent = s.bend->solve(constraints, predicted);
+    r.ms["fem"] += bent.milliseconds;
+    gpu_time("fem", bent.gpu_milliseconds);
+    r.fem_iterations += bent.outer_iterations;
+    r.fem_linear_iterations += bent.linear_iterations;
+    r.fem_residual = bent.gpu_milliseconds ? bent.relative_residual : bent.last_update_m;
+    r.fem_converged = bent.converged;
+    if (!bent.converged) return fail("fem", bent.message);
+    predicted = bent.positions;
+    r.cloud = near.cloud;
+  }
+  r.positions = predicted;
+
+  // Final alignment: the bent shape moved rigidly onto the kept cloud.
+  if (options_.final_alignment) {
+    s.icp->set_surface(with_positions(stick_.surface, r.positions));
+    const IcpResult fin = s.icp->run(r.cloud.points, RigidPose{});
+    r.ms["final_alignment"] = fin.wall_ms;
+    gpu_time("final_alignment", fin.gpu_ms);
+    r.final_fitness = fin.fitness;
+    if (fin.ok)
+      for (Vec3& x : r.positions) x = fin.pose.apply(x);
+  }
+  r.tet_strain = equivalent_strain(stick_.volume, r.positions);
+  r.ok = true;
+  r.ms["total"] = ms_since(frame_start);
+  return r;
+}
+
+}  // namespace sb

@@ -1,0 +1,126 @@
+// One frame of the reconstruction, stage by stage: stereo cloud, motion mask and pruning,
+// global alignment (first frame, or after a lost track) or ICP from the previous frame's shape,
+// second pruning against that shape, medial axis, RANSAC curve, the FEM bend step and a final
+// rigid alignment. The same sequence runs on either backend: `cpu` uses the CPU references,
+// `gpu` the compute-shader stages (motion mask, ICP correspondences and sums, second pruning,
+// curve scoring; the bend solve where PipelineOptions::gpu_bend_solver asks); stereo (OpenCV SGBM) and the global alignment (Open3D) are
+// CPU on both.
+#pragma once
+
+#include <opencv2/core/mat.hpp>
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "capture/stereo_calibration.h"
+#include "fem_gpu/corotational.h"
+#include "fem_gpu/stick_constraints.h"
+#include "geometry/types.h"
+#include "pipeline/shaft_curve.h"
+#include "reconstruction/curve_ransac.h"
+#include "reconstruction/global_alignment.h"
+#include "reconstruction/icp.h"
+#include "reconstruction/medial_axis.h"
+#include "reconstruction/motion_mask.h"
+#include "reconstruction/stereo.h"
+#include "reconstruction/surface.h"
+#include "stick_template/stick_template.h"
+
+namespace sb {
+
+namespace gpu {
+class Context;
+}
+
+enum class Backend { cpu, gpu };
+const char* to_string(Backend backend);
+Backend backend_from_string(const std::string& name);  // throws std::invalid_argument
+
+struct PipelineOptions {
+  StereoOptions stereo;
+  MotionMaskOptions motion;
+  GlobalAlignmentOptions global;
+  // Frame to frame on the moving cloud, which holds the player too: the true pose leaves
+  // 75 to 85% of it unmatched on a slap shot, so only a very low fitness means lost.
+  IcpOptions icp{.min_fitness = 0.08};
+  SurfacePruneOptions prune;
+  MedialAxisOptions medial;
+  CurveRansacOptions curve;
+  fem::Material material;
+  // The line at 1e4 N/m a vertex (fem's default 1e5 follows the curve's noise near the
+  // hosel: measured +3.0 degrees A-C at the peak of a synthetic slap shot, -0.9 at 1e4).
+  fem::StickConstraintWeights weights{.line = 1e4};
+  fem::SolveOptions fem;         // CPU reference
+  // The gpu backend's bend step on the GPU solver. Off by default: on the 2,228-vertex
+  // template it does not yet reach the CPU reference (1.6 mm off with the default blade
+  // weight) and takes seconds per frame on lavapipe (fem_gpu/README.md); the CPU reference then
+  // serves both backends and report.json names it.
+  bool gpu_bend_solver = false;
+  int curve_degree = 3;          // of the shaft curve refitted on RANSAC's inliers
+  // Second pruning to FEM, repeated from the bent shape: one frame's change of bend (up to 6
+  // degrees when the stick springs back) is more than one pass follows.
+  int passes = 2;
+  bool final_alignment = true;   // rigid ICP of the bent shape to the kept cloud
+};
+
+// The order stages run in; FrameResult::ms uses these names.
+inline const std::vector<std::string> kStageNames = {"stereo", "motion_mask", "global_alignment", "icp", "prune",
+                                                     "medial_axis", "curve", "fem", "final_alignment", "total"};
+
+struct FrameResult {
+  bool ok = false;
+  std::string failure;       // "<stage>: <why>" when the frame failed
+  std::vector<Vec3> positions;  // every template vertex, deformed and posed, camera-0 frame
+  PointCloud cloud;          // the points the shape was fitted to (after both prunings)
+  ShaftCurve curve;          // the fitted shaft axis
+  std::vector<double> tet_strain;  // equivalent strain per tet
+
+  bool global_alignment = false;  // this frame (re)started the track
+  std::size_t stereo_points = 0, moving_points = 0, kept_points = 0;
+  RigidPose motion;             // ICP's rigid move of the previous shape onto this frame
+  double icp_fitness = 0, icp_rmse = 0;
+  int icp_iterations = 0;
+  std::size_t medial_slices = 0;
+  std::uint32_t ransac_inliers = 0;
+  double curve_rmse = 0;
+  int fem_iterations = 0;       // outer (CPU) or rounds (GPU)
+  int fem_linear_iterations = 0;
+  double fem_residual = 0;
+  bool fem_converged = false;
+  double final_fitness = 0;
+  std::map<std::string, double> ms;      // wall time per stage (kStageNames)
+  std::map<std::string, double> gpu_ms;  // GPU time per stage, where timestamps exist
+};
+
+class FramePipeline {
+ public:
+  // `context` is required for Backend::gpu and unused for cpu. Throws std::invalid_argument
+  // for a template or calibration the stages cannot use.
+  FramePipeline(const StickTemplate& stick, const StereoCalibration& calibration, Backend backend,
+                gpu::Context* context, PipelineOptions options = {});
+  ~FramePipeline();
+
+  // left/right: the frame's images; neighbour_left: camera 0 one frame before (or after, for
+  // the first frame) for the motion mask. previous_shape: the last good frame's positions, or
+  // empty to align the template from scratch. motion_guess: where ICP starts, as a rigid move
+  // of previous_shape (the last frame's `motion`: a blade at 30 m/s moves 11 cm a frame, more
+  // than ICP's reach from a standing start).
+  FrameResult run(const cv::Mat& left, const cv::Mat& right, const cv::Mat& neighbour_left,
+                  const std::vector<Vec3>& previous_shape, const RigidPose& motion_guess = {});
+
+  Backend backend() const { return backend_; }
+  std::string bend_solver_name() const;
+
+ private:
+  struct Stages;
+  const StickTemplate& stick_;
+  const StereoCalibration& calibration_;
+  Backend backend_;
+  PipelineOptions options_;
+  std::unique_ptr<Stages> stages_;
+};
+
+}  // namespace sb

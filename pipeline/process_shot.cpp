@@ -1,0 +1,382 @@
+#include "pipeline/process_shot.h"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "analysis/bend_angles.h"
+#include "analysis/bend_plot.h"
+#include "capture/shot.h"
+#include "geometry/files.h"
+#include "geometry/mesh_io.h"
+#include "runtime/context.h"
+
+namespace sb {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kResultVersion = 1;
+
+void write_text(const fs::path& path, const std::string& text) {
+  write_file_atomically(path, [&](std::ostream& out) { out << text; }, false);
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+// A rigid pose as its 4x4 matrix, row by row (the ICP move a resumed run starts from).
+json pose_json(const RigidPose& pose) {
+  json rows = json::array();
+  const Eigen::Matrix4d m = pose.matrix();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+RigidPose pose_from_json(const json& rows) {
+  Eigen::Matrix4d m;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m(r, c) = rows.at(static_cast<std::size_t>(r)).at(static_cast<std::size_t>(c)).get<double>();
+  return RigidPose::from_matrix(m);
+}
+
+// Shaft tip deflection: distance of the curve at the shaft's end from the line through the
+// curve's butt end along its tangent there (mm).
+double tip_deflection_mm(const ShaftCurve& c, double shaft_length) {
+  const Vec3 tangent = c.tangent(0).normalized();
+  const Vec3 d = c.at(shaft_length) - c.at(0);
+  return 1000 * (d - d.dot(tangent) * tangent).norm();
+}
+
+cv::Mat mono(const cv::Mat& image) {
+  if (image.channels() == 1) return image;
+  cv::Mat grey;
+  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  return grey;
+}
+
+
+void write_tables(const fs::path& out, const std::vector<json>& frames) {
+  std::ostringstream angles, markers, curves;
+  angles << "frame,time_s,angle_ab_deg,angle_ac_deg,tip_deflection_mm\n";
+  markers << "frame,marker,x,y,z\n";
+  curves << "frame,s_min,s_max,c0x,c0y,c0z,c1x,c1y,c1z,c2x,c2y,c2z,c3x,c3y,c3z\n";
+  angles.precision(10);
+  markers.precision(10);
+  curves.precision(10);
+  for (const json& f : frames) {
+    if (!f.at("ok").get<bool>()) continue;
+    const int k = f.at("frame").get<int>();
+    angles << k << ',' << f.at("time_s").get<double>() << ',' << f.at("angle_ab_deg").get<double>() << ','
+           << f.at("angle_ac_deg").get<double>() << ',' << f.at("tip_deflection_mm").get<double>() << '\n';
+    for (const auto& [name, p] : f.at("markers").items())
+      markers << k << ',' << name << ',' << p[0].get<double>() << ',' << p[1].get<double>() << ','
+              << p[2].get<double>() << '\n';
+    const json& c = f.at("curve");
+    curves << k << ',' << c.at("s_min").get<double>() << ',' << c.at("s_max").get<double>();
+    for (const char* key : {"c0", "c1", "c2", "c3"})
+      for (int j = 0; j < 3; ++j) curves << ',' << c.at(key)[static_cast<std::size_t>(j)].get<double>();
+    curves << '\n';
+  }
+  write_text(out / "angles.csv", angles.str());
+  write_text(out / "markers.csv", markers.str());
+  write_text(out / "curves.csv", curves.str());
+}
+
+// Per-stage medians and the angle maxima from the frame records into the summary and report.
+void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& report) {
+  std::map<std::string, std::vector<double>> ms, gpu_ms;
+  summary.frames = static_cast<int>(frames.size());
+  summary.failed_frames = 0;
+  summary.failures.clear();
+  summary.max_angle_ab_deg = summary.max_angle_ac_deg = 0;
+  summary.max_angle_ab_frame = summary.max_angle_ac_frame = -1;
+  for (const json& f : frames) {
+    const int k = f.at("frame").get<int>();
+    if (!f.at("ok").get<bool>()) {
+      ++summary.failed_frames;
+      summary.failures.push_back("frame " + std::to_string(k) + ": " + f.at("failure").get<std::string>());
+      continue;
+    }
+    for (const auto& [stage, value] : f.at("ms").items()) ms[stage].push_back(value.get<double>());
+    for (const auto& [stage, value] : f.at("gpu_ms").items()) gpu_ms[stage].push_back(value.get<double>());
+    const double ab = f.at("angle_ab_deg").get<double>(), ac = f.at("angle_ac_deg").get<double>();
+    if (summary.max_angle_ab_frame < 0 || ab > summary.max_angle_ab_deg) {
+      summary.max_angle_ab_deg = ab;
+      summary.max_angle_ab_frame = k;
+    }
+    if (summary.max_angle_ac_frame < 0 || ac > summary.max_angle_ac_deg) {
+      summary.max_angle_ac_deg = ac;
+      summary.max_angle_ac_frame = k;
+    }
+  }
+  summary.median_ms.clear();
+  json median_ms = json::object(), median_gpu_ms = json::object();
+  for (const auto& [stage, values] : ms) median_ms[stage] = summary.median_ms[stage] = median(values);
+  for (const auto& [stage, values] : gpu_ms) median_gpu_ms[stage] = median(values);
+  report["median_ms"] = median_ms;
+  report["median_gpu_ms"] = median_gpu_ms;
+  report["frames_processed"] = summary.frames;
+  report["failed_frames"] = summary.failed_frames;
+  report["max_angle_ab_deg"] = summary.max_angle_ab_deg;
+  report["max_angle_ab_frame"] = summary.max_angle_ab_frame;
+  report["max_angle_ac_deg"] = summary.max_angle_ac_deg;
+  report["max_angle_ac_frame"] = summary.max_angle_ac_frame;
+}
+
+json frame_json(int frame, double time_s, const FrameResult& r) {
+  json f = {{"frame", frame},
+            {"time_s", time_s},
+            {"ok", r.ok},
+            {"failure", r.failure},
+            {"global_alignment", r.global_alignment},
+            {"stereo_points", r.stereo_points},
+            {"moving_points", r.moving_points},
+            {"points_kept", r.kept_points},
+            {"icp_fitness", r.icp_fitness},
+            {"icp_rmse_mm", 1000 * r.icp_rmse},
+            {"icp_iterations", r.icp_iterations},
+            {"medial_slices", r.medial_slices},
+            {"ransac_inliers", r.ransac_inliers},
+            {"curve_rmse_mm", 1000 * r.curve_rmse},
+            {"fem_iterations", r.fem_iterations},
+            {"fem_linear_iterations", r.fem_linear_iterations},
+            {"fem_residual", r.fem_residual},
+            {"fem_converged", r.fem_converged},
+            {"final_alignment_fitness", r.final_fitness},
+            {"ms", r.ms},
+            {"gpu_ms", r.gpu_ms}};
+  return f;
+}
+
+// A failure that never reached the pipeline (a dropped or unreadable frame).
+json skipped_json(int frame, double time_s, const std::string& why) {
+  FrameResult r;
+  r.failure = why;
+  json f = frame_json(frame, time_s, r);
+  f["ms"] = json::object();
+  return f;
+}
+
+}  // namespace
+
+std::vector<MarkerFrame> read_marker_frames(const fs::path& path, std::size_t vertex_count) {
+  std::ifstream in(path);
+  if (!in) throw FileError(path, "cannot be read");
+  json j;
+  try {
+    in >> j;
+  } catch (const json::exception& e) {
+    throw FileError(path, std::string("is not valid JSON: ") + e.what());
+  }
+  if (!j.contains("markers") || !j["markers"].is_array() || j["markers"].size() < 3)
+    throw FileError(path, "needs \"markers\": a list of at least three marker frames (A, B, C)");
+  std::vector<MarkerFrame> frames;
+  for (const json& m : j["markers"]) {
+    MarkerFrame f;
+    if (!m.contains("name") || !m["name"].is_string() || !m.contains("vertices") || !m["vertices"].is_array() ||
+        m["vertices"].size() != 3)
+      throw FileError(path, "each marker frame needs \"name\" and \"vertices\": [origin, along, side]");
+    f.name = m["name"].get<std::string>();
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (!m["vertices"][k].is_number_integer()) throw FileError(path, "marker " + f.name + ": vertices must be integers");
+      const auto v = m["vertices"][k].get<std::int64_t>();
+      if (v < 0 || static_cast<std::size_t>(v) >= vertex_count)
+        throw FileError(path, "marker " + f.name + ": vertex " + std::to_string(v) + " is not in the template (" +
+                                  std::to_string(vertex_count) + " vertices)");
+      f.vertices[k] = static_cast<std::int32_t>(v);
+    }
+    frames.push_back(f);
+  }
+  return frames;
+}
+
+ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& template_in, const fs::path& out,
+                            const ProcessOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const Shot shot = open_shot(shot_dir);
+  const int frame_count = static_cast<int>(shot.frames.size());
+  const int first = options.first_frame;
+  const int end = options.end_frame < 0 ? frame_count : options.end_frame;
+  if (first < 0 || first >= end || end > frame_count)
+    throw std::invalid_argument("frame range " + std::to_string(first) + ":" + std::to_string(end) +
+                                " is not within the shot's " + std::to_string(frame_count) + " frames");
+  StickTemplate stick = template_in;
+  if (options.markers) stick.labels.markers = read_marker_frames(*options.markers, stick.surface.vertices.size());
+
+  std::unique_ptr<gpu::Context> own_context;
+  gpu::Context* context = options.context;
+  if (options.backend == Backend::gpu && context == nullptr) {
+    gpu::DeviceOptions device;
+    device.name_filter = options.device;
+    try {
+      own_context = gpu::Context::create(device);
+      context = own_context.get();
+    } catch (const gpu::NoDeviceError& e) {
+      throw std::runtime_error(std::string(e.what()) + " (the cpu backend needs no GPU: --backend cpu)");
+    }
+  }
+  FramePipeline pipeline(stick, shot.calibration, options.backend, context, options.pipeline);
+
+  ProcessSummary summary;
+  summary.backend = to_string(options.backend);
+  summary.device = context ? context->device_name() : "cpu";
+  summary.bend_solver = pipeline.bend_solver_name();
+
+  // The result directory: a new one, or the one an interrupted run left (--resume).
+  const fs::path report_path = out / "report.json";
+  std::vector<json> frames;
+  std::vector<Vec3> previous_shape;
+  RigidPose motion;  // of the last frame, if it was good
+  int resume_from = first;
+  if (fs::exists(report_path)) {
+    if (!options.resume)
+      throw FileError(out, "already holds a result (report.json); pass --resume to continue it or choose another --out");
+    std::ifstream in(report_path);
+    json old;
+    try {
+      in >> old;
+    } catch (const json::exception& e) {
+      throw FileError(report_path, std::string("is not valid JSON (cannot resume): ") + e.what());
+    }
+    if (old.value("template_vertices", std::size_t{0}) != stick.surface.vertices.size())
+      throw FileError(report_path, "was made with another template (cannot resume)");
+    for (const json& f : old.at("frames")) {
+      const int k = f.at("frame").get<int>();
+      if (k < first || k >= end) continue;
+      frames.push_back(f);
+      resume_from = std::max(resume_from, k + 1);
+      if (f.at("ok").get<bool>()) {
+        const TriangleMesh mesh = read_triangle_mesh(out / "meshes" / frame_file_name(k, ".ply"));
+        if (mesh.vertices.size() != stick.surface.vertices.size())
+          throw FileError(out / "meshes" / frame_file_name(k, ".ply"), "does not match the template (cannot resume)");
+        previous_shape = mesh.vertices;
+        motion = pose_from_json(f.at("motion"));
+      } else {
+        motion = RigidPose{};
+      }
+    }
+    summary.resumed_frames = static_cast<int>(frames.size());
+  } else if (options.resume) {
+    throw FileError(out, "has no report.json to resume from");
+  }
+  for (const char* sub : {"meshes", "clouds", "strain"}) fs::create_directories(out / sub);
+  if (!fs::exists(out / "template")) save_template(out / "template", stick);
+
+  json report = {{"format", "stickbend-result"},
+                 {"version", kResultVersion},
+                 {"complete", false},
+                 {"shot", fs::absolute(shot_dir).string()},
+                 {"backend", summary.backend},
+                 {"device", summary.device},
+                 {"bend_solver", summary.bend_solver},
+                 {"template_vertices", stick.surface.vertices.size()},
+                 {"template_tets", stick.volume.tets.size()},
+                 {"frame_range", {first, end}},
+                 {"markers", json::array()}};
+  for (const MarkerFrame& m : stick.labels.markers) report["markers"].push_back({{"name", m.name}, {"vertices", m.vertices}});
+
+  const auto time_of = [&](int k) {
+    const FrameRecord& a = shot.frames[static_cast<std::size_t>(first)];
+    const FrameRecord& b = shot.frames[static_cast<std::size_t>(k)];
+    return (a.t0_ns > 0 && b.t0_ns > a.t0_ns) ? 1e-9 * static_cast<double>(b.t0_ns - a.t0_ns)
+                                               : (k - first) / shot.info.fps;
+  };
+  const auto save_report = [&](bool complete) {
+    summarize(frames, summary, report);
+    report["complete"] = complete;
+    report["frames"] = frames;
+    write_text(report_path, report.dump(1));
+  };
+  // Camera 0's image of frame k for the motion mask, or empty where it cannot be read.
+  const auto left_of = [&](int k) -> cv::Mat {
+    if (k < 0 || k >= frame_count || !shot.frames[static_cast<std::size_t>(k)].usable()) return {};
+    try {
+      return mono(read_stereo_pair(shot, k).left);
+    } catch (const FrameError&) {
+      return {};
+    }
+  };
+
+  const int total = end - first;
+  cv::Mat previous_left = left_of(resume_from - 1);
+  for (int k = resume_from; k < end; ++k) {
+    StereoPair pair;
+    std::string skip;
+    if (!shot.frames[static_cast<std::size_t>(k)].usable()) {
+      skip = shot.frames[static_cast<std::size_t>(k)].dropped ? "frame: dropped in capture" : "frame: images missing";
+    } else {
+      try {
+        pair = read_stereo_pair(shot, k);
+      } catch (const FrameError& e) {
+        skip = std::string("frame: ") + e.what();
+      }
+    }
+    if (!skip.empty()) {
+      frames.push_back(skipped_json(k, time_of(k), skip));
+      previous_left = cv::Mat();
+      motion = RigidPose{};
+    } else {
+      const cv::Mat left = mono(pair.left);
+      const cv::Mat neighbour = !previous_left.empty() ? previous_left : left_of(k + 1);
+      FrameResult r;
+      if (neighbour.empty()) {
+        r.failure = "motion mask: no neighbouring frame to compare with";
+      } else {
+        r = pipeline.run(left, pair.right, neighbour, previous_shape, motion);
+      }
+      json f = frame_json(k, time_of(k), r);
+      if (r.ok) {
+        write_triangle_mesh(out / "meshes" / frame_file_name(k, ".ply"), {r.positions, stick.surface.triangles});
+        write_point_cloud(out / "clouds" / frame_file_name(k, ".ply"), r.cloud);
+        std::ostringstream strain;
+        strain.precision(8);
+        strain << "tet,strain\n";
+        for (std::size_t t = 0; t < r.tet_strain.size(); ++t) strain << t << ',' << r.tet_strain[t] << '\n';
+        write_text(out / "strain" / frame_file_name(k, ".csv"), strain.str());
+        const BendAngles angles = bend_angles(stick, r.positions);
+        f["angle_ab_deg"] = angles.ab_deg;
+        f["angle_ac_deg"] = angles.ac_deg;
+        f["tip_deflection_mm"] = tip_deflection_mm(r.curve, stick.labels.shaft_length);
+        json markers = json::object();
+        for (const MarkerFrame& m : stick.labels.markers)
+          markers[m.name] = vec_json(r.positions[static_cast<std::size_t>(m.vertices[0])]);
+        f["markers"] = markers;
+        f["motion"] = pose_json(r.motion);
+        f["curve"] = {{"s_min", r.curve.s_min}, {"s_max", r.curve.s_max}, {"c0", vec_json(r.curve.c[0])},
+                      {"c1", vec_json(r.curve.c[1])}, {"c2", vec_json(r.curve.c[2])}, {"c3", vec_json(r.curve.c[3])}};
+        previous_shape = r.positions;
+      }
+      motion = r.ok ? r.motion : RigidPose{};
+      frames.push_back(f);
+      previous_left = left;
+    }
+    write_tables(out, frames);
+    save_report(false);
+    if (options.progress) options.progress(k - first + 1, total);
+  }
+
+  std::vector<BendSample> samples;
+  for (const json& f : frames)
+    if (f.at("ok").get<bool>())
+      samples.push_back({f.at("frame").get<int>(), f.at("time_s").get<double>(), f.at("angle_ab_deg").get<double>(),
+                         f.at("angle_ac_deg").get<double>()});
+  write_bend_plot(out / "bend.png", samples);
+  save_report(true);
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace sb

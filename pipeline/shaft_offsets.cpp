@@ -1,0 +1,79 @@
+#include "pipeline/shaft_offsets.h"
+
+#include "fem_gpu/corotational.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+
+namespace sb {
+
+AxialFrame axial_frame(const StickTemplate& stick) {
+  const Vec3 d = stick.labels.axis_direction.normalized();
+  AxialFrame frame;
+  frame.s.reserve(stick.surface.vertices.size());
+  frame.rest_offset.reserve(stick.surface.vertices.size());
+  for (const Vec3& x : stick.surface.vertices) {
+    const double s = (x - stick.labels.butt_end).dot(d);
+    frame.s.push_back(s);
+    frame.rest_offset.push_back(x - (stick.labels.butt_end + s * d));
+  }
+  return frame;
+}
+
+std::vector<Eigen::Matrix3d> vertex_rotations(const TetMesh& rest, const std::vector<Vec3>& positions) {
+  std::vector<Eigen::Matrix3d> sum(rest.vertices.size(), Eigen::Matrix3d::Zero());
+  for (const Tet& t : rest.tets) {
+    const auto at = [&](const std::vector<Vec3>& v, int k) { return v[static_cast<std::size_t>(t[static_cast<std::size_t>(k)])]; };
+    Eigen::Matrix3d dm, ds;
+    for (int k = 0; k < 3; ++k) {
+      dm.col(k) = at(rest.vertices, k + 1) - at(rest.vertices, 0);
+      ds.col(k) = at(positions, k + 1) - at(positions, 0);
+    }
+    const double volume = std::abs(dm.determinant()) / 6.0;
+    const Eigen::Matrix3d f = ds * dm.inverse();
+    for (std::int32_t v : t) sum[static_cast<std::size_t>(v)] += volume * f;
+  }
+  std::vector<Eigen::Matrix3d> rotations;
+  rotations.reserve(sum.size());
+  for (const Eigen::Matrix3d& f : sum) rotations.push_back(fem::rotation_of(f));
+  return rotations;
+}
+
+Eigen::Matrix3d rigid_rotation(const std::vector<Vec3>& rest, const std::vector<Vec3>& positions) {
+  Vec3 mean_rest = Vec3::Zero(), mean_now = Vec3::Zero();
+  for (std::size_t v = 0; v < rest.size(); ++v) mean_rest += rest[v], mean_now += positions[v];
+  mean_rest /= static_cast<double>(rest.size());
+  mean_now /= static_cast<double>(rest.size());
+  Eigen::Matrix3d cross = Eigen::Matrix3d::Zero();
+  for (std::size_t v = 0; v < rest.size(); ++v) cross += (positions[v] - mean_now) * (rest[v] - mean_rest).transpose();
+  return fem::rotation_of(cross);
+}
+
+std::vector<Eigen::Matrix3d> swing_rotations(const TetMesh& rest, const std::vector<Vec3>& positions,
+                                             const Vec3& axis_direction) {
+  const Eigen::Matrix3d rigid = rigid_rotation(rest.vertices, positions);
+  const Vec3 rigid_axis = rigid * axis_direction.normalized();
+  std::vector<Eigen::Matrix3d> out = vertex_rotations(rest, positions);
+  for (Eigen::Matrix3d& local : out) {
+    const Vec3 local_axis = local * axis_direction.normalized();
+    local = Eigen::Quaterniond::FromTwoVectors(rigid_axis, local_axis).toRotationMatrix() * rigid;
+  }
+  return out;
+}
+
+std::vector<Vec3> deformed_offsets(const AxialFrame& frame, const std::vector<Eigen::Matrix3d>& rotations) {
+  std::vector<Vec3> out(frame.rest_offset.size());
+  for (std::size_t v = 0; v < out.size(); ++v) out[v] = rotations[v] * frame.rest_offset[v];
+  return out;
+}
+
+Vec3 barycentric(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 e0 = b - a, e1 = c - a, r = q - a;
+  const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1), d20 = r.dot(e0), d21 = r.dot(e1);
+  const double det = d00 * d11 - d01 * d01;
+  if (!(std::abs(det) > 0)) return Vec3(1, 0, 0);
+  const double v = (d11 * d20 - d01 * d21) / det, w = (d00 * d21 - d01 * d20) / det;
+  return Vec3(1 - v - w, v, w);
+}
+
+}  // namespace sb

@@ -1,0 +1,44 @@
+// Where each template vertex sits relative to the shaft axis, carried by a deformed shape. A
+// cloud point on the stick is moved onto the axis by the offset of its closest surface point,
+// and the constraint line is pulled onto the fitted curve by the same offsets: both need the
+// offset turned with the shaft's local rotation, which on a bent stick differs along the shaft.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <vector>
+
+#include "geometry/types.h"
+#include "stick_template/stick_template.h"
+
+namespace sb {
+
+struct AxialFrame {
+  std::vector<double> s;           // per vertex: position along the rest shaft axis (m from the butt)
+  std::vector<Vec3> rest_offset;   // per vertex: from the rest axis point at s to the vertex (template frame)
+};
+
+AxialFrame axial_frame(const StickTemplate& stick);
+
+// Per vertex, the rotation of the material around it: the polar rotation of the volume-weighted
+// sum of its tets' deformation gradients (rest -> `positions`).
+std::vector<Eigen::Matrix3d> vertex_rotations(const TetMesh& rest, const std::vector<Vec3>& positions);
+
+// The rigid rotation that best maps `rest` onto `positions` (Kabsch, equal weights).
+Eigen::Matrix3d rigid_rotation(const std::vector<Vec3>& rest, const std::vector<Vec3>& positions);
+
+// Per vertex, the shaft's local rotation without twist: the rigid rotation, then the smallest
+// turn that takes its axis direction onto the local axis direction of `positions`. Offsets
+// turned by the full local rotation let a twist of the shaft feed on itself from frame to
+// frame (the curve fit cannot see a roll of a nearly round section); the blade, through the
+// rigid rotation, is what sets the roll.
+std::vector<Eigen::Matrix3d> swing_rotations(const TetMesh& rest, const std::vector<Vec3>& positions,
+                                             const Vec3& axis_direction);
+
+// Per vertex, the offset from the deformed axis: rotation * rest_offset.
+std::vector<Vec3> deformed_offsets(const AxialFrame& frame, const std::vector<Eigen::Matrix3d>& rotations);
+
+// Barycentric coordinates of q (on or near triangle abc) in it.
+Vec3 barycentric(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c);
+
+}  // namespace sb

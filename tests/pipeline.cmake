@@ -1,0 +1,6 @@
+# The whole per-frame pipeline (pipeline/) on a small synthetic shot: accuracy against the truth
+# on the CPU backend, the GPU backend against it, resume, and bad input.
+stickbend_add_test(pipeline_tests
+  SOURCES pipeline_process_test.cpp
+  LIBS stickbend_pipeline stickbend_synth stickbend_analysis opencv_imgcodecs
+  LABELS gpu pipeline)

@@ -12,12 +12,14 @@ SB_CONSTANT(FEM_BINDING_TET_ROTATION, 2)   // 4 vec4 per tet: quaternion (x, y, 
 SB_CONSTANT(FEM_BINDING_CORNER_FORCE, 3)   // vec4 per tet corner (4 per tet), written by the tet pass
 SB_CONSTANT(FEM_BINDING_VERTEX_OFFSETS, 4) // uint[n + 1]: CSR offsets into the corner list
 SB_CONSTANT(FEM_BINDING_VERTEX_CORNERS, 5) // uint 4 * tet + corner, per vertex in fixed order
-SB_CONSTANT(FEM_BINDING_CONSTRAINT, 6)     // 4 vec4 per vertex: W's columns, then W t + f
+SB_CONSTANT(FEM_BINDING_CONSTRAINT, 6)     // 4 vec4 per vertex: W's columns, then W (t - x_ref) + f
 SB_CONSTANT(FEM_BINDING_PRECONDITIONER, 7) // 3 vec4 per vertex: the inverse diagonal block's columns
-SB_CONSTANT(FEM_BINDING_X, 8)              // positions
-SB_CONSTANT(FEM_BINDING_R, 9)              // residual b - K(R) x
-SB_CONSTANT(FEM_BINDING_P, 10)             // search direction (PCG) or the previous x (Chebyshev)
-SB_CONSTANT(FEM_BINDING_Q, 11)             // K p
+// Positions are x = x_ref + u: the host keeps the reference and moves u into it between submits
+// (in double), so u stays small and float resolves x far below its own rounding of x_ref.
+SB_CONSTANT(FEM_BINDING_X_REF, 8)          // reference positions
+SB_CONSTANT(FEM_BINDING_U, 9)              // correction, what the iterations update
+SB_CONSTANT(FEM_BINDING_R, 10)             // residual b - K(R) x
+SB_CONSTANT(FEM_BINDING_P, 11)             // search direction (PCG) or the previous u (Chebyshev)
 SB_CONSTANT(FEM_BINDING_STATS, 12)         // float: the carried state, the rounds' stats, the history
 SB_CONSTANT(FEM_BUFFER_COUNT, 13)
 

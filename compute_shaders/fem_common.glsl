@@ -11,7 +11,7 @@ struct TetRotation {
 };
 struct VertexConstraint {
   vec4 w[3];  // W = sum weight * (I or a a^T), columns
-  vec4 rhs;   // sum W t + f
+  vec4 rhs;   // W (t - x_ref) + f
 };
 
 layout(std430, binding = FEM_BINDING_TET_VERTICES) readonly buffer TetVertices { ivec4 tet_vertices[]; };
@@ -22,10 +22,10 @@ layout(std430, binding = FEM_BINDING_VERTEX_OFFSETS) readonly buffer VertexOffse
 layout(std430, binding = FEM_BINDING_VERTEX_CORNERS) readonly buffer VertexCorners { uint vertex_corners[]; };
 layout(std430, binding = FEM_BINDING_CONSTRAINT) readonly buffer Constraints { VertexConstraint constraint[]; };
 layout(std430, binding = FEM_BINDING_PRECONDITIONER) coherent buffer Preconditioner { vec4 preconditioner[]; };
-layout(std430, binding = FEM_BINDING_X) coherent buffer X { vec4 x[]; };
+layout(std430, binding = FEM_BINDING_X_REF) readonly buffer Reference { vec4 x_ref[]; };
+layout(std430, binding = FEM_BINDING_U) coherent buffer Correction { vec4 u[]; };
 layout(std430, binding = FEM_BINDING_R) coherent buffer Residual { vec4 r[]; };
 layout(std430, binding = FEM_BINDING_P) coherent buffer Direction { vec4 p[]; };
-layout(std430, binding = FEM_BINDING_Q) coherent buffer Product { vec4 q[]; };
 layout(std430, binding = FEM_BINDING_STATS) coherent buffer Stats { float stats[]; };
 
 mat3 tet_gradients(uint t) {  // columns g1, g2, g3
@@ -41,6 +41,17 @@ mat3 tet_rotation_matrix(uint t) {
 mat3 tet_gradient_of(uint t, vec3 v0, vec3 v1, vec3 v2, vec3 v3) {
   const mat3 g = tet_gradients(t);
   return outerProduct(v1 - v0, g[0]) + outerProduct(v2 - v0, g[1]) + outerProduct(v3 - v0, g[2]);
+}
+
+// F of the positions x_ref + u. The reference's edges are exact in float (nearby values) and u
+// is small, so F resolves positions far more finely than a float x would.
+mat3 position_gradient(uint t) {
+  const ivec4 v = tet_vertices[t];
+  const vec3 r0 = x_ref[v.x].xyz, u0 = u[v.x].xyz;
+  const mat3 g = tet_gradients(t);
+  return outerProduct((x_ref[v.y].xyz - r0) + (u[v.y].xyz - u0), g[0]) +
+         outerProduct((x_ref[v.z].xyz - r0) + (u[v.z].xyz - u0), g[1]) +
+         outerProduct((x_ref[v.w].xyz - r0) + (u[v.w].xyz - u0), g[2]);
 }
 
 mat3 constraint_matrix(uint v) {

@@ -6,7 +6,8 @@
 // (with polar R), so both are descent methods on one energy; the rotations are refreshed in the
 // residual pass every pc.rotation_refresh_every iterations, the preconditioner stays the
 // round's. Every iteration computes the true residual from x (no recurrence): in float, a
-// recurrence drifts away from b - K x, and a changed R would make it wrong anyway.
+// recurrence drifts away from b - K x, and a changed R would make it wrong anyway. x is
+// x_ref + u (fem.h): the iterations move u only.
 //
 // Dispatched as ONE persistent workgroup that loops with barriers: the mesh is small (thousands
 // of vertices), and a dispatch per iteration would cost more than the iteration. Invocation i
@@ -39,12 +40,12 @@ void sync_buffers() {
   barrier();
 }
 
-// Corner forces of the positions x (elastic force, rest shape subtracted; rotations refreshed
+// Corner forces of the positions x_ref + u (elastic force, rest shape subtracted; rotations refreshed
 // first when asked) or of the direction p.
 void tet_pass(bool positions, bool refresh) {
   for (uint t = gl_LocalInvocationID.x; t < pc.tet_count; t += gl_WorkGroupSize.x) {
     const ivec4 v = tet_vertices[t];
-    const mat3 f = positions ? tet_gradient_of(t, x[v.x].xyz, x[v.y].xyz, x[v.z].xyz, x[v.w].xyz)
+    const mat3 f = positions ? position_gradient(t)
                              : tet_gradient_of(t, p[v.x].xyz, p[v.y].xyz, p[v.z].xyz, p[v.w].xyz);
     const mat3 rot = refresh ? refresh_rotation(t, f, false) : tet_rotation_matrix(t);
     mat3 g = f * transpose(rot);
@@ -87,7 +88,7 @@ vec3 residual_pass(bool refresh) {
   tet_pass(true, refresh);
   vec3 local = vec3(0.0);
   for (uint v = gl_LocalInvocationID.x; v < pc.vertex_count; v += gl_WorkGroupSize.x) {
-    const vec3 rv = constraint[v].rhs.xyz - constraint_matrix(v) * x[v].xyz - gathered(v);
+    const vec3 rv = constraint[v].rhs.xyz - constraint_matrix(v) * u[v].xyz - gathered(v);
     const vec3 zv = preconditioner_matrix(v) * rv;
     local += vec3(dot(rv, zv), dot(rv, rv), dot(r[v].xyz, zv));
     r[v] = vec4(rv, 0.0);
@@ -120,7 +121,7 @@ void main() {
       }
       const vec3 curvature = workgroup_sum(local);
       const float alpha = curvature.y / curvature.x;
-      for (uint v = first; v < n; v += stride) x[v].xyz += alpha * p[v].xyz;
+      for (uint v = first; v < n; v += stride) u[v].xyz += alpha * p[v].xyz;
       if (pc.history_offset != 0 && first == 0) {
         stats[pc.history_offset + 2 * done] = alpha;
         if (done > 0) stats[pc.history_offset + 2 * done - 1] = beta;
@@ -128,9 +129,9 @@ void main() {
     } else {
       omega = done == 0 ? 1.0 : (done == 1 ? 2.0 / (2.0 - rho * rho) : 4.0 / (4.0 - rho * rho * omega));
       for (uint v = first; v < n; v += stride) {
-        const vec3 last = done == 0 ? x[v].xyz : p[v].xyz;
-        p[v].xyz = x[v].xyz;
-        x[v].xyz = omega * (x[v].xyz + preconditioner_matrix(v) * r[v].xyz / pc.chebyshev_center - last) + last;
+        const vec3 last = done == 0 ? u[v].xyz : p[v].xyz;
+        p[v].xyz = u[v].xyz;
+        u[v].xyz = omega * (u[v].xyz + preconditioner_matrix(v) * r[v].xyz / pc.chebyshev_center - last) + last;
       }
     }
     sync_buffers();

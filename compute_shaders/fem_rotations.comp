@@ -8,6 +8,5 @@
 void main() {
   const uint t = sb_global_index();
   if (t >= pc.tet_count) return;
-  const ivec4 v = tet_vertices[t];
-  refresh_rotation(t, tet_gradient_of(t, x[v.x].xyz, x[v.y].xyz, x[v.z].xyz, x[v.w].xyz), pc.reset_rotations != 0);
+  refresh_rotation(t, position_gradient(t), pc.reset_rotations != 0);
 }

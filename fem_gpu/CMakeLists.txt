@@ -10,3 +10,7 @@ target_link_libraries(stickbend_fem_calculix PUBLIC stickbend_fem PRIVATE stickb
 # The GPU solver (Vulkan compute through sb::gpu; no Vulkan headers here).
 add_library(stickbend_fem_gpu corotational_gpu.cpp)
 target_link_libraries(stickbend_fem_gpu PUBLIC stickbend_fem stickbend_gpu_runtime PRIVATE stickbend_shaders stickbend_warnings)
+
+# Synthetic bend-step inputs on the stick template (tests and benchmarks only).
+add_library(stickbend_fem_synthetic synthetic_frames.cpp)
+target_link_libraries(stickbend_fem_synthetic PUBLIC stickbend_fem stickbend_template PRIVATE stickbend_synth stickbend_warnings)

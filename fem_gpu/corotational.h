@@ -73,7 +73,7 @@ struct SolveResult {
   bool converged = false;
   std::string message;        // why it stopped
   // Iterative solvers (GpuCorotationalSolver) only: linear iterations in all, the relative
-  // residual |b - K(R(x)) x| / |W t + f| at `positions`, and GPU time from timestamps.
+  // residual |b - K(R(x)) x| / |W (t - X) + f| at `positions`, and GPU time from timestamps.
   int linear_iterations = 0;
   double relative_residual = 0.0;
   std::optional<double> gpu_milliseconds;

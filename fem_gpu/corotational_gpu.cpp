@@ -11,8 +11,6 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 
 namespace sb::fem {
@@ -48,8 +46,8 @@ std::size_t stats_floats(const GpuSolveOptions& o) {
 
 void check(const GpuSolveOptions& o) {
   if (o.rotation_refresh_every < 0 || o.max_iterations < 0 || o.rounds_per_submit < 1 ||
-      o.rotation_iterations < 0 || o.spectrum_iterations < 2 || !(o.tolerance >= 0.0) ||
-      !(o.lambda_max_margin >= 1.0) || !(o.lambda_min_fraction > 0.0)) {
+      o.rotation_iterations < 0 || o.start_rotation_iterations < 0 || o.spectrum_iterations < 2 ||
+      !(o.tolerance >= 0.0) || !(o.lambda_max_margin >= 1.0) || !(o.lambda_min_fraction > 0.0)) {
     throw std::invalid_argument("fem gpu: invalid GpuSolveOptions");
   }
   if (!std::has_single_bit(o.workgroup_size)) {
@@ -115,9 +113,15 @@ GpuCorotationalSolver::GpuCorotationalSolver(gpu::Context& context, TetMesh rest
 
   const std::size_t vec = sizeof(Vec4f);
   const std::size_t sizes[FEM_BUFFER_COUNT] = {
-      vec * tets,     3 * vec * tets, 4 * vec * tets, 4 * vec * tets, 4 * (n + 1), 4 * 4 * tets, 4 * vec * n,
-      3 * vec * n,    vec * n,        vec * n,        vec * n,        vec * n,     4};
+      vec * tets,  3 * vec * tets, 4 * vec * tets, 4 * vec * tets, 4 * (n + 1), 4 * 4 * tets,
+      4 * vec * n, 3 * vec * n,    vec * n,        vec * n,        vec * n,     vec * n,     4};
   for (std::size_t size : sizes) buffers_.emplace_back(context_, size);
+  // Device memory starts undefined and PCG's first direction is z + 0 * p: NaN garbage in p
+  // would survive that product.
+  for (int binding : {FEM_BINDING_CORNER_FORCE, FEM_BINDING_R, FEM_BINDING_P}) {
+    const std::vector<std::byte> zeros(sizes[binding], std::byte{0});
+    buffers_[binding].upload(std::span<const std::byte>(zeros));
+  }
   buffers_[FEM_BINDING_TET_VERTICES].upload(std::span<const std::array<std::int32_t, 4>>(tet_vertices));
   buffers_[FEM_BINDING_TET_REST].upload(std::span<const Vec4f>(rest));
   buffers_[FEM_BINDING_TET_ROTATION].upload(std::span<const std::array<Vec4f, 4>>(identity));
@@ -140,30 +144,57 @@ void GpuCorotationalSolver::set_options(const GpuSolveOptions& options) {
   }
   max_round_iterations_ = round_iteration_limit(mesh_, options);
   const std::size_t stats_bytes = stats_floats(options) * sizeof(float);
-  if (buffers_[FEM_BINDING_STATS].size_bytes() < stats_bytes) buffers_[FEM_BINDING_STATS] = gpu::Buffer(context_, stats_bytes);
+  if (buffers_[FEM_BINDING_STATS].size_bytes() < stats_bytes) {
+    buffers_[FEM_BINDING_STATS] = gpu::Buffer(context_, stats_bytes);
+    const std::vector<float> zeros(stats_floats(options), 0.0f);
+    buffers_[FEM_BINDING_STATS].upload(std::span<const float>(zeros));
+  }
   options_ = options;
 }
 
-void GpuCorotationalSolver::upload_loads(std::span<const PositionConstraint> constraints,
-                                         std::span<const NodalForce> forces) {
+void GpuCorotationalSolver::set_loads(std::span<const PositionConstraint> constraints,
+                                      std::span<const NodalForce> forces) {
   const std::size_t n = mesh_.vertices.size();
-  std::vector<Eigen::Matrix3d> w(n, Eigen::Matrix3d::Zero());
-  std::vector<Vec3> rhs(n, Vec3::Zero());
+  constraint_matrix_.assign(n, Eigen::Matrix3d::Zero());
+  load_.assign(n, Vec3::Zero());
   for (const PositionConstraint& c : constraints) {
     const Eigen::Matrix3d projector =
         c.axis.isZero() ? Eigen::Matrix3d::Identity() : Eigen::Matrix3d(c.axis.normalized() * c.axis.normalized().transpose());
-    w[c.vertex] += c.weight * projector;
-    rhs[c.vertex] += c.weight * projector * c.target;
+    constraint_matrix_[c.vertex] += c.weight * projector;
+    load_[c.vertex] += c.weight * projector * c.target;
   }
-  for (const NodalForce& f : forces) rhs[f.vertex] += f.force;
-  std::vector<std::array<Vec4f, 4>> packed(n);
+  for (const NodalForce& f : forces) load_[f.vertex] += f.force;
+  // The residual's scale: the pull of the loads on the rest shape, |W (t - X) + f| (translating
+  // the whole problem does not change it, as |W t| would).
   double norm_sq = 0.0;
-  for (std::size_t v = 0; v < n; ++v) {
-    packed[v] = {vec4(w[v].col(0)), vec4(w[v].col(1)), vec4(w[v].col(2)), vec4(rhs[v])};
-    norm_sq += rhs[v].squaredNorm();
-  }
-  buffers_[FEM_BINDING_CONSTRAINT].upload(std::span<const std::array<Vec4f, 4>>(packed));
+  for (std::size_t v = 0; v < n; ++v) norm_sq += (load_[v] - constraint_matrix_[v] * mesh_.vertices[v]).squaredNorm();
   load_norm_ = norm_sq > 0.0 ? std::sqrt(norm_sq) : 1.0;  // no loads: an absolute residual (N)
+}
+
+void GpuCorotationalSolver::set_reference(std::span<const Vec3> positions) {
+  const std::size_t n = mesh_.vertices.size();
+  std::vector<Vec4f> reference(n), correction(n);
+  std::vector<std::array<Vec4f, 4>> packed(n);
+  reference_.resize(n);
+  for (std::size_t v = 0; v < n; ++v) {
+    reference[v] = vec4(positions[v]);
+    reference_[v] = Vec3(reference[v][0], reference[v][1], reference[v][2]);
+    correction[v] = vec4(positions[v] - reference_[v]);  // what float rounding cut off x_ref
+    const Eigen::Matrix3d& w = constraint_matrix_[v];
+    packed[v] = {vec4(w.col(0)), vec4(w.col(1)), vec4(w.col(2)), vec4(load_[v] - w * reference_[v])};
+  }
+  buffers_[FEM_BINDING_X_REF].upload(std::span<const Vec4f>(reference));
+  buffers_[FEM_BINDING_U].upload(std::span<const Vec4f>(correction));
+  buffers_[FEM_BINDING_CONSTRAINT].upload(std::span<const std::array<Vec4f, 4>>(packed));
+}
+
+std::vector<Vec3> GpuCorotationalSolver::positions() const {
+  const auto correction = buffers_[FEM_BINDING_U].download<Vec4f>(reference_.size());
+  std::vector<Vec3> x(reference_.size());
+  for (std::size_t v = 0; v < x.size(); ++v) {
+    x[v] = reference_[v] + Vec3(correction[v][0], correction[v][1], correction[v][2]);
+  }
+  return x;
 }
 
 void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) {
@@ -174,7 +205,8 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
   push.max_iterations = round.iterations;
   push.round = round.index;
   push.history_offset = round.history_offset;
-  push.rotation_iterations = static_cast<std::uint32_t>(options_.rotation_iterations);
+  push.rotation_iterations = static_cast<std::uint32_t>(round.reset_rotations ? options_.start_rotation_iterations
+                                                                               : options_.rotation_iterations);
   push.reset_rotations = round.reset_rotations ? 1u : 0u;
   push.continue_direction = round.continue_direction ? 1u : 0u;
   push.rotation_refresh_every = round.rotation_refresh_every;
@@ -196,7 +228,7 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
   batch.dispatch_1d(*iterate_, all, push, iterate_->workgroup_size(), "fem_iterate" + label);
 }
 
-int GpuCorotationalSolver::estimate_spectrum(bool reset_rotations, double& gpu_ms) {
+int GpuCorotationalSolver::estimate_spectrum(bool reset_rotations, double& gpu_ms, double& residual_sq) {
   gpu::Batch batch(context_);
   const auto iterations = static_cast<std::uint32_t>(std::min(options_.spectrum_iterations, max_round_iterations_));
   record_round(batch, {FEM_METHOD_PCG, iterations, 0, history_offset(options_), reset_rotations, false, 0, 0.0f});
@@ -204,6 +236,7 @@ int GpuCorotationalSolver::estimate_spectrum(bool reset_rotations, double& gpu_m
   gpu_ms += timings.total_gpu_ms();
   const auto stats = buffers_[FEM_BINDING_STATS].download<float>(stats_floats(options_));
   const int done = static_cast<int>(stats[FEM_STATS_PER_ROUND + FEM_STAT_ITERATIONS]);
+  residual_sq = stats[FEM_STATS_PER_ROUND + FEM_STAT_FINAL_RESIDUAL_SQ];
   if (done < 2) throw FemError("fem gpu: the spectrum estimate ran fewer than 2 PCG iterations");
   // Lanczos tridiagonal of D^-1 K from the CG coefficients (Saad, Iterative Methods, 6.7.3):
   // T_jj = 1/alpha_j + beta_{j-1}/alpha_{j-1}, T_j,j+1 = sqrt(beta_j)/alpha_j. Its Ritz values lie
@@ -232,20 +265,21 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
     throw FemError("fem: warm start has " + std::to_string(warm_start.size()) + " positions for a mesh of " +
                    std::to_string(n) + " vertices");
   }
-  upload_loads(constraints, forces);
-  const std::span<const Vec3> initial = warm_start.empty() ? std::span<const Vec3>(mesh_.vertices) : warm_start;
-  std::vector<Vec4f> x(n);
-  std::transform(initial.begin(), initial.end(), x.begin(), [](const Vec3& p) { return vec4(p); });
-  buffers_[FEM_BINDING_X].upload(std::span<const Vec4f>(x));
+  set_loads(constraints, forces);
+  set_reference(warm_start.empty() ? std::span<const Vec3>(mesh_.vertices) : warm_start);
 
   SolveResult result;
   result.energy = result.elastic_energy = result.last_update_m = std::numeric_limits<double>::quiet_NaN();
   result.message = "reached the iteration limit";
   double gpu_ms = 0.0;
-  bool reset = warm_start.empty();  // from rest: the stored rotations belong to another shape
+  // Rotations start from the identity every solve (not from the last solve's), so that a solve
+  // depends only on its inputs: the same call gives the same bits.
+  bool reset = true;
   const bool chebyshev = options_.method == GpuMethod::chebyshev;
   if (chebyshev && !spectrum_ && options_.max_iterations > 0) {
-    result.linear_iterations += estimate_spectrum(reset, gpu_ms);
+    double residual_sq = 0.0;
+    result.linear_iterations += estimate_spectrum(reset, gpu_ms, residual_sq);
+    result.relative_residual = std::sqrt(residual_sq) / load_norm_;
     ++result.outer_iterations;
     reset = false;
   }
@@ -268,6 +302,7 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
     }
     reset = false;
     gpu_ms += batch.submit().total_gpu_ms();
+    set_reference(positions());  // keeps u small; the shape itself does not change
     const auto stats = buffers_[FEM_BINDING_STATS].download<float>(FEM_STATS_PER_ROUND * (recorded + 1));
     for (std::uint32_t j = 0; j < recorded; ++j) {
       const float* s = stats.data() + FEM_STATS_PER_ROUND * (j + 1);
@@ -279,16 +314,17 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
         result.message = "diverged (non-finite residual)";
         break;
       }
-      if (s[FEM_STAT_FINAL_RESIDUAL_SQ] < stop_sq) {
+      // The final residual is the co-rotational one only right after a rotation refresh.
+      const std::uint32_t every = static_cast<std::uint32_t>(options_.rotation_refresh_every);
+      const bool refreshed = done == 0 || (every != 0 && static_cast<std::uint32_t>(done) % every == 0);
+      if (refreshed && s[FEM_STAT_FINAL_RESIDUAL_SQ] < stop_sq) {
         result.converged = true;
         result.message = "converged";
+        break;
       }
     }
   }
-  const auto solved = buffers_[FEM_BINDING_X].download<Vec4f>(n);
-  result.positions.resize(n);
-  std::transform(solved.begin(), solved.end(), result.positions.begin(),
-                 [](const Vec4f& p) { return Vec3(p[0], p[1], p[2]); });
+  result.positions = positions();
   if (context_.device().timestamps) result.gpu_milliseconds = gpu_ms;
   result.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return result;

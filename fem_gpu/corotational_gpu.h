@@ -2,13 +2,14 @@
 // point) solved iteratively in float32 compute shaders. See fem_gpu/README.md ("GPU solver").
 //
 // A solve is a sequence of rounds. Each round refreshes the per-tet rotations from the current
-// positions (Mueller et al. 2016 iteration, warm-started from the last rotations), rebuilds the
-// block-Jacobi preconditioner (inverse 3x3 vertex blocks), computes the true residual
-// b - K(R) x, and runs up to `rotation_refresh_every` linear iterations (block-Jacobi PCG, or
-// Chebyshev-accelerated block Jacobi) from x in ONE persistent workgroup. Several rounds go in
-// one submit; between submits the host reads the per-round residuals and stops once a round
-// starts (right after its refresh) below the tolerance: then x is the co-rotational fixed
-// point to that tolerance, whatever the inner solves left over.
+// positions (Mueller et al. 2016 iteration, warm-started from the last rotations; from the
+// identity at the start of a solve), rebuilds the block-Jacobi preconditioner (inverse 3x3
+// vertex blocks), computes the true residual b - K(R) x, and runs as many linear iterations
+// (block-Jacobi PCG, or Chebyshev-accelerated block Jacobi) as lavapipe's loop limit allows,
+// refreshing the rotations every `rotation_refresh_every`, in ONE persistent workgroup. Several
+// rounds go in one submit; between submits the host reads the per-round residuals, stops once
+// one right after a refresh is below the tolerance, and moves the correction u into the
+// reference positions (x = x_ref + u, compute_shaders/fem.h) so that float keeps resolving x.
 #pragma once
 
 #include "fem_gpu/bend_solver.h"
@@ -26,8 +27,12 @@ class Context;
 namespace sb::fem {
 
 enum class GpuMethod {
-  pcg,        // block-Jacobi preconditioned conjugate gradient (the default: fewer iterations)
-  chebyshev,  // Chebyshev-accelerated block Jacobi; no dot products, spectrum estimated once
+  // Block-Jacobi preconditioned nonlinear conjugate gradient. The default: within 0.1 mm of the
+  // CPU sooner on the beam test, and it does not diverge from the rest shape.
+  pcg,
+  // Chebyshev-accelerated block Jacobi: no dot products, half the work per iteration, spectrum
+  // estimated once; needs about twice PCG's iterations and diverges from the rest shape.
+  chebyshev,
 };
 
 struct GpuSolveOptions {
@@ -35,18 +40,26 @@ struct GpuSolveOptions {
   // Iterations between rotation refreshes inside a round (1: every iteration, the exact
   // gradient; 0: only at the start of each round).
   int rotation_refresh_every = 1;
-  int max_iterations = 5000;  // linear iterations in all
-  // On |b - K(R(x)) x| / |W t + f| (b includes the rotated rest forces R K X), measured right
-  // after a rotation refresh. 2e-6 lands within 0.1 mm of the CPU reference on DESIGN's beam.
-  double tolerance = 2e-6;
+  int max_iterations = 10000;  // linear iterations in all
+  // On |b - K(R(x)) x| / |W (t - X) + f| (b includes the rotated rest forces R K X), measured
+  // right after a rotation refresh. The residual is dominated by stiff local modes and says
+  // little about the soft ones, so this was set by measuring the distance to the CPU
+  // reference (fem_gpu/README.md, "GPU solver").
+  double tolerance = 2e-4;
   int rounds_per_submit = 4;       // the host checks convergence once per submit
   int rotation_iterations = 10;    // most Mueller steps per refresh (warm: usually 1 to 3)
+  // Mueller steps from the identity at the start of each solve; the iteration gains about 3x a
+  // step, so this converges rotations of any size a bend step sees.
+  int start_rotation_iterations = 40;
   std::uint32_t workgroup_size = 256;  // the persistent workgroup; a power of two
   // Chebyshev: eigenvalue bounds of D^-1 K from the Lanczos tridiagonal of one PCG round of
   // this many iterations (the first Chebyshev solve runs it; the bounds are kept after).
   int spectrum_iterations = 100;
   double lambda_max_margin = 1.1;    // lambda_max = this * the largest Ritz value
-  double lambda_min_fraction = 0.5;  // lambda_min = this * the smallest Ritz value
+  // lambda_min = this * the smallest Ritz value, which after a short Lanczos run lies far
+  // above the true smallest eigenvalue (0.5: 0.34 mm from the CPU after 3,000 iterations on
+  // the beam test, 0.1: 0.05 mm).
+  double lambda_min_fraction = 0.1;
 };
 
 class GpuCorotationalSolver final : public BendSolver {
@@ -77,18 +90,26 @@ class GpuCorotationalSolver final : public BendSolver {
 
  private:
   struct Round;
-  void upload_loads(std::span<const PositionConstraint> constraints, std::span<const NodalForce> forces);
+  // W and W t + f per vertex (double, kept for set_reference) and the residual scale.
+  void set_loads(std::span<const PositionConstraint> constraints, std::span<const NodalForce> forces);
+  // x_ref = float(positions), u = the rest (see compute_shaders/fem.h), and the constraint
+  // right-hand side W (t - x_ref) + f, computed in double.
+  void set_reference(std::span<const Vec3> positions);
+  std::vector<Vec3> positions() const;  // x_ref + u, in double
   void record_round(gpu::Batch& batch, const Round& round);
   // One PCG round that also records its Lanczos coefficients; sets spectrum_. Returns the
   // iterations done and adds the GPU time to gpu_ms.
-  int estimate_spectrum(bool reset_rotations, double& gpu_ms);
+  int estimate_spectrum(bool reset_rotations, double& gpu_ms, double& residual_sq);
 
   gpu::Context& context_;
   TetMesh mesh_;
   GpuSolveOptions options_;
   float mu_ = 0.0f;
   float lambda_ = 0.0f;
-  double load_norm_ = 1.0;  // |W t + f| of the current solve
+  double load_norm_ = 1.0;  // |W (t - X) + f| of the current solve
+  std::vector<Eigen::Matrix3d> constraint_matrix_;  // W per vertex, current solve
+  std::vector<Vec3> load_;                          // W t + f per vertex
+  std::vector<Vec3> reference_;                     // x_ref as uploaded (float values)
   int max_round_iterations_ = 1;  // lavapipe's loop limit (see round_iteration_limit)
   std::optional<Spectrum> spectrum_;
   gpu::ComputePipeline rotations_;

@@ -7,3 +7,9 @@ stickbend_add_test(fem_tests
     ${CMAKE_CURRENT_LIST_DIR}/fem_calculix_test.cpp
   LIBS stickbend_fem stickbend_fem_calculix
   LABELS cpu)
+
+# The GPU solver against the CPU reference (lavapipe with validation; skips without a Vulkan device).
+stickbend_add_test(fem_gpu_tests
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/fem_gpu_test.cpp
+  LIBS stickbend_fem_gpu stickbend_fem_synthetic
+  LABELS gpu)

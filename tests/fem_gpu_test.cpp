@@ -1,0 +1,320 @@
+// The GPU bend solver (GpuCorotationalSolver) against the CPU reference on the same constrained
+// problems: a beam and the real (procedural) stick template, both methods; warm starts,
+// determinism and the input checks. Meshes are small so that lavapipe runs each test in seconds.
+#include "fem_gpu/box_mesh.h"
+#include "fem_gpu/corotational_gpu.h"
+#include "fem_gpu/stick_constraints.h"
+#include "fem_gpu/synthetic_frames.h"
+#include "fem_test_helpers.h"
+#include "runtime_gpu_test.h"
+#include "stick_template/procedural.h"
+#include "stick_template/stick_template.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <numbers>
+
+namespace sb::fem {
+namespace {
+
+using test::ArcBend;
+using test::near;
+using test::vertices_where;
+
+// The acceptance bound for GPU against CPU.
+constexpr double kMaxDifference = 1e-4;  // m
+
+double max_difference(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double d = 0.0;
+  for (std::size_t v = 0; v < a.size(); ++v) d = std::max(d, (a[v] - b[v]).norm());
+  return d;
+}
+
+// A CPU reference converged well past the GPU's tolerance, so the difference is the GPU's.
+SolveResult cpu_reference(const TetMesh& mesh, std::span<const PositionConstraint> constraints,
+                          std::span<const Vec3> warm_start = {}) {
+  SolveOptions options;
+  options.tolerance_m = 1e-8;
+  SolveResult result = CorotationalSolver(mesh, Material{}).solve(constraints, warm_start, options);
+  EXPECT_TRUE(result.converged) << result.message;
+  return result;
+}
+
+// A 0.6 m beam like DESIGN's (30 x 20 mm), the +y face (a strip of three lines) pulled onto
+// an arc bent toward +z, the last 5 cm of the -y face as the blade stand-in. A strip, not one
+// line: with one line the roll about it is resisted by the blade alone, and block-Jacobi PCG in
+// float stalls millimetres away (fem_gpu/README.md).
+struct BeamProblem {
+  static constexpr double kLength = 0.6;
+  TetMesh mesh = make_box_tet_mesh(Vec3(kLength, 0.030, 0.020), {30, 3, 2});
+
+  std::vector<PositionConstraint> frame(double angle_deg) const {
+    const ArcBend bend{kLength, angle_deg * std::numbers::pi / 180.0};
+    StickTargets targets;
+    targets.line_offset = Vec3(0.0, 0.015, 0.0);
+    targets.line_vertices = vertices_where(mesh, [](const Vec3& p) { return near(p.y(), 0.015); });
+    for (std::int32_t v : targets.line_vertices) targets.line_curve_points.push_back(bend(mesh.vertices[v]) - targets.line_offset);
+    targets.blade_vertices = vertices_where(mesh, [](const Vec3& p) { return near(p.y(), -0.015) && p.x() >= 0.55; });
+    for (std::int32_t v : targets.blade_vertices) targets.blade_targets.push_back(bend(mesh.vertices[v]));
+    return make_stick_constraints(targets);
+  }
+};
+
+// The procedural stick through the real template pipeline (remesh, TetGen, labels), coarser than
+// the production 2,200 vertices to keep lavapipe fast; frames from synthetic_stick_frame.
+struct StickProblem {
+  StickTemplate stick;
+
+  static const StickProblem& get() {
+    static const StickProblem problem = [] {
+      TemplateOptions options;
+      options.remesh.target_vertices = 700;
+      return StickProblem{build_template(make_procedural_stick({}), options).stick};
+    }();
+    return problem;
+  }
+
+  std::vector<PositionConstraint> frame(double angle_ac_deg, const StickConstraintWeights& weights = {}) const {
+    return synthetic_stick_frame(stick, angle_ac_deg * std::numbers::pi / 180.0, weights);
+  }
+};
+
+const char* method_name(GpuMethod m) { return m == GpuMethod::pcg ? "pcg" : "chebyshev"; }
+
+void print(const char* what, GpuMethod method, const TetMesh& mesh, const SolveResult& gpu, double difference) {
+  std::printf("  %s, %s: %zu vertices, %zu tets: %d rounds, %d iterations, %.0f ms (GPU %.0f ms), residual %.2g, "
+              "max |gpu - cpu| %.4f mm\n",
+              what, method_name(method), mesh.vertices.size(), mesh.tets.size(), gpu.outer_iterations,
+              gpu.linear_iterations, gpu.milliseconds, gpu.gpu_milliseconds.value_or(0.0), gpu.relative_residual,
+              1e3 * difference);
+}
+
+class FemGpu : public gpu::testing::GpuTest {};
+
+TEST_F(FemGpu, PcgMatchesCpuOnABentBeamFromRest) {
+  const BeamProblem beam;
+  const auto constraints = beam.frame(20.0);
+  GpuCorotationalSolver gpu(context(), beam.mesh, Material{});
+  ASSERT_EQ(gpu.options().method, GpuMethod::pcg);
+  const SolveResult result = gpu.solve(constraints);
+  EXPECT_TRUE(result.converged) << result.message;
+  EXPECT_LT(result.relative_residual, gpu.options().tolerance);
+  const double difference = max_difference(result.positions, cpu_reference(beam.mesh, constraints).positions);
+  print("beam 20 deg from rest", GpuMethod::pcg, beam.mesh, result, difference);
+  EXPECT_LE(difference, kMaxDifference);
+}
+
+// What the pipeline does: the next frame from the previous one (here the CPU's, so that both
+// solvers start from the same shape), for both methods.
+class FemGpuMethod : public gpu::testing::GpuTest, public ::testing::WithParamInterface<GpuMethod> {
+ protected:
+  GpuSolveOptions solve_options() const {
+    GpuSolveOptions o;
+    o.method = GetParam();
+    return o;
+  }
+};
+
+TEST_P(FemGpuMethod, MatchesCpuOnABentBeamFromThePreviousFrame) {
+  const BeamProblem beam;
+  const std::vector<Vec3> previous = cpu_reference(beam.mesh, beam.frame(20.0)).positions;
+  const auto next = beam.frame(21.0);
+  const SolveResult cpu = cpu_reference(beam.mesh, next);
+  GpuSolveOptions o = solve_options();
+  // Chebyshev's residual falls slowly (its smallest-eigenvalue guess is loose) while the shape
+  // is already there: bounded by iterations, judged by the distance alone.
+  if (GetParam() == GpuMethod::chebyshev) o.max_iterations = 3000;
+  GpuCorotationalSolver gpu(context(), beam.mesh, Material{}, o);
+  const SolveResult result = gpu.solve(next, previous);
+  if (GetParam() == GpuMethod::pcg) {
+    EXPECT_TRUE(result.converged) << result.message;
+  }
+  const double difference = max_difference(result.positions, cpu.positions);
+  print("beam 20 -> 21 deg", GetParam(), beam.mesh, result, difference);
+  std::printf("    (the frame step itself moves vertices by up to %.2f mm)\n", 1e3 * max_difference(previous, cpu.positions));
+  EXPECT_LE(difference, kMaxDifference);
+}
+
+// The CPU's solution is a fixed point of the GPU iteration on the real template: the GPU
+// evaluates the same energy gradient (rotations, forces, constraints) to float precision, so
+// iterating from there (tolerance 0: every iteration runs) does not walk away from it.
+TEST_P(FemGpuMethod, TheCpuSolutionOnTheStickTemplateIsAGpuFixedPoint) {
+  const StickProblem& stick = StickProblem::get();
+  const TetMesh& mesh = stick.stick.volume;
+  const auto constraints = stick.frame(20.0);
+  const SolveResult cpu = cpu_reference(mesh, constraints);
+  GpuSolveOptions o = solve_options();
+  o.max_iterations = 300;
+  o.tolerance = 0.0;
+  GpuCorotationalSolver gpu(context(), mesh, Material{}, o);
+  const SolveResult result = gpu.solve(constraints, cpu.positions);
+  const double difference = max_difference(result.positions, cpu.positions);
+  print("stick 20 deg A-C from the CPU's solution", GetParam(), mesh, result, difference);
+  EXPECT_EQ(result.linear_iterations, 300);
+  EXPECT_LT(result.relative_residual, GpuSolveOptions{}.tolerance);
+  EXPECT_LE(difference, 0.1 * kMaxDifference);
+}
+
+// With the blade held 100x more firmly than by default (1e4 N/m per vertex, still a tenth of
+// the strip's), the blade's soft modes are gone and the GPU lands on the CPU's shape.
+TEST_P(FemGpuMethod, MatchesCpuOnTheStickTemplateWithAFirmerBlade) {
+  const StickProblem& stick = StickProblem::get();
+  const TetMesh& mesh = stick.stick.volume;
+  StickConstraintWeights weights;
+  weights.blade = 1e4;
+  const std::vector<Vec3> previous = cpu_reference(mesh, stick.frame(20.0, weights)).positions;
+  const auto next = stick.frame(21.0, weights);
+  GpuSolveOptions o = solve_options();
+  if (GetParam() == GpuMethod::chebyshev) o.max_iterations = 3000;  // as on the beam
+  GpuCorotationalSolver gpu(context(), mesh, Material{}, o);
+  const SolveResult result = gpu.solve(next, previous);
+  if (GetParam() == GpuMethod::pcg) {
+    EXPECT_TRUE(result.converged) << result.message;
+  }
+  const double difference = max_difference(result.positions, cpu_reference(mesh, next).positions);
+  print("stick 20 -> 21 deg A-C, blade 1e4 N/m", GetParam(), mesh, result, difference);
+  EXPECT_LE(difference, kMaxDifference);
+}
+
+// UNFINISHED (fem_gpu/README.md, "GPU solver"): on the stick template block-Jacobi PCG meets
+// its residual tolerance about 1.7 mm from the CPU's shape, at the blade's toe, and 10,000
+// iterations still leave 1.6 mm: the blade's soft modes converge too slowly (the CPU's shape
+// is a GPU fixed point, test above). Kept to measure the gap; enable once a coarse correction
+// lands.
+TEST_P(FemGpuMethod, DISABLED_MatchesCpuOnTheStickTemplateFromThePreviousFrame) {
+  const StickProblem& stick = StickProblem::get();
+  const TetMesh& mesh = stick.stick.volume;
+  const std::vector<Vec3> previous = cpu_reference(mesh, stick.frame(20.0)).positions;
+  const auto next = stick.frame(21.0);
+  GpuCorotationalSolver gpu(context(), mesh, Material{}, solve_options());
+  const SolveResult result = gpu.solve(next, previous);
+  const double difference = max_difference(result.positions, cpu_reference(mesh, next).positions);
+  print("stick 20 -> 21 deg A-C", GetParam(), mesh, result, difference);
+  EXPECT_LE(difference, kMaxDifference);
+}
+
+TEST_F(FemGpu, WarmStartFromThePreviousFrameTakesFewerIterations) {
+  const BeamProblem beam;
+  GpuCorotationalSolver gpu(context(), beam.mesh, Material{});
+  const SolveResult previous = gpu.solve(beam.frame(20.0));
+  ASSERT_TRUE(previous.converged) << previous.message;
+  const auto next = beam.frame(21.0);
+  const SolveResult warm = gpu.solve(next, previous.positions);
+  const SolveResult cold = gpu.solve(next);
+  ASSERT_TRUE(warm.converged && cold.converged) << warm.message << "; " << cold.message;
+  std::printf("  pcg, next frame +1 deg: warm %d iterations %.0f ms, from rest %d iterations %.0f ms\n",
+              warm.linear_iterations, warm.milliseconds, cold.linear_iterations, cold.milliseconds);
+  EXPECT_LT(warm.linear_iterations, cold.linear_iterations);
+  EXPECT_LE(max_difference(warm.positions, cpu_reference(beam.mesh, next).positions), kMaxDifference);
+}
+
+TEST_P(FemGpuMethod, TheSameSolveGivesTheSameBits) {
+  const BeamProblem beam;
+  GpuSolveOptions o = solve_options();
+  o.max_iterations = 400;  // bits, not convergence
+  GpuCorotationalSolver gpu(context(), beam.mesh, Material{}, o);
+  const std::vector<Vec3> previous = cpu_reference(beam.mesh, beam.frame(20.0)).positions;
+  const auto next = beam.frame(21.0);
+  gpu.solve(next, previous);  // Chebyshev estimates its spectrum in the first solve only
+  const SolveResult a = gpu.solve(next, previous);
+  const SolveResult b = gpu.solve(next, previous);
+  EXPECT_GT(a.linear_iterations, 0);
+  EXPECT_EQ(a.linear_iterations, b.linear_iterations);
+  ASSERT_EQ(a.positions.size(), b.positions.size());
+  std::size_t different = 0;
+  for (std::size_t v = 0; v < a.positions.size(); ++v) different += a.positions[v] == b.positions[v] ? 0 : 1;
+  EXPECT_EQ(different, 0u) << "of " << a.positions.size() << " vertices";
+  EXPECT_GT(max_difference(a.positions, previous), 1e-3);  // it did move
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, FemGpuMethod, ::testing::Values(GpuMethod::pcg, GpuMethod::chebyshev),
+                         [](const ::testing::TestParamInfo<GpuMethod>& p) { return method_name(p.param); });
+
+class FemGpuInput : public gpu::testing::GpuTest {};
+
+// The message a call throws (empty if none, "not a FemError" for anything else).
+template <class F>
+std::string fem_error_of(F&& call) {
+  try {
+    call();
+  } catch (const FemError& e) {
+    return e.what();
+  } catch (...) {
+    return "not a FemError";
+  }
+  return {};
+}
+
+TEST_F(FemGpuInput, RejectsWhatTheCpuSolverRejectsWithTheSameMessage) {
+  const BeamProblem beam;
+  CorotationalSolver cpu(beam.mesh, Material{});
+  GpuCorotationalSolver gpu(context(), beam.mesh, Material{});
+  const auto good = beam.frame(10.0);
+
+  const std::vector<Vec3> too_short(beam.mesh.vertices.size() - 1, Vec3::Zero());
+  auto out_of_range = good;
+  out_of_range[3].vertex = static_cast<std::int32_t>(beam.mesh.vertices.size());
+  auto bad_weight = good;
+  bad_weight[0].weight = -1.0;
+  // One straight line alone leaves the roll about it free: a singular system.
+  const auto line_only = test::clamp(
+      beam.mesh, vertices_where(beam.mesh, [](const Vec3& p) { return near(p.y(), 0.015) && near(p.z(), 0.0); }), 1e5);
+  const std::vector<NodalForce> bad_force = {{-1, Vec3::UnitZ()}};
+
+  const auto expect_same = [&](const char* what, const std::function<void(CorotationalSolver&)>& on_cpu,
+                               const std::function<void(GpuCorotationalSolver&)>& on_gpu) {
+    const std::string cpu_message = fem_error_of([&] { on_cpu(cpu); });
+    const std::string gpu_message = fem_error_of([&] { on_gpu(gpu); });
+    std::printf("  %s: %s\n", what, gpu_message.c_str());
+    EXPECT_FALSE(cpu_message.empty()) << what;
+    EXPECT_EQ(gpu_message, cpu_message) << what;
+  };
+  expect_same(
+      "warm start of the wrong size", [&](CorotationalSolver& s) { s.solve(good, too_short); },
+      [&](GpuCorotationalSolver& s) { s.solve(good, too_short); });
+  expect_same(
+      "vertex out of range", [&](CorotationalSolver& s) { s.solve(out_of_range); },
+      [&](GpuCorotationalSolver& s) { s.solve(out_of_range); });
+  expect_same(
+      "negative weight", [&](CorotationalSolver& s) { s.solve(bad_weight); },
+      [&](GpuCorotationalSolver& s) { s.solve(bad_weight); });
+  expect_same(
+      "line only (singular)", [&](CorotationalSolver& s) { s.solve(line_only); },
+      [&](GpuCorotationalSolver& s) { s.solve(line_only); });
+  expect_same(
+      "bad force", [&](CorotationalSolver& s) { s.solve(good, {}, {}, bad_force); },
+      [&](GpuCorotationalSolver& s) { s.solve(good, {}, bad_force); });
+
+  // The solver is still usable after rejecting bad input.
+  GpuSolveOptions few;
+  few.max_iterations = 50;
+  gpu.set_options(few);
+  const SolveResult after = gpu.solve(good);
+  EXPECT_EQ(after.linear_iterations, 50);
+  EXPECT_TRUE(std::isfinite(after.relative_residual));
+}
+
+TEST_F(FemGpuInput, RejectsBadMeshesAndOptions) {
+  TetMesh inverted = make_box_tet_mesh(Vec3(0.1, 0.03, 0.02), {4, 2, 2});
+  std::swap(inverted.tets[3][1], inverted.tets[3][2]);
+  const std::string cpu_message = fem_error_of([&] { CorotationalSolver(inverted, Material{}); });
+  const std::string gpu_message = fem_error_of([&] { GpuCorotationalSolver(context(), inverted, Material{}); });
+  EXPECT_NE(cpu_message.find("inverted tets"), std::string::npos) << cpu_message;
+  EXPECT_EQ(gpu_message, cpu_message);
+
+  const TetMesh mesh = make_box_tet_mesh(Vec3(0.1, 0.03, 0.02), {4, 2, 2});
+  GpuSolveOptions odd_workgroup;
+  odd_workgroup.workgroup_size = 96;
+  EXPECT_THROW(GpuCorotationalSolver(context(), mesh, Material{}, odd_workgroup), std::invalid_argument);
+  GpuSolveOptions negative;
+  negative.max_iterations = -1;
+  GpuCorotationalSolver gpu(context(), mesh, Material{});
+  EXPECT_THROW(gpu.set_options(negative), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sb::fem

@@ -1,0 +1,118 @@
+#include "viewer/render_command.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <algorithm>
+#include <iostream>
+
+#include "capture/shot.h"
+#include "geometry/files.h"
+#include "viewer/offscreen.h"
+#include "viewer/result.h"
+
+namespace sb::viewer {
+namespace fs = std::filesystem;
+namespace {
+
+void write_png(const fs::path& path, const cv::Mat& image) {
+  std::vector<unsigned char> bytes;
+  if (!cv::imencode(".png", image, bytes)) throw std::runtime_error(path.string() + ": PNG encoding failed");
+  write_file_atomically(path, [&](std::ostream& out) {
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  });
+}
+
+}  // namespace
+
+std::pair<int, int> parse_size(const std::string& text) {
+  const std::size_t x = text.find('x');
+  try {
+    if (x != std::string::npos) {
+      std::size_t used_w = 0, used_h = 0;
+      const int w = std::stoi(text.substr(0, x), &used_w);
+      const int h = std::stoi(text.substr(x + 1), &used_h);
+      if (used_w == x && used_h == text.size() - x - 1 && w > 0 && h > 0) return {w, h};
+    }
+  } catch (const std::exception&) {
+  }
+  throw std::invalid_argument("--size '" + text + "': expected WIDTHxHEIGHT, e.g. 1280x720");
+}
+
+RenderReport run_render(const RenderJob& job, std::ostream& log) {
+  const ResultIndex index = scan_result(job.result);
+  std::vector<std::size_t> positions;
+  if (job.frame) {
+    const auto it = std::find(index.frames.begin(), index.frames.end(), *job.frame);
+    if (it == index.frames.end()) {
+      throw ResultError(index.dir.string() + ": frame " + std::to_string(*job.frame) + " has no mesh (frames with meshes: " +
+                        std::to_string(index.frames.front()) + " .. " + std::to_string(index.frames.back()) + ", " +
+                        std::to_string(index.frames.size()) + " in all).");
+    }
+    positions.push_back(static_cast<std::size_t>(it - index.frames.begin()));
+  } else {
+    for (std::size_t i = 0; i < index.frames.size(); ++i) positions.push_back(i);
+  }
+  // Load everything first: a bad frame fails before any file is written, and one colour scale
+  // and one camera framing hold for the whole sequence.
+  const TriangleMesh rest = load_rest(index);
+  std::vector<LoadedFrame> frames;
+  Bounds bounds;
+  double max_deflection = 0;
+  for (const std::size_t i : positions) {
+    frames.push_back(load_deflected_frame(index, i, rest));
+    bounds.add(frames.back().mesh);
+    max_deflection = std::max(max_deflection, frames.back().max_deflection);
+  }
+
+  OffscreenOptions options;
+  options.device = job.device;
+  options.validation = job.validation;
+  const auto renderer = OffscreenRenderer::create(options);
+  RenderReport report;
+  report.device_name = renderer->device_name();
+
+  if (!job.frame) fs::create_directories(job.out);
+  if (job.frame && job.out.has_parent_path()) fs::create_directories(job.out.parent_path());
+  cv::VideoWriter video;
+  const fs::path video_path = job.out / "render.mp4";
+  if (!job.frame && job.mp4) {
+    video.open(video_path.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 30.0, cv::Size(job.width, job.height));
+    if (!video.isOpened()) {
+      report.mp4_problem = "this OpenCV build cannot encode MP4 (no FFmpeg/GStreamer writer for mp4v); the PNG frames are there";
+    }
+  }
+  std::vector<double> times;
+  const double aspect = static_cast<double>(job.width) / job.height;
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    const double orbit_deg = 45.0 + 360.0 * static_cast<double>(k) / static_cast<double>(frames.size());
+    const Camera camera = frame_camera(bounds, job.view, aspect, orbit_deg);
+    RenderStats stats;
+    cv::Mat image = renderer->render(make_scene(frames[k], max_deflection, job.ghost, job.cloud), camera,
+                                     job.width, job.height, &stats);
+    times.push_back(stats.milliseconds);
+    if (job.legend) draw_legend(image, max_deflection * 1000.0);
+    const fs::path path = job.frame ? job.out : job.out / frame_file_name(frames[k].frame, ".png");
+    write_png(path, image);
+    if (video.isOpened()) video.write(image);
+    ++report.frames_written;
+  }
+  if (video.isOpened()) {
+    video.release();
+    report.mp4_written = fs::exists(video_path) && fs::file_size(video_path) > 0;
+    if (!report.mp4_written) report.mp4_problem = "OpenCV's VideoWriter opened " + video_path.string() + " but wrote nothing";
+  }
+  std::sort(times.begin(), times.end());
+  report.median_ms = times.empty() ? 0 : times[times.size() / 2];
+  if (renderer->validation_error_count() > 0) {
+    throw std::runtime_error("Vulkan validation reported errors while rendering:\n" + renderer->validation_messages());
+  }
+  log << "rendered " << report.frames_written << " frame(s) of " << index.dir.string() << " on " << report.device_name
+      << " (median " << report.median_ms << " ms a frame at " << job.width << "x" << job.height << ") to "
+      << job.out.string() << "\n";
+  if (report.mp4_written) log << "video: " << video_path.string() << "\n";
+  if (!report.mp4_problem.empty()) log << "no MP4: " << report.mp4_problem << "\n";
+  return report;
+}
+
+}  // namespace sb::viewer

@@ -1,0 +1,248 @@
+#include "viewer/result.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "capture/shot.h"
+#include "geometry/mesh_io.h"
+
+namespace sb::viewer {
+namespace fs = std::filesystem;
+namespace {
+
+// "000042.ply" -> 42; anything else (temp files of an atomic write included) -> nullopt.
+std::optional<int> frame_number(const fs::path& file) {
+  const std::string name = file.filename().string();
+  if (name.size() != 10 || file.extension() != ".ply") return std::nullopt;
+  if (!std::all_of(name.begin(), name.begin() + 6, [](char c) { return c >= '0' && c <= '9'; })) return std::nullopt;
+  return std::stoi(name.substr(0, 6));
+}
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) {
+    if (!cell.empty() && cell.back() == '\r') cell.pop_back();
+    out.push_back(cell);
+  }
+  return out;
+}
+
+// angles.csv of either layout: the columns are found by name.
+std::vector<AngleSample> read_angles(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw ResultError(path.string() + ": cannot be opened for reading.");
+  std::string line;
+  if (!std::getline(in, line)) return {};
+  const std::vector<std::string> header = split_csv_line(line);
+  std::map<std::string, std::size_t> column;
+  for (std::size_t i = 0; i < header.size(); ++i) column[header[i]] = i;
+  for (const char* needed : {"frame", "angle_ab_deg", "angle_ac_deg"}) {
+    if (!column.count(needed)) {
+      throw ResultError(path.string() + ": no column '" + needed +
+                        "' in the header; expected frame,...,angle_ab_deg,angle_ac_deg (docs/output-format.md).");
+    }
+  }
+  std::vector<AngleSample> out;
+  int line_number = 1;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty() || line == "\r") continue;
+    const std::vector<std::string> cells = split_csv_line(line);
+    try {
+      AngleSample s;
+      s.frame = std::stoi(cells.at(column["frame"]));
+      s.angle_ab_deg = std::stod(cells.at(column["angle_ab_deg"]));
+      s.angle_ac_deg = std::stod(cells.at(column["angle_ac_deg"]));
+      out.push_back(s);
+    } catch (const std::exception&) {
+      throw ResultError(path.string() + ":" + std::to_string(line_number) +
+                        ": not a row of numbers with every header column; the file is damaged.");
+    }
+  }
+  return out;
+}
+
+void check_same_layout(const TriangleMesh& mesh, const TriangleMesh& reference, const fs::path& path,
+                       const std::string& reference_name) {
+  if (mesh.vertices.size() != reference.vertices.size()) {
+    throw ResultError(path.string() + " has " + std::to_string(mesh.vertices.size()) + " vertices but " +
+                      reference_name + " has " + std::to_string(reference.vertices.size()) +
+                      "; every frame must carry the template's vertices. Re-run `stickbend process` on this shot.");
+  }
+  if (mesh.triangles != reference.triangles) {
+    throw ResultError(path.string() + " has other triangles than " + reference_name +
+                      "; every frame must carry the template's triangles. Re-run `stickbend process` on this shot.");
+  }
+}
+
+}  // namespace
+
+ResultIndex scan_result(const fs::path& requested, bool allow_empty) {
+  ResultIndex index;
+  index.dir = requested;
+  if (!fs::is_directory(requested / "meshes") && fs::is_directory(requested / "truth" / "meshes")) {
+    index.dir = requested / "truth";
+  }
+  const fs::path meshes = index.dir / "meshes";
+  if (!fs::is_directory(meshes)) {
+    throw ResultError(requested.string() + ": no meshes/ folder. Give the OUT directory of `stickbend process` "
+                      "(or a synthetic shot, whose truth/meshes/ is used).");
+  }
+  std::vector<std::pair<int, fs::path>> found;
+  for (const fs::directory_entry& entry : fs::directory_iterator(meshes)) {
+    if (const auto k = frame_number(entry.path()); k && entry.is_regular_file()) found.emplace_back(*k, entry.path());
+  }
+  if (found.empty() && !allow_empty) {
+    throw ResultError(meshes.string() + ": no frame meshes (NNNNNN.ply). Has `stickbend process` finished a frame? "
+                      "A failed frame has no mesh; see report.json.");
+  }
+  std::sort(found.begin(), found.end());
+  for (auto& [k, path] : found) {
+    index.frames.push_back(k);
+    index.mesh_paths.push_back(std::move(path));
+  }
+  if (fs::is_regular_file(index.dir / "template" / "surface.ply")) index.rest_path = index.dir / "template" / "surface.ply";
+  if (fs::is_regular_file(index.dir / "angles.csv")) index.angles = read_angles(index.dir / "angles.csv");
+  if (index.dir.filename() == "truth" && fs::is_regular_file(index.dir.parent_path() / "shot.json")) {
+    index.shot_dir = index.dir.parent_path();
+  }
+  return index;
+}
+
+TriangleMesh load_frame(const ResultIndex& index, std::size_t i, const TriangleMesh* reference) {
+  if (i >= index.mesh_paths.size()) {
+    throw ResultError(index.dir.string() + ": frame position " + std::to_string(i) + " is past the " +
+                      std::to_string(index.mesh_paths.size()) + " frames with meshes.");
+  }
+  const fs::path& path = index.mesh_paths[i];
+  TriangleMesh mesh;
+  try {
+    mesh = read_triangle_mesh(path);
+  } catch (const std::exception& e) {
+    throw ResultError(e.what());
+  }
+  if (mesh.vertices.empty() || mesh.triangles.empty()) {
+    throw ResultError(path.string() + ": the mesh has no vertices or no triangles.");
+  }
+  for (const Triangle& t : mesh.triangles) {
+    for (const std::int32_t v : t) {
+      if (v < 0 || static_cast<std::size_t>(v) >= mesh.vertices.size()) {
+        throw ResultError(path.string() + ": a triangle refers to vertex " + std::to_string(v) + " of " +
+                          std::to_string(mesh.vertices.size()) + "; the file is damaged.");
+      }
+    }
+  }
+  if (reference) check_same_layout(mesh, *reference, path, "the rest shape");
+  return mesh;
+}
+
+TriangleMesh load_rest(const ResultIndex& index) {
+  TriangleMesh first = load_frame(index, 0, nullptr);
+  if (!index.rest_path) return first;
+  TriangleMesh rest;
+  try {
+    rest = read_triangle_mesh(*index.rest_path);
+    check_same_layout(first, rest, index.mesh_paths[0], index.rest_path->string());
+  } catch (const std::exception&) {
+    // A template that does not match the frames (another remeshing) cannot serve as rest shape;
+    // the first frame can, and the frame check then reports any real mismatch.
+    return first;
+  }
+  return rest;
+}
+
+std::optional<AngleMaximum> angle_maximum(const std::vector<AngleSample>& angles) {
+  if (angles.empty()) return std::nullopt;
+  AngleMaximum m{angles[0].frame, angles[0].angle_ab_deg, angles[0].frame, angles[0].angle_ac_deg};
+  for (const AngleSample& s : angles) {
+    if (std::abs(s.angle_ab_deg) > std::abs(m.angle_ab_deg)) m.frame_ab = s.frame, m.angle_ab_deg = s.angle_ab_deg;
+    if (std::abs(s.angle_ac_deg) > std::abs(m.angle_ac_deg)) m.frame_ac = s.frame, m.angle_ac_deg = s.angle_ac_deg;
+  }
+  return m;
+}
+
+}  // namespace sb::viewer
+
+#include "viewer/scene.h"
+
+namespace sb::viewer {
+
+LoadedFrame load_deflected_frame(const ResultIndex& index, std::size_t i, const TriangleMesh& rest) {
+  LoadedFrame out;
+  out.frame = index.frames.at(i);
+  out.mesh = load_frame(index, i, &rest);
+  out.rest_fitted = rest_fitted_to(out.mesh, rest, grip_vertices(rest));
+  out.deflection.resize(out.mesh.vertices.size());
+  for (std::size_t v = 0; v < out.deflection.size(); ++v) {
+    out.deflection[v] = (out.mesh.vertices[v] - out.rest_fitted[v]).norm();
+    out.max_deflection = std::max(out.max_deflection, out.deflection[v]);
+  }
+  const fs::path cloud = index.dir / "clouds" / frame_file_name(out.frame, ".ply");
+  if (fs::is_regular_file(cloud)) {
+    try {
+      out.cloud = read_point_cloud(cloud);
+    } catch (const std::exception& e) {
+      out.cloud_error = e.what();
+    }
+  }
+  return out;
+}
+
+}  // namespace sb::viewer
+
+namespace sb::viewer {
+
+DrawScene make_scene(const LoadedFrame& frame, double max_deflection, bool ghost, bool cloud) {
+  DrawScene scene;
+  scene.mesh = make_draw_mesh(frame.mesh, frame.deflection, max_deflection);
+  if (ghost) scene.ghost = make_ghost_lines(frame.rest_fitted, frame.mesh.triangles);
+  if (cloud && frame.cloud) scene.points = make_cloud_points(*frame.cloud);
+  return scene;
+}
+
+const LoadedFrame* ResultCache::at(std::size_t position) const {
+  if (position >= index.frames.size()) return nullptr;
+  const auto it = frames.find(index.frames[position]);
+  return it == frames.end() ? nullptr : &it->second;
+}
+
+std::string ResultCache::error_at(std::size_t position) const {
+  if (position >= index.frames.size()) return {};
+  const auto it = frame_errors.find(index.frames[position]);
+  return it == frame_errors.end() ? std::string() : it->second;
+}
+
+void refresh(const fs::path& dir, ResultCache& cache) {
+  try {
+    cache.index = scan_result(dir, /*allow_empty=*/true);
+    cache.error.clear();
+    if (cache.index.frames.empty()) {
+      cache.error = (cache.index.dir / "meshes").string() +
+                    ": no frame meshes yet (waiting for `stickbend process`; a failed frame has no mesh, see report.json).";
+      return;
+    }
+    if (!cache.rest) cache.rest = load_rest(cache.index);
+  } catch (const std::exception& e) {
+    cache.error = e.what();
+    return;
+  }
+  for (std::size_t i = 0; i < cache.index.frames.size(); ++i) {
+    const int frame = cache.index.frames[i];
+    if (cache.frames.count(frame) || cache.frame_errors.count(frame)) continue;
+    try {
+      LoadedFrame loaded = load_deflected_frame(cache.index, i, *cache.rest);
+      cache.max_deflection = std::max(cache.max_deflection, loaded.max_deflection);
+      cache.bounds.add(loaded.mesh);
+      cache.frames.emplace(frame, std::move(loaded));
+    } catch (const std::exception& e) {
+      cache.frame_errors.emplace(frame, e.what());
+    }
+  }
+}
+
+}  // namespace sb::viewer

@@ -1,9 +1,14 @@
 // stickbend: one program, one subcommand per job. Each subcommand registers itself here.
+#include "app/calibrate_command.h"
+#include "app/capture_command.h"
 #include "app/demo_command.h"
 #include "app/devices_command.h"
 #include "app/eval_command.h"
+#include "app/import_command.h"
+#include "app/process_command.h"
 #include "app/synth_command.h"
 #include "app/template_command.h"
+#include "viewer/commands.h"
 
 #include <CLI/CLI.hpp>
 
@@ -22,9 +27,16 @@ int main(int argc, char** argv) {
 
   sb::add_template_command(app);
   sb::app::add_synth_command(app);
+  sb::app::add_process_command(app, device);
   sb::app::add_eval_command(app);
-  sb::app::add_demo_command(app);
+  sb::app::add_demo_command(app, device);
   sb::add_devices_command(app, device);
+  sb::app::add_calibrate_command(app);
+  sb::app::add_import_command(app);
+  sb::app::add_cameras_command(app);
+  sb::app::add_capture_command(app);
+  sb::app::add_capture_bench_command(app);
+  sb::viewer::add_viewer_commands(app, device);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,268 @@
+// Capture through Aravis: the in-process Fake interface, and two arv-fake-gv-camera-0.8
+// processes on loopback speaking the real GigE Vision protocol (GVCP/GVSP).
+#include "capture/aravis_source.h"
+#include "capture/capture_shot.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <csignal>
+#include <fstream>
+#include <thread>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path temp_dir(const std::string& name) {
+  const fs::path d = fs::path(STICKBEND_TEST_TMP) / (name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+sb::CameraSettings small(const std::string& id0, const std::string& id1, double fps) {
+  sb::CameraSettings s;
+  s.ids[0] = id0;
+  s.ids[1] = id1;
+  s.width = 320;
+  s.height = 240;
+  s.fps = fps;
+  return s;
+}
+
+nlohmann::json read_json(const fs::path& p) { return nlohmann::json::parse(std::ifstream(p)); }
+
+void expect_valid_shot(const fs::path& dir, int pairs) {
+  const sb::Shot shot = sb::open_shot(dir);
+  EXPECT_EQ(shot.info.frame_count, pairs);
+  EXPECT_EQ(shot.info.width, 320);
+  ASSERT_EQ(static_cast<int>(shot.frames.size()), pairs);
+  for (std::size_t i = 1; i < shot.frames.size(); ++i) {
+    if (!shot.frames[i].dropped && !shot.frames[i - 1].dropped) {
+      EXPECT_GT(shot.frames[i].t0_ns, shot.frames[i - 1].t0_ns) << i;
+      EXPECT_GT(shot.frames[i].t1_ns, shot.frames[i - 1].t1_ns) << i;
+    }
+  }
+  EXPECT_TRUE(fs::exists(dir / "capture.json"));
+}
+
+TEST(AravisFake, ListsTheFakeCamera) {
+  bool found = false;
+  for (const sb::CameraInfo& c : sb::list_cameras(true)) {
+    if (c.id == "Fake_1") found = c.interface == "Fake";
+  }
+  EXPECT_TRUE(found) << "Fake_1 missing from the Fake interface";
+}
+
+TEST(AravisFake, UnknownCameraIsAClearError) {
+  sb::CameraSettings s = small("Fake_1", "No-Such-Camera", 50);
+  s.fake_interface = true;
+  try {
+    sb::open_cameras(s);
+    FAIL() << "expected CameraError";
+  } catch (const sb::CameraError& e) {
+    EXPECT_NE(std::string(e.what()).find("'No-Such-Camera' not found; the cameras Aravis sees: Fake_1"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(AravisFake, CapturesAShot) {
+  sb::CameraSettings s = small("Fake_1", "Fake_1", 100);
+  s.fake_interface = true;
+  const auto source = sb::open_cameras(s);
+  const fs::path dir = temp_dir("aravis_fake");
+  sb::ShotCaptureOptions o;
+  o.acquisition.frames = 20;
+  const sb::ShotCaptureResult r = sb::capture_shot(*source, o, dir / "shot");
+  ASSERT_TRUE(r.shot_written) << r.error;
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.acquisition.pairs, 20);
+  EXPECT_EQ(r.acquisition.pairs_dropped, 0);
+  expect_valid_shot(dir / "shot", 20);
+  EXPECT_FALSE(fs::exists(dir / "shot.partial"));
+}
+
+TEST(AravisFake, BayerIsDemosaicedIntoAColourShot) {
+  sb::CameraSettings s = small("Fake_1", "Fake_1", 100);
+  s.fake_interface = true;
+  s.pixel_format = sb::PixelFormat::rgb8;
+  s.camera_format = "BayerRG8";
+  const auto source = sb::open_cameras(s);
+  const fs::path dir = temp_dir("aravis_bayer");
+  sb::ShotCaptureOptions o;
+  o.acquisition.frames = 3;
+  const sb::ShotCaptureResult r = sb::capture_shot(*source, o, dir / "shot");
+  ASSERT_TRUE(r.shot_written) << r.error;
+  const sb::Shot shot = sb::open_shot(dir / "shot");
+  EXPECT_EQ(shot.info.pixel_format, sb::PixelFormat::rgb8);
+  EXPECT_EQ(sb::read_stereo_pair(shot, 2).left.channels(), 3);
+
+  s.camera_format = "Mono16";
+  try {
+    sb::open_cameras(s);
+    FAIL() << "expected CameraError";
+  } catch (const sb::CameraError& e) {
+    EXPECT_NE(std::string(e.what()).find("format Mono16 cannot give rgb8 shots (usable: RGB8, RGB8Packed, BayerRG8"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// Two fake GigE Vision cameras on 127.0.0.1 and 127.0.0.2.
+class FakeGvCameras : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (::access(kFakeCamera, X_OK) != 0) GTEST_SKIP() << kFakeCamera << " missing (install aravis-tools)";
+    // The cameras' GVCP port and 127.0.0.2 are machine-wide: one such test at a time (ctest -j).
+    lock_fd_ = ::open("/tmp/stickbend-fake-gv-cameras.lock", O_CREAT | O_RDWR, 0666);
+    bool locked = false;
+    for (int i = 0; i < 1200 && lock_fd_ >= 0 && !locked; ++i) {
+      locked = ::flock(lock_fd_, LOCK_EX | LOCK_NB) == 0;
+      if (!locked) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    ASSERT_TRUE(locked) << "another test held the fake GigE Vision cameras for 60 s";
+    if (!has_address("127.0.0.2")) {
+      if (std::system("ip addr add 127.0.0.2/8 dev lo 2>/dev/null") != 0) {
+        GTEST_SKIP() << "cannot add 127.0.0.2 to lo (needs root: ip addr add 127.0.0.2/8 dev lo)";
+      }
+      added_address_ = true;
+    }
+  }
+
+  void TearDown() override {
+    for (pid_t& p : pids_) stop_camera(p);
+    if (added_address_ && std::system("ip addr del 127.0.0.2/8 dev lo 2>/dev/null") != 0) {
+      ADD_FAILURE() << "could not remove 127.0.0.2 from lo";
+    }
+    if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock
+  }
+
+  // Starts both cameras (`lost_per_thousand` GVSP packets dropped by camera 1) and waits until
+  // Aravis sees them.
+  bool start(int lost_per_thousand = 0) {
+    pids_[0] = spawn({"-i", "127.0.0.1", "-s", "CAM0"});
+    std::vector<std::string> args1 = {"-i", "127.0.0.2", "-s", "CAM1"};
+    if (lost_per_thousand > 0) args1.insert(args1.end(), {"-r", std::to_string(lost_per_thousand)});
+    pids_[1] = spawn(args1);
+    for (int attempt = 0; attempt < 50; ++attempt) {
+      int seen = 0;
+      for (const sb::CameraInfo& c : sb::list_cameras())
+        seen += c.id == "Aravis-Fake-CAM0" || c.id == "Aravis-Fake-CAM1";
+      if (seen == 2) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return false;
+  }
+
+  static pid_t spawn(const std::vector<std::string>& args) {
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      std::vector<char*> argv = {const_cast<char*>(kFakeCamera)};
+      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      std::freopen("/dev/null", "w", stdout);
+      std::freopen("/dev/null", "w", stderr);
+      ::execv(kFakeCamera, argv.data());
+      ::_exit(127);
+    }
+    return pid;
+  }
+
+  static void stop_camera(pid_t& pid) {
+    if (pid <= 0) return;
+    ::kill(pid, SIGTERM);
+    for (int i = 0; i < 50 && ::waitpid(pid, nullptr, WNOHANG) == 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (::waitpid(pid, nullptr, WNOHANG) == 0) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, nullptr, 0);
+    }
+    pid = -1;
+  }
+
+  static bool has_address(const char* address) {
+    return std::system(("ip -4 addr show dev lo | grep -q 'inet " + std::string(address) + "/'").c_str()) == 0;
+  }
+
+  static constexpr const char* kFakeCamera = "/usr/bin/arv-fake-gv-camera-0.8";
+  pid_t pids_[2] = {-1, -1};
+  bool added_address_ = false;
+  int lock_fd_ = -1;
+};
+
+TEST_F(FakeGvCameras, PairsOverGigEVision) {
+  ASSERT_TRUE(start()) << "Aravis did not see Aravis-Fake-CAM0 and -CAM1 within 5 s";
+  sb::CameraSettings s = small("Aravis-Fake-CAM0", "Aravis-Fake-CAM1", 20);
+  const auto source = sb::open_cameras(s);
+  const fs::path dir = temp_dir("aravis_gv");
+  sb::ShotCaptureOptions o;
+  o.acquisition.frames = 20;
+  const sb::ShotCaptureResult r = sb::capture_shot(*source, o, dir / "shot");
+  ASSERT_TRUE(r.shot_written) << r.error;
+  EXPECT_EQ(r.acquisition.pairs, 20);
+  EXPECT_EQ(r.acquisition.pairs_dropped, 0)
+      << "a loss-free link; first: " << (r.acquisition.dropped.empty() ? "" : r.acquisition.dropped[0].reason);
+  EXPECT_EQ(r.acquisition.pairs_complete, 20);
+  expect_valid_shot(dir / "shot", 20);
+}
+
+TEST_F(FakeGvCameras, LostPacketsAreCountedAndMarked) {
+  ASSERT_TRUE(start(5)) << "Aravis did not see Aravis-Fake-CAM0 and -CAM1 within 5 s";
+  sb::CameraSettings s = small("Aravis-Fake-CAM0", "Aravis-Fake-CAM1", 20);
+  const auto source = sb::open_cameras(s);
+  const fs::path dir = temp_dir("aravis_gv_lossy");
+  sb::ShotCaptureOptions o;
+  o.acquisition.frames = 25;
+  const sb::ShotCaptureResult r = sb::capture_shot(*source, o, dir / "shot");
+  ASSERT_TRUE(r.shot_written) << r.error;
+  const sb::AcquisitionReport& a = r.acquisition;
+  EXPECT_EQ(a.pairs, 25) << a.stopped_because << " " << a.error;
+  EXPECT_GT(a.cameras[1].incomplete, 0) << "0.5% of packets lost on camera 1";
+  EXPECT_EQ(a.cameras[0].incomplete, 0);
+  const sb::Shot shot = sb::open_shot(dir / "shot");
+  int marked = 0;
+  for (const sb::FrameRecord& f : shot.frames) marked += f.dropped;
+  EXPECT_EQ(marked, a.pairs_dropped);
+  EXPECT_GE(marked, a.cameras[1].incomplete) << "every damaged frame is a dropped row";
+  const nlohmann::json report = read_json(dir / "shot" / "capture.json");
+  EXPECT_EQ(report["cameras"][1]["incomplete"].get<int>(), a.cameras[1].incomplete);
+  int damaged = 0;
+  for (const auto& d : report["dropped"]) {
+    const std::string reason = d["reason"].get<std::string>();
+    EXPECT_NE(reason.find("camera 1: "), std::string::npos) << reason;
+    damaged += reason.find("camera 1: frame lost") == std::string::npos;
+  }
+  EXPECT_EQ(damaged, a.cameras[1].incomplete) << "each damaged buffer is a row, with its reason";
+}
+
+TEST_F(FakeGvCameras, CameraThatStopsMidCaptureKeepsWhatWasCaptured) {
+  ASSERT_TRUE(start()) << "Aravis did not see Aravis-Fake-CAM0 and -CAM1 within 5 s";
+  sb::CameraSettings s = small("Aravis-Fake-CAM0", "Aravis-Fake-CAM1", 20);
+  const auto source = sb::open_cameras(s);
+  const fs::path dir = temp_dir("aravis_gv_stop");
+  sb::ShotCaptureOptions o;
+  o.acquisition.seconds = 10;
+  o.acquisition.camera_timeout = std::chrono::milliseconds(500);
+  std::thread killer([this] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(800));
+    ::kill(pids_[1], SIGKILL);
+  });
+  const sb::ShotCaptureResult r = sb::capture_shot(*source, o, dir / "shot");
+  killer.join();
+  EXPECT_NE(r.error.find("camera 1 (Aravis-Fake-CAM1) delivered no frame for 500 ms after pair"), std::string::npos)
+      << r.error;
+  ASSERT_TRUE(r.shot_written) << r.error;
+  EXPECT_GT(r.acquisition.pairs, 5);
+  EXPECT_LT(r.acquisition.seconds, 5.0);
+  expect_valid_shot(dir / "shot", r.acquisition.pairs);
+}
+
+}  // namespace

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "cli_test_support.h"
+
 #include <array>
 #include <cstdio>
 #include <fstream>
@@ -13,22 +15,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-CommandRun run(const std::string& args) {
-  CommandRun r;
-  const std::string command = std::string(STICKBEND_EXE) + " " + args + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using sb::testing::CommandRun;
+CommandRun run(const std::string& args) { return sb::testing::run_stickbend(args); }
 
 fs::path temp_dir(const std::string& name) {
   const fs::path d = fs::path(STICKBEND_TEST_TMP) / (name + "_" + std::to_string(::getpid()));

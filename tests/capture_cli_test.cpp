@@ -2,6 +2,8 @@
 #include "capture/shot.h"
 
 #include <gtest/gtest.h>
+
+#include "cli_test_support.h"
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -22,22 +24,8 @@ namespace {
 
 const fs::path kBoards = fs::path(STICKBEND_SHARED_DATA) / "calibration" / "chessboard-640x512";
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
-
-CommandRun run(const std::string& args) {
-  CommandRun r;
-  const std::string command = "timeout 120 " + std::string(STICKBEND_EXE) + " " + args + " 2>&1 </dev/null";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using sb::testing::CommandRun;
+CommandRun run(const std::string& args) { return sb::testing::run_stickbend(args, "timeout 120 "); }
 
 // Starts the program in the background (output to `log`), for tests that signal it.
 pid_t start(const std::vector<std::string>& args, const fs::path& log) {

@@ -23,6 +23,10 @@ struct BadPixels {
 
 BadPixels middlebury(const std::string& scene) {
   const fs::path dir = fs::path(STICKBEND_SHARED_DATA) / "stereo" / "middlebury-2003" / scene;
+  if (!fs::exists(dir)) {
+    ADD_FAILURE() << "no Middlebury data at " << dir << " (the project's shared/data beside the checkout)";
+    return {};
+  }
   const cv::Mat left = cv::imread((dir / "im2.png").string(), cv::IMREAD_GRAYSCALE);
   const cv::Mat right = cv::imread((dir / "im6.png").string(), cv::IMREAD_GRAYSCALE);
   const cv::Mat truth = cv::imread((dir / "disp2.pgm").string(), cv::IMREAD_UNCHANGED);

@@ -2,6 +2,8 @@
 // and bent by a known amount per frame.
 #include <gtest/gtest.h>
 
+#include "cli_test_support.h"
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -91,23 +93,8 @@ cv::Mat coverage(const TriangleMesh& mesh, const Eigen::Matrix4d& vp, int width,
   return mask;
 }
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string output;
-};
-
-// `prefix` goes before the program (environment, xvfb-run).
-CommandRun run_stickbend(const std::string& args, const std::string& prefix = "") {
-  CommandRun r;
-  const std::string command = prefix + std::string(STICKBEND_EXE) + " " + args + " 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return r;
-  std::array<char, 4096> buffer{};
-  while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using sb::testing::CommandRun;
+using sb::testing::run_stickbend;
 
 }  // namespace
 

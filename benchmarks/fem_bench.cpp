@@ -3,7 +3,7 @@
 // bend), each warm-started from its own previous frame. Prints, per solver, the median time per
 // warm frame, iterations and the final residual, and for the GPU the largest difference from the
 // CPU's shape; --json FILE writes the same. --ladder measures instead, per GPU method, how close
-// to the CPU it gets on one frame after 250, 500, 1000, ... iterations (up to --max-iterations).
+// to the CPU it gets on one frame after 16, 32, 64, ... iterations (up to --max-iterations).
 #include "fem_gpu/corotational_gpu.h"
 #include "fem_gpu/synthetic_frames.h"
 #include "geometry/files.h"
@@ -130,16 +130,16 @@ nlohmann::json summarize(const std::string& name, const std::vector<FrameStats>&
 // How far the GPU is from the CPU on frame `k` after a fixed number of iterations (tolerance
 // 0, so every run does all of them), warm-started from the CPU's frame k - 1 so that both start
 // from the same shape; and the first count that lands within 0.1 mm.
-nlohmann::json iteration_ladder(gpu::Context& context, const StickTemplate& stick, GpuMethod method,
-                                int max_iterations, const std::vector<Frame>& frames,
-                                const std::vector<std::vector<Vec3>>& cpu_shapes, std::size_t k) {
-  GpuSolveOptions options;
-  options.method = method;
+nlohmann::json iteration_ladder(gpu::Context& context, const StickTemplate& stick, GpuSolveOptions options,
+                                const std::vector<Frame>& frames, const std::vector<std::vector<Vec3>>& cpu_shapes,
+                                std::size_t k) {
+  const int max_iterations = options.max_iterations;
   options.tolerance = 0.0;
   GpuCorotationalSolver solver(context, stick.volume, Material{}, options);
   nlohmann::json rows = nlohmann::json::array();
   nlohmann::json within;
-  for (int iterations = 250; iterations <= max_iterations; iterations *= 2) {
+  // From 16: PCG with its coarse level gets there in tens of iterations.
+  for (int iterations = 16; iterations <= max_iterations; iterations *= 2) {
     options.max_iterations = iterations;
     solver.set_options(options);
     const SolveResult r = solver.solve(frames[k].constraints, cpu_shapes[k - 1]);
@@ -159,6 +159,7 @@ nlohmann::json iteration_ladder(gpu::Context& context, const StickTemplate& stic
 int main(int argc, char** argv) {
   CLI::App app{"Bend-step benchmark: CPU reference and GPU solvers on the stick template over a synthetic shot"};
   int frames_count = 20, vertices = 2200, max_iterations = GpuSolveOptions{}.max_iterations;
+  int coarse_aggregates = GpuSolveOptions{}.coarse_aggregates;
   double fps = 275.0;
   std::string template_dir, json_path, device;
   bool run_ladder = false;
@@ -172,6 +173,8 @@ int main(int argc, char** argv) {
   app.add_option("--blade-weight", weights.blade, "blade constraint stiffness per vertex (N/m)")->check(CLI::PositiveNumber);
   app.add_option("--device", device, "Vulkan device: a substring of its name");
   app.add_option("--max-iterations", max_iterations, "GPU linear iterations per frame at most")->check(CLI::PositiveNumber);
+  app.add_option("--coarse-aggregates", coarse_aggregates, "aggregates of PCG's coarse level (0: block Jacobi alone)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--json", json_path, "also write the results as JSON to this file");
   app.add_flag("--ladder", run_ladder,
                "instead of the GPU sequences, the distance to the CPU on one frame after 250, 500, ... iterations");
@@ -200,6 +203,7 @@ int main(int argc, char** argv) {
                           {"frames", frames_count},
                           {"fps", fps},
                           {"gpu_max_iterations", max_iterations},
+                          {"coarse_aggregates", coarse_aggregates},
                           {"line_weight", weights.line},
                           {"blade_weight", weights.blade}};
     std::vector<std::vector<Vec3>> cpu_shapes;
@@ -222,6 +226,7 @@ int main(int argc, char** argv) {
         GpuSolveOptions options;
         options.method = method;
         options.max_iterations = max_iterations;
+        options.coarse_aggregates = coarse_aggregates;
         GpuCorotationalSolver solver(*context, stick.volume, Material{}, options);
         out["solvers"].push_back(summarize(solver.name(), run_sequence(solver, frames, &cpu_shapes, nullptr), true));
       }
@@ -230,7 +235,11 @@ int main(int argc, char** argv) {
         std::printf("iteration ladder on frame %zu (%.1f deg), warm-started from the CPU's frame %zu:\n", k,
                     frames[k].bend_deg, k - 1);
         for (GpuMethod method : {GpuMethod::pcg, GpuMethod::chebyshev}) {
-          out["ladder"].push_back(iteration_ladder(*context, stick, method, max_iterations, frames, cpu_shapes, k));
+          GpuSolveOptions options;
+          options.method = method;
+          options.max_iterations = max_iterations;
+          options.coarse_aggregates = coarse_aggregates;
+          out["ladder"].push_back(iteration_ladder(*context, stick, options, frames, cpu_shapes, k));
         }
       }
     }

@@ -21,7 +21,14 @@ SB_CONSTANT(FEM_BINDING_U, 9)              // correction, what the iterations up
 SB_CONSTANT(FEM_BINDING_R, 10)             // residual b - K(R) x
 SB_CONSTANT(FEM_BINDING_P, 11)             // search direction (PCG) or the previous u (Chebyshev)
 SB_CONSTANT(FEM_BINDING_STATS, 12)         // float: the carried state, the rounds' stats, the history
-SB_CONSTANT(FEM_BUFFER_COUNT, 13)
+SB_CONSTANT(FEM_BINDING_Z, 13)             // preconditioned residual z = M^-1 r
+// The coarse level of PCG's two-level preconditioner M^-1 = D^-1 + Z C^-1 Z^T, Z the rigid modes
+// (3 translations, 3 rotations) of m vertex aggregates, C = Z^T K Z (GpuCorotationalSolver):
+SB_CONSTANT(FEM_BINDING_COARSE_MAP, 14)    // uint: aggregate offsets [m + 1], members [n], aggregate of each vertex [n]
+SB_CONSTANT(FEM_BINDING_COARSE_BASIS, 15)  // vec4 per vertex: its position minus its aggregate's centre
+SB_CONSTANT(FEM_BINDING_COARSE_INVERSE, 16) // C^-1 as (2m)^2 4x4 blocks (row block-major), 4 vec4 columns each
+SB_CONSTANT(FEM_BINDING_COARSE_VECTOR, 17) // vec4 [2m] Z^T r (per aggregate: force, torque), then [2m] C^-1 Z^T r
+SB_CONSTANT(FEM_BUFFER_COUNT, 18)
 
 // State carried from one round to the next, at 0: r.z of the last PCG iteration.
 SB_CONSTANT(FEM_STAT_CARRIED_RZ, 0)
@@ -52,6 +59,8 @@ SB_PUSH_CONSTANTS_BEGIN(FemPush)
   float stop_residual_sq;      // a round ends once |r|^2 falls below this
   float chebyshev_center;      // (lambda_max + lambda_min) / 2 of D^-1 K
   float chebyshev_half_width;  // (lambda_max - lambda_min) / 2
+  uint coarse_aggregates;      // m of the coarse level; 0: block Jacobi alone
+  float max_step;              // PCG: most a vertex moves per iteration (m); 0: no limit
 SB_PUSH_CONSTANTS_END(FemPush)
 
 #endif

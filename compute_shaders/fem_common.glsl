@@ -27,6 +27,11 @@ layout(std430, binding = FEM_BINDING_U) coherent buffer Correction { vec4 u[]; }
 layout(std430, binding = FEM_BINDING_R) coherent buffer Residual { vec4 r[]; };
 layout(std430, binding = FEM_BINDING_P) coherent buffer Direction { vec4 p[]; };
 layout(std430, binding = FEM_BINDING_STATS) coherent buffer Stats { float stats[]; };
+layout(std430, binding = FEM_BINDING_Z) coherent buffer Preconditioned { vec4 z[]; };
+layout(std430, binding = FEM_BINDING_COARSE_MAP) readonly buffer CoarseMap { uint coarse_map[]; };
+layout(std430, binding = FEM_BINDING_COARSE_BASIS) readonly buffer CoarseBasis { vec4 coarse_basis[]; };
+layout(std430, binding = FEM_BINDING_COARSE_INVERSE) readonly buffer CoarseInverse { vec4 coarse_inverse[]; };
+layout(std430, binding = FEM_BINDING_COARSE_VECTOR) coherent buffer CoarseVector { vec4 coarse_vector[]; };
 
 mat3 tet_gradients(uint t) {  // columns g1, g2, g3
   return mat3(tet_rest[3 * t].xyz, tet_rest[3 * t + 1].xyz, tet_rest[3 * t + 2].xyz);

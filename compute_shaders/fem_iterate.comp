@@ -20,8 +20,15 @@
 // invocation sums its own vertices in index order, then a shared-memory tree: bitwise
 // reproducible for a given workgroup size.
 //
-// CG: alpha = r.p / p.K p (a Newton step along p with K(R)), beta = max(0, z.(r - r_last) /
-// (r_last.z_last)) (Polak-Ribiere+), carried across rounds with pc.continue_direction.
+// PCG's preconditioner is block Jacobi D^-1 (inverse 3x3 vertex blocks), plus, when
+// pc.coarse_aggregates != 0, the additive coarse level Z C^-1 Z^T (fem.h): the rigid motions of
+// vertex aggregates, which carry the soft modes (a blade swinging about the hosel) that block
+// Jacobi alone needs thousands of iterations for.
+// CG: alpha = r.p / p.K p (a Newton step along p with K(R)), capped so no vertex moves more than
+// pc.max_step (K(R) barely sees a linearised rotation, so a coarse direction that rotates an
+// aggregate would otherwise get a huge step that stretches it: from rest this diverged);
+// beta = max(0, z.(r - r_last) / (r_last.z_last)) (Polak-Ribiere+), carried across rounds with
+// pc.continue_direction.
 // Chebyshev (the semi-iterative form of Wang and Yang 2016): x' = omega (x + gamma D^-1 r -
 // x_last) + x_last, gamma = 1 / center, rho = half_width / center, omega_1 = 1,
 // omega_2 = 2 / (2 - rho^2), omega_k+1 = 4 / (4 - rho^2 omega_k).
@@ -32,7 +39,7 @@
 #include "grid.glsl"
 #include "fem_common.glsl"
 
-shared vec3 partial[gl_WorkGroupSize.x];
+shared vec4 partial[gl_WorkGroupSize.x];
 
 // Buffer writes of every invocation visible to all of them.
 void sync_buffers() {
@@ -68,32 +75,85 @@ vec3 gathered(uint v) {
   return sum;
 }
 
-// Fixed-order tree sum over the workgroup (the pattern of reduce_sum.comp); every invocation
-// gets the total.
-vec3 workgroup_sum(vec3 value) {
+// Fixed-order tree reduction over the workgroup (the pattern of reduce_sum.comp): xyz summed, w
+// maximised; every invocation gets the result.
+vec4 workgroup_reduce(vec4 value) {
   const uint i = gl_LocalInvocationID.x;
   partial[i] = value;
   barrier();
   for (uint stride = gl_WorkGroupSize.x / 2; stride > 0; stride /= 2) {
-    if (i < stride) partial[i] += partial[i + stride];
+    if (i < stride) {
+      partial[i] = vec4(partial[i].xyz + partial[i + stride].xyz, max(partial[i].w, partial[i + stride].w));
+    }
     barrier();
   }
-  const vec3 total = partial[0];
-  barrier();  // everyone has read it before the next sum overwrites it
+  const vec4 total = partial[0];
+  barrier();  // everyone has read it before the next reduction overwrites it
   return total;
 }
 
-// r = b - K(R) x into the r buffer; returns (r.z, r.r, r_last.z) with z = D^-1 r.
+// The coarse level for the residual held in z: coarse_vector[2m ..] = C^-1 Z^T r. Z^T r per
+// aggregate (force and torque about its centre) by one invocation over its members in fixed
+// order, then the dense product row block by row block: no atomics, reproducible.
+void coarse_solve() {
+  const uint i = gl_LocalInvocationID.x, m = pc.coarse_aggregates, blocks = 2 * m;
+  for (uint a = i; a < m; a += gl_WorkGroupSize.x) {
+    vec3 force = vec3(0.0), torque = vec3(0.0);
+    for (uint k = coarse_map[a]; k < coarse_map[a + 1]; ++k) {
+      const uint v = coarse_map[m + 1 + k];
+      force += z[v].xyz;
+      torque += cross(coarse_basis[v].xyz, z[v].xyz);
+    }
+    coarse_vector[2 * a] = vec4(force, 0.0);
+    coarse_vector[2 * a + 1] = vec4(torque, 0.0);
+  }
+  sync_buffers();
+  for (uint row = i; row < blocks; row += gl_WorkGroupSize.x) {
+    vec4 y = vec4(0.0);
+    for (uint col = 0; col < blocks; ++col) {
+      const uint at = 4 * (row * blocks + col);
+      y += mat4(coarse_inverse[at], coarse_inverse[at + 1], coarse_inverse[at + 2], coarse_inverse[at + 3]) *
+           coarse_vector[col];
+    }
+    coarse_vector[blocks + row] = y;
+  }
+  sync_buffers();
+}
+
+// The coarse correction at vertex v: translation + rotation x (position - centre) of its aggregate.
+vec3 coarse_correction(uint v) {
+  const uint m = pc.coarse_aggregates, a = coarse_map[m + 1 + pc.vertex_count + v];
+  return coarse_vector[2 * m + 2 * a].xyz + cross(coarse_vector[2 * m + 2 * a + 1].xyz, coarse_basis[v].xyz);
+}
+
+// r = b - K(R) x into the r buffer and z = M^-1 r into z; returns (r.z, r.r, r_last.z).
 vec3 residual_pass(bool refresh) {
   tet_pass(true, refresh);
+  const bool coarse = pc.coarse_aggregates != 0;
   vec3 local = vec3(0.0);
   for (uint v = gl_LocalInvocationID.x; v < pc.vertex_count; v += gl_WorkGroupSize.x) {
     const vec3 rv = constraint[v].rhs.xyz - constraint_matrix(v) * u[v].xyz - gathered(v);
+    if (coarse) {
+      z[v] = vec4(rv, 0.0);  // parked: r_last is still needed below
+      continue;
+    }
     const vec3 zv = preconditioner_matrix(v) * rv;
     local += vec3(dot(rv, zv), dot(rv, rv), dot(r[v].xyz, zv));
     r[v] = vec4(rv, 0.0);
+    z[v] = vec4(zv, 0.0);
   }
-  return workgroup_sum(local);
+  if (coarse) {
+    sync_buffers();
+    coarse_solve();
+    for (uint v = gl_LocalInvocationID.x; v < pc.vertex_count; v += gl_WorkGroupSize.x) {
+      const vec3 rv = z[v].xyz;
+      const vec3 zv = preconditioner_matrix(v) * rv + coarse_correction(v);
+      local += vec3(dot(rv, zv), dot(rv, rv), dot(r[v].xyz, zv));
+      r[v] = vec4(rv, 0.0);
+      z[v] = vec4(zv, 0.0);
+    }
+  }
+  return workgroup_reduce(vec4(local, 0.0)).xyz;
 }
 
 void main() {
@@ -111,16 +171,19 @@ void main() {
   while (done < pc.max_iterations && rr >= pc.stop_residual_sq && rz > 0.0) {
     if (pc.method == FEM_METHOD_PCG) {
       const float beta = rz_last > 0.0 ? max(0.0, (rz - sums.z) / rz_last) : 0.0;
-      for (uint v = first; v < n; v += stride) p[v].xyz = preconditioner_matrix(v) * r[v].xyz + beta * p[v].xyz;
+      for (uint v = first; v < n; v += stride) p[v].xyz = z[v].xyz + beta * p[v].xyz;
       sync_buffers();
       tet_pass(false, false);
       vec3 local = vec3(0.0);
+      float longest = 0.0;
       for (uint v = first; v < n; v += stride) {
         const vec3 qv = constraint_matrix(v) * p[v].xyz + gathered(v);
         local.xy += vec2(dot(p[v].xyz, qv), dot(r[v].xyz, p[v].xyz));
+        longest = max(longest, length(p[v].xyz));
       }
-      const vec3 curvature = workgroup_sum(local);
-      const float alpha = curvature.y / curvature.x;
+      const vec4 curvature = workgroup_reduce(vec4(local, longest));
+      float alpha = curvature.y / curvature.x;
+      if (pc.max_step > 0.0) alpha = min(alpha, pc.max_step / curvature.w);
       for (uint v = first; v < n; v += stride) u[v].xyz += alpha * p[v].xyz;
       if (pc.history_offset != 0 && first == 0) {
         stats[pc.history_offset + 2 * done] = alpha;

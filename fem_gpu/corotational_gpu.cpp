@@ -24,6 +24,7 @@ struct GpuCorotationalSolver::Round {
   bool continue_direction = false;
   std::uint32_t rotation_refresh_every = 0;  // in fem_iterate; 0: never
   float stop_residual_sq = 0.0f;
+  bool coarse = false;  // PCG with the coarse level (never for the spectrum estimate)
 };
 
 namespace {
@@ -45,9 +46,9 @@ std::size_t stats_floats(const GpuSolveOptions& o) {
 }
 
 void check(const GpuSolveOptions& o) {
-  if (o.rotation_refresh_every < 0 || o.max_iterations < 0 || o.rounds_per_submit < 1 ||
+  if (o.rotation_refresh_every < 0 || o.max_iterations < 0 || o.coarse_aggregates < 0 || o.rounds_per_submit < 1 ||
       o.rotation_iterations < 0 || o.start_rotation_iterations < 0 || o.spectrum_iterations < 2 ||
-      !(o.tolerance >= 0.0) || !(o.lambda_max_margin >= 1.0) || !(o.lambda_min_fraction > 0.0)) {
+      !(o.tolerance >= 0.0) || !(o.lambda_max_margin >= 1.0) || !(o.lambda_min_fraction > 0.0) || !(o.max_step_m >= 0.0)) {
     throw std::invalid_argument("fem gpu: invalid GpuSolveOptions");
   }
   if (!std::has_single_bit(o.workgroup_size)) {
@@ -58,21 +59,64 @@ void check(const GpuSolveOptions& o) {
 // lavapipe stops every loop of an invocation after 65,535 loop iterations counted over all the
 // shader's loops. Invocation i of fem_iterate runs, per iteration, two tet passes over its own
 // tets (plus the Mueller steps when refreshing), two gathers over its vertices' corners, four
-// vertex loops, two tree sums and the loop itself. lavapipe counts more than this (an earlier
-// kernel stopped at 79% of such an estimate), so only 60% of the budget is used.
-int round_iteration_limit(const TetMesh& mesh, const GpuSolveOptions& options) {
+// vertex loops (five with the coarse level, which adds its aggregates' members and its rows of
+// the dense product), two tree reductions and the loop itself. lavapipe counts more than this
+// (an earlier kernel stopped at 79% of such an estimate), so only 60% of the budget is used.
+int round_iteration_limit(const TetMesh& mesh, const GpuSolveOptions& options,
+                          std::span<const std::uint32_t> aggregate_offsets) {
   constexpr double kLoopBudget = 65535 * 0.6;
   const std::uint32_t wg = options.workgroup_size;
   const std::int64_t per_tet = 2 + options.rotation_iterations;
+  // Chebyshev rounds restart its recurrence: they must not be shortened for a level they skip.
+  const std::size_t aggregates =
+      aggregate_offsets.empty() || options.method != GpuMethod::pcg ? 0 : aggregate_offsets.size() - 1;
   std::vector<std::int64_t> per_invocation(wg, 0);
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     per_invocation[t % wg] += per_tet;
     for (std::int32_t v : mesh.tets[t]) per_invocation[static_cast<std::size_t>(v) % wg] += 2;
   }
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) per_invocation[v % wg] += 4;
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) per_invocation[v % wg] += aggregates != 0 ? 5 : 4;
+  for (std::size_t a = 0; a < aggregates; ++a) {
+    per_invocation[a % wg] += aggregate_offsets[a + 1] - aggregate_offsets[a];
+  }
+  for (std::size_t row = 0; row < 2 * aggregates; ++row) {
+    per_invocation[row % wg] += static_cast<std::int64_t>(2 * aggregates);
+  }
   const double per_iteration = static_cast<double>(*std::max_element(per_invocation.begin(), per_invocation.end())) +
                                2.0 * std::bit_width(wg) + 1.0;
   return std::max(1, static_cast<int>(kLoopBudget / per_iteration) - 1);
+}
+
+// Splits `indices` into `count` groups of nearly equal size by recursive bisection across the
+// longest side of their bounding box (ties by index, so the result is deterministic).
+void bisect(const std::vector<Vec3>& points, std::vector<std::uint32_t> indices, std::size_t count,
+            std::vector<std::vector<std::uint32_t>>& groups) {
+  if (count <= 1) {
+    std::sort(indices.begin(), indices.end());
+    groups.push_back(std::move(indices));
+    return;
+  }
+  Vec3 low = points[indices[0]], high = low;
+  for (std::uint32_t i : indices) {
+    low = low.cwiseMin(points[i]);
+    high = high.cwiseMax(points[i]);
+  }
+  Eigen::Index axis = 0;
+  (high - low).maxCoeff(&axis);
+  std::sort(indices.begin(), indices.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return points[a][axis] != points[b][axis] ? points[a][axis] < points[b][axis] : a < b;
+  });
+  const std::size_t left_count = count / 2, split = indices.size() * left_count / count;
+  bisect(points, std::vector<std::uint32_t>(indices.begin(), indices.begin() + static_cast<std::ptrdiff_t>(split)),
+         left_count, groups);
+  bisect(points, std::vector<std::uint32_t>(indices.begin() + static_cast<std::ptrdiff_t>(split), indices.end()),
+         count - left_count, groups);
+}
+
+Eigen::Matrix3d cross_matrix(const Vec3& d) {
+  Eigen::Matrix3d m;
+  m << 0, -d.z(), d.y(), d.z(), 0, -d.x(), -d.y(), d.x(), 0;
+  return m;
 }
 
 }  // namespace
@@ -112,13 +156,15 @@ GpuCorotationalSolver::GpuCorotationalSolver(gpu::Context& context, TetMesh rest
                                                     Vec4f{0, 0, 1, 0}});
 
   const std::size_t vec = sizeof(Vec4f);
+  // The coarse buffers (14 to 17) get their sizes in set_options.
   const std::size_t sizes[FEM_BUFFER_COUNT] = {
       vec * tets,  3 * vec * tets, 4 * vec * tets, 4 * vec * tets, 4 * (n + 1), 4 * 4 * tets,
-      4 * vec * n, 3 * vec * n,    vec * n,        vec * n,        vec * n,     vec * n,     4};
+      4 * vec * n, 3 * vec * n,    vec * n,        vec * n,        vec * n,     vec * n,     4,
+      vec * n,     vec,            vec,            vec,            vec};
   for (std::size_t size : sizes) buffers_.emplace_back(context_, size);
   // Device memory starts undefined and PCG's first direction is z + 0 * p: NaN garbage in p
   // would survive that product.
-  for (int binding : {FEM_BINDING_CORNER_FORCE, FEM_BINDING_R, FEM_BINDING_P}) {
+  for (int binding : {FEM_BINDING_CORNER_FORCE, FEM_BINDING_R, FEM_BINDING_P, FEM_BINDING_Z}) {
     const std::vector<std::byte> zeros(sizes[binding], std::byte{0});
     buffers_[binding].upload(std::span<const std::byte>(zeros));
   }
@@ -142,7 +188,34 @@ void GpuCorotationalSolver::set_options(const GpuSolveOptions& options) {
     iterate_.emplace(context_, gpu::PipelineDesc{shaders::fem_iterate(), FEM_BUFFER_COUNT, sizeof(FemPush),
                                                  options.workgroup_size});
   }
-  max_round_iterations_ = round_iteration_limit(mesh_, options);
+  const std::size_t n = mesh_.vertices.size();
+  const std::size_t aggregates = std::min<std::size_t>(static_cast<std::size_t>(options.coarse_aggregates), n / 16);
+  aggregate_offsets_.clear();
+  aggregate_members_.clear();
+  aggregate_of_.assign(n, 0);
+  if (aggregates > 0) {
+    std::vector<std::uint32_t> all(n);
+    for (std::size_t v = 0; v < n; ++v) all[v] = static_cast<std::uint32_t>(v);
+    std::vector<std::vector<std::uint32_t>> groups;
+    bisect(mesh_.vertices, std::move(all), aggregates, groups);
+    aggregate_offsets_.push_back(0);
+    for (std::size_t a = 0; a < groups.size(); ++a) {
+      for (std::uint32_t v : groups[a]) {
+        aggregate_members_.push_back(v);
+        aggregate_of_[v] = static_cast<std::uint32_t>(a);
+      }
+      aggregate_offsets_.push_back(static_cast<std::uint32_t>(aggregate_members_.size()));
+    }
+    std::vector<std::uint32_t> map(aggregate_offsets_);
+    map.insert(map.end(), aggregate_members_.begin(), aggregate_members_.end());
+    map.insert(map.end(), aggregate_of_.begin(), aggregate_of_.end());
+    buffers_[FEM_BINDING_COARSE_MAP] = gpu::Buffer(context_, map.size() * sizeof(std::uint32_t));
+    buffers_[FEM_BINDING_COARSE_MAP].upload(std::span<const std::uint32_t>(map));
+    buffers_[FEM_BINDING_COARSE_BASIS] = gpu::Buffer(context_, n * sizeof(Vec4f));
+    buffers_[FEM_BINDING_COARSE_INVERSE] = gpu::Buffer(context_, 4 * aggregates * aggregates * 4 * sizeof(Vec4f));
+    buffers_[FEM_BINDING_COARSE_VECTOR] = gpu::Buffer(context_, 4 * aggregates * sizeof(Vec4f));
+  }
+  max_round_iterations_ = round_iteration_limit(mesh_, options, aggregate_offsets_);
   const std::size_t stats_bytes = stats_floats(options) * sizeof(float);
   if (buffers_[FEM_BINDING_STATS].size_bytes() < stats_bytes) {
     buffers_[FEM_BINDING_STATS] = gpu::Buffer(context_, stats_bytes);
@@ -197,6 +270,75 @@ std::vector<Vec3> GpuCorotationalSolver::positions() const {
   return x;
 }
 
+void GpuCorotationalSolver::set_coarse(std::span<const Vec3> positions) {
+  const std::size_t m = aggregate_offsets_.size() - 1, n = mesh_.vertices.size();
+  std::vector<Vec3> centre(m, Vec3::Zero());
+  for (std::size_t a = 0; a < m; ++a) {
+    for (std::uint32_t k = aggregate_offsets_[a]; k < aggregate_offsets_[a + 1]; ++k) {
+      centre[a] += positions[aggregate_members_[k]];
+    }
+    centre[a] /= static_cast<double>(aggregate_offsets_[a + 1] - aggregate_offsets_[a]);
+  }
+  // Z's rows at vertex v: [I, -[d]x] (translation t and rotation w move v by t + w x d).
+  std::vector<Vec4f> basis(n);
+  std::vector<Eigen::Matrix<double, 3, 6>> z(n);
+  for (std::size_t v = 0; v < n; ++v) {
+    const Vec3 d = positions[v] - centre[aggregate_of_[v]];
+    basis[v] = vec4(d);
+    z[v] << Eigen::Matrix3d::Identity(), -cross_matrix(d);
+  }
+  const LameParameters lame{lambda_, mu_};
+  const auto dim = static_cast<Eigen::Index>(6 * m);
+  Eigen::MatrixXd coarse = Eigen::MatrixXd::Zero(dim, dim);
+  for (const Tet& tet : mesh_.tets) {
+    Eigen::Matrix3d dm, ds;
+    for (int k = 0; k < 3; ++k) {
+      dm.col(k) = mesh_.vertices[tet[k + 1]] - mesh_.vertices[tet[0]];
+      ds.col(k) = positions[tet[k + 1]] - positions[tet[0]];
+    }
+    const Eigen::Matrix3d inverse = dm.inverse(), rot = rotation_of(ds * inverse);
+    const double volume = dm.determinant() / 6.0;
+    std::array<Vec3, 4> g;
+    for (int k = 0; k < 3; ++k) g[k + 1] = inverse.row(k).transpose();
+    g[0] = -(g[1] + g[2] + g[3]);
+    for (int a = 0; a < 4; ++a) {
+      const Eigen::Matrix<double, 6, 3> za = z[tet[a]].transpose() * rot;
+      for (int b = 0; b < 4; ++b) {  // R K_ab R^T, K_ab as the CPU reference's
+        const Eigen::Matrix3d kab =
+            volume * (lame.mu * g[a].dot(g[b]) * Eigen::Matrix3d::Identity() + lame.mu * g[b] * g[a].transpose() +
+                      lame.lambda * g[a] * g[b].transpose());
+        coarse.block<6, 6>(6 * aggregate_of_[tet[a]], 6 * aggregate_of_[tet[b]]) +=
+            za * kab * (rot.transpose() * z[tet[b]]);
+      }
+    }
+  }
+  for (std::size_t v = 0; v < n; ++v) {
+    coarse.block<6, 6>(6 * aggregate_of_[v], 6 * aggregate_of_[v]) += z[v].transpose() * constraint_matrix_[v] * z[v];
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(coarse);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(ldlt.vectorD().minCoeff() > 0.0)) {
+    throw FemError("fem gpu: the coarse matrix Z^T K Z is not positive definite (pivots " +
+                   std::to_string(ldlt.vectorD().minCoeff()) + " to " + std::to_string(ldlt.vectorD().maxCoeff()) +
+                   "; an aggregate of collinear vertices?); use fewer coarse_aggregates or 0");
+  }
+  const Eigen::MatrixXd inverse = ldlt.solve(Eigen::MatrixXd::Identity(dim, dim));
+  // 4x4 blocks of the padded layout: block row 2a + j holds dofs 6a + 3j .. 6a + 3j + 2, then 0.
+  const std::size_t blocks = 2 * m;
+  std::vector<Vec4f> packed(4 * blocks * blocks, Vec4f{0, 0, 0, 0});
+  for (std::size_t row = 0; row < blocks; ++row) {
+    for (std::size_t col = 0; col < blocks; ++col) {
+      for (std::size_t c = 0; c < 3; ++c) {
+        for (std::size_t r = 0; r < 3; ++r) {
+          packed[4 * (row * blocks + col) + c][r] = static_cast<float>(
+              inverse(static_cast<Eigen::Index>(3 * row + r), static_cast<Eigen::Index>(3 * col + c)));
+        }
+      }
+    }
+  }
+  buffers_[FEM_BINDING_COARSE_BASIS].upload(std::span<const Vec4f>(basis));
+  buffers_[FEM_BINDING_COARSE_INVERSE].upload(std::span<const Vec4f>(packed));
+}
+
 void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) {
   FemPush push{};
   push.tet_count = static_cast<std::uint32_t>(mesh_.tets.size());
@@ -213,6 +355,10 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
   push.mu = mu_;
   push.lambda = lambda_;
   push.stop_residual_sq = round.stop_residual_sq;
+  // Only with the coarse level, which needs it: block-Jacobi PCG stays as it was, and the
+  // spectrum estimate's Lanczos coefficients need the plain CG steps.
+  push.max_step = round.coarse ? static_cast<float>(options_.max_step_m) : 0.0f;
+  push.coarse_aggregates = round.coarse ? static_cast<std::uint32_t>(aggregate_offsets_.size() - 1) : 0u;
   if (spectrum_) {
     push.chebyshev_center = static_cast<float>(0.5 * (spectrum_->lambda_max + spectrum_->lambda_min));
     push.chebyshev_half_width = static_cast<float>(0.5 * (spectrum_->lambda_max - spectrum_->lambda_min));
@@ -220,8 +366,9 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
     push.chebyshev_center = push.chebyshev_half_width = 1.0f;  // unused by PCG
   }
   auto& b = buffers_;
-  const std::initializer_list<std::reference_wrapper<gpu::Buffer>> all = {b[0], b[1], b[2], b[3], b[4],  b[5], b[6],
-                                                                          b[7], b[8], b[9], b[10], b[11], b[12]};
+  const std::initializer_list<std::reference_wrapper<gpu::Buffer>> all = {
+      b[0],  b[1],  b[2],  b[3],  b[4],  b[5],  b[6],  b[7],  b[8],
+      b[9],  b[10], b[11], b[12], b[13], b[14], b[15], b[16], b[17]};
   const std::string label = " round " + std::to_string(round.index);
   batch.dispatch_1d(rotations_, all, push, push.tet_count, "fem_rotations" + label);
   batch.dispatch_1d(preconditioner_, all, push, push.vertex_count, "fem_preconditioner" + label);
@@ -276,6 +423,8 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
   // depends only on its inputs: the same call gives the same bits.
   bool reset = true;
   const bool chebyshev = options_.method == GpuMethod::chebyshev;
+  const bool coarse = !chebyshev && !aggregate_offsets_.empty();
+  if (coarse) set_coarse(warm_start.empty() ? std::span<const Vec3>(mesh_.vertices) : warm_start);
   if (chebyshev && !spectrum_ && options_.max_iterations > 0) {
     double residual_sq = 0.0;
     result.linear_iterations += estimate_spectrum(reset, gpu_ms, residual_sq);
@@ -296,13 +445,14 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
       const int iterations = std::min(max_round_iterations_, options_.max_iterations - planned);
       record_round(batch, {chebyshev ? FEM_METHOD_CHEBYSHEV : FEM_METHOD_PCG, static_cast<std::uint32_t>(iterations),
                            recorded, 0, reset && recorded == 0, !first_round,
-                           static_cast<std::uint32_t>(options_.rotation_refresh_every), stop_sq});
+                           static_cast<std::uint32_t>(options_.rotation_refresh_every), stop_sq, coarse});
       planned += iterations;
       first_round = false;
     }
     reset = false;
     gpu_ms += batch.submit().total_gpu_ms();
-    set_reference(positions());  // keeps u small; the shape itself does not change
+    const std::vector<Vec3> x = positions();
+    set_reference(x);  // keeps u small; the shape itself does not change
     const auto stats = buffers_[FEM_BINDING_STATS].download<float>(FEM_STATS_PER_ROUND * (recorded + 1));
     for (std::uint32_t j = 0; j < recorded; ++j) {
       const float* s = stats.data() + FEM_STATS_PER_ROUND * (j + 1);
@@ -322,6 +472,11 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
         result.message = "converged";
         break;
       }
+    }
+    // The coarse level follows the rotations.
+    if (coarse && !result.converged && std::isfinite(result.relative_residual) &&
+        result.linear_iterations < options_.max_iterations) {
+      set_coarse(x);
     }
   }
   result.positions = positions();

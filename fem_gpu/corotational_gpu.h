@@ -5,11 +5,13 @@
 // positions (Mueller et al. 2016 iteration, warm-started from the last rotations; from the
 // identity at the start of a solve), rebuilds the block-Jacobi preconditioner (inverse 3x3
 // vertex blocks), computes the true residual b - K(R) x, and runs as many linear iterations
-// (block-Jacobi PCG, or Chebyshev-accelerated block Jacobi) as lavapipe's loop limit allows,
-// refreshing the rotations every `rotation_refresh_every`, in ONE persistent workgroup. Several
-// rounds go in one submit; between submits the host reads the per-round residuals, stops once
-// one right after a refresh is below the tolerance, and moves the correction u into the
-// reference positions (x = x_ref + u, compute_shaders/fem.h) so that float keeps resolving x.
+// (PCG, preconditioned by block Jacobi plus a coarse level of aggregate rigid modes whose
+// matrix the host factors per submit; or Chebyshev-accelerated block Jacobi) as lavapipe's loop
+// limit allows, refreshing the rotations every `rotation_refresh_every`, in ONE persistent
+// workgroup. Several rounds go in one submit; between submits the host reads the per-round
+// residuals, stops once one right after a refresh is below the tolerance, and moves the
+// correction u into the reference positions (x = x_ref + u, compute_shaders/fem.h) so that
+// float keeps resolving x.
 #pragma once
 
 #include "fem_gpu/bend_solver.h"
@@ -27,8 +29,9 @@ class Context;
 namespace sb::fem {
 
 enum class GpuMethod {
-  // Block-Jacobi preconditioned nonlinear conjugate gradient. The default: within 0.1 mm of the
-  // CPU sooner on the beam test, and it does not diverge from the rest shape.
+  // Nonlinear conjugate gradient, preconditioned by block Jacobi plus the coarse level
+  // (GpuSolveOptions::coarse_aggregates). The default: tens of iterations to 0.1 mm of the CPU
+  // where Chebyshev needs thousands, and it does not diverge from the rest shape.
   pcg,
   // Chebyshev-accelerated block Jacobi: no dot products, half the work per iteration, spectrum
   // estimated once; needs about twice PCG's iterations and diverges from the rest shape.
@@ -60,6 +63,16 @@ struct GpuSolveOptions {
   // above the true smallest eigenvalue (0.5: 0.34 mm from the CPU after 3,000 iterations on
   // the beam test, 0.1: 0.05 mm).
   double lambda_min_fraction = 0.1;
+  // PCG's coarse level: the rigid motions of this many vertex aggregates (recursive bisection of
+  // the rest shape; at most one per 16 vertices), added to block Jacobi as M^-1 = D^-1 +
+  // Z (Z^T K Z)^-1 Z^T with K at the warm start's rotations, so the soft modes block Jacobi
+  // barely reaches (the blade swinging about the hosel) converge. 0: block Jacobi alone.
+  // Chebyshev does not use it.
+  int coarse_aggregates = 64;
+  // PCG with the coarse level: the most a vertex may move in one iteration (m; 0: no limit). The Newton step along a
+  // direction with K(R) fixed ignores that a linearised rotation stretches, and the coarse
+  // level's directions rotate whole aggregates: unlimited, a solve from rest diverged.
+  double max_step_m = 0.01;
 };
 
 class GpuCorotationalSolver final : public BendSolver {
@@ -96,6 +109,9 @@ class GpuCorotationalSolver final : public BendSolver {
   // right-hand side W (t - x_ref) + f, computed in double.
   void set_reference(std::span<const Vec3> positions);
   std::vector<Vec3> positions() const;  // x_ref + u, in double
+  // The coarse level's basis and C^-1 = (Z^T K Z)^-1 at `positions` (their rotations and
+  // aggregate centres) and the current constraints; uploaded for the solve.
+  void set_coarse(std::span<const Vec3> positions);
   void record_round(gpu::Batch& batch, const Round& round);
   // One PCG round that also records its Lanczos coefficients; sets spectrum_. Returns the
   // iterations done and adds the GPU time to gpu_ms.
@@ -112,6 +128,8 @@ class GpuCorotationalSolver final : public BendSolver {
   std::vector<Vec3> reference_;                     // x_ref as uploaded (float values)
   int max_round_iterations_ = 1;  // lavapipe's loop limit (see round_iteration_limit)
   std::optional<Spectrum> spectrum_;
+  // Aggregates of the coarse level: offsets into members, and each vertex's aggregate.
+  std::vector<std::uint32_t> aggregate_offsets_, aggregate_members_, aggregate_of_;
   gpu::ComputePipeline rotations_;
   gpu::ComputePipeline preconditioner_;
   std::optional<gpu::ComputePipeline> iterate_;  // rebuilt when the workgroup size changes

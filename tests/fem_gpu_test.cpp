@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <numbers>
 
 namespace sb::fem {
@@ -180,21 +181,33 @@ TEST_P(FemGpuMethod, MatchesCpuOnTheStickTemplateWithAFirmerBlade) {
   EXPECT_LE(difference, kMaxDifference);
 }
 
-// UNFINISHED (fem_gpu/README.md, "GPU solver"): on the stick template block-Jacobi PCG meets
-// its residual tolerance about 1.7 mm from the CPU's shape, at the blade's toe, and 10,000
-// iterations still leave 1.6 mm: the blade's soft modes converge too slowly (the CPU's shape
-// is a GPU fixed point, test above). Kept to measure the gap; enable once a coarse correction
-// lands.
-TEST_P(FemGpuMethod, DISABLED_MatchesCpuOnTheStickTemplateFromThePreviousFrame) {
+// With the default blade weight (1e2 N/m) the blade is nearly free to swing about the hosel;
+// block-Jacobi PCG alone stalled 1.6 mm off at the blade's toe after 10,000 iterations. PCG's
+// coarse level (rigid modes of vertex aggregates) reaches those modes. Chebyshev does not use
+// it and still stalls, so only PCG is checked here.
+TEST_F(FemGpu, PcgMatchesCpuOnTheStickTemplateFromThePreviousFrame) {
   const StickProblem& stick = StickProblem::get();
   const TetMesh& mesh = stick.stick.volume;
   const std::vector<Vec3> previous = cpu_reference(mesh, stick.frame(20.0)).positions;
   const auto next = stick.frame(21.0);
-  GpuCorotationalSolver gpu(context(), mesh, Material{}, solve_options());
+  const std::vector<Vec3> expected = cpu_reference(mesh, next).positions;
+  GpuCorotationalSolver gpu(context(), mesh, Material{});
+  ASSERT_GT(gpu.options().coarse_aggregates, 0);
   const SolveResult result = gpu.solve(next, previous);
-  const double difference = max_difference(result.positions, cpu_reference(mesh, next).positions);
-  print("stick 20 -> 21 deg A-C", GetParam(), mesh, result, difference);
+  EXPECT_TRUE(result.converged) << result.message;
+  const double difference = max_difference(result.positions, expected);
+  print("stick 20 -> 21 deg A-C", GpuMethod::pcg, mesh, result, difference);
   EXPECT_LE(difference, kMaxDifference);
+  // The coarse level is what does it: block Jacobi alone, given 4x the iterations, is still off.
+  GpuSolveOptions jacobi;
+  jacobi.coarse_aggregates = 0;
+  jacobi.tolerance = 0.0;
+  jacobi.max_iterations = 4 * result.linear_iterations;
+  gpu.set_options(jacobi);
+  const SolveResult alone = gpu.solve(next, previous);
+  const double alone_difference = max_difference(alone.positions, expected);
+  print("same, block Jacobi alone", GpuMethod::pcg, mesh, alone, alone_difference);
+  EXPECT_GT(alone_difference, kMaxDifference);
 }
 
 TEST_F(FemGpu, WarmStartFromThePreviousFrameTakesFewerIterations) {
@@ -314,6 +327,12 @@ TEST_F(FemGpuInput, RejectsBadMeshesAndOptions) {
   negative.max_iterations = -1;
   GpuCorotationalSolver gpu(context(), mesh, Material{});
   EXPECT_THROW(gpu.set_options(negative), std::invalid_argument);
+  GpuSolveOptions no_aggregates;
+  no_aggregates.coarse_aggregates = -1;
+  EXPECT_THROW(gpu.set_options(no_aggregates), std::invalid_argument);
+  GpuSolveOptions step;
+  step.max_step_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(gpu.set_options(step), std::invalid_argument);
 }
 
 }  // namespace

@@ -13,9 +13,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "capture/shot.h"
 #include "geometry/mesh_io.h"
 #include "runtime/context.h"
 #include "stick_template/procedural.h"
+#include "stick_template/tetgen_format.h"
+#include "synth/ray_renderer.h"
+#include "viewer/camera_overlay.h"
 #include "viewer/offscreen.h"
 #include "viewer/result.h"
 #include "viewer/scene.h"
@@ -40,13 +44,18 @@ TriangleMesh rest_stick() {
   return make_procedural_stick(p);
 }
 
-// The shaft bent in the stick plane by `tip_m` at the butt-to-hosel length (quadratic in x),
-// then posed 3 m in front of camera 0, tilted like a stick in a shot.
-TriangleMesh bent_and_posed(const TriangleMesh& rest, double tip_m) {
+RigidPose stick_pose() {
   RigidPose pose;
   pose.rotation = Eigen::AngleAxisd(0.4, Vec3::UnitZ()).toRotationMatrix() *
                   Eigen::AngleAxisd(0.3, Vec3::UnitY()).toRotationMatrix();
   pose.translation = Vec3(-0.7, -0.2, 3.0);
+  return pose;
+}
+
+// The shaft bent in the stick plane by `tip_m` at the butt-to-hosel length (quadratic in x),
+// then posed 3 m in front of camera 0, tilted like a stick in a shot.
+TriangleMesh bent_and_posed(const TriangleMesh& rest, double tip_m) {
+  const RigidPose pose = stick_pose();
   TriangleMesh out = rest;
   for (Vec3& v : out.vertices) {
     const double s = std::clamp(v.x() / 1.45, 0.0, 1.2);
@@ -55,18 +64,53 @@ TriangleMesh bent_and_posed(const TriangleMesh& rest, double tip_m) {
   return out;
 }
 
-// OUT/meshes/00000k.ply for k < frames (frame k bent by 0.08 k m) and OUT/angles.csv.
+// Stand-in tets over the surface vertices (4 consecutive ones each): the viewer only maps
+// per-tet values onto vertices, it never needs their geometry.
+std::vector<Tet> stand_in_tets(std::size_t vertex_count) {
+  std::vector<Tet> tets;
+  for (std::size_t i = 0; i + 3 < vertex_count; i += 4) {
+    const auto v = static_cast<std::int32_t>(i);
+    tets.push_back({v, v + 1, v + 2, v + 3});
+  }
+  return tets;
+}
+
+// Strain growing along the stick (rest x) and with the bend, per tet.
+std::vector<double> strain_along(const TriangleMesh& rest, const std::vector<Tet>& tets, double scale) {
+  std::vector<double> out;
+  for (const Tet& t : tets) out.push_back(scale * std::clamp(rest.vertices[t[0]].x() / 1.45, 0.0, 1.0));
+  return out;
+}
+
+// OUT/meshes/00000k.ply for k < frames (frame k bent by 0.08 k m), OUT/angles.csv,
+// OUT/template/volume.ele with OUT/strain/00000k.csv, and OUT/curves.csv (the posed shaft axis).
 fs::path write_result(const std::string& name, int frames) {
   const fs::path out = temp_dir(name);
   fs::create_directories(out / "meshes");
+  fs::create_directories(out / "strain");
+  fs::create_directories(out / "template");
   const TriangleMesh rest = rest_stick();
+  const std::vector<Tet> tets = stand_in_tets(rest.vertices.size());
+  {
+    std::ofstream ele(out / "template" / "volume.ele");
+    write_tetgen_tets(ele, tets);
+  }
   std::ofstream angles(out / "angles.csv");
   angles << "frame,time_s,angle_ab_deg,angle_ac_deg,tip_deflection_mm\n";
+  std::ofstream curves(out / "curves.csv");
+  curves << "frame,s_min,s_max,c0x,c0y,c0z,c1x,c1y,c1z,c2x,c2y,c2z,c3x,c3y,c3z\n";
+  const RigidPose pose = stick_pose();
   for (int k = 0; k < frames; ++k) {
-    char file[16];
-    std::snprintf(file, sizeof file, "%06d.ply", k);
-    write_triangle_mesh(out / "meshes" / file, bent_and_posed(rest, 0.08 * k));
+    write_triangle_mesh(out / "meshes" / frame_file_name(k, ".ply"), bent_and_posed(rest, 0.08 * k));
     angles << k << "," << k / 275.0 << "," << 3.0 * k << "," << 4.0 * k << "," << 80.0 * k << "\n";
+    std::ofstream strain(out / "strain" / frame_file_name(k, ".csv"));
+    strain << "tet,strain\n";
+    const std::vector<double> values = strain_along(rest, tets, 0.002 * k);
+    for (std::size_t t = 0; t < values.size(); ++t) strain << t << "," << values[t] << "\n";
+    // The straight axis x in [0, 1.2] of the rest stick, posed: c0 = pose(0), c1 = R e_x.
+    const Vec3 c0 = pose.translation, c1 = pose.rotation * Vec3::UnitX();
+    curves << k << ",0,1.2," << c0.x() << "," << c0.y() << "," << c0.z() << "," << c1.x() << "," << c1.y() << ","
+           << c1.z() << ",0,0,0,0,0,0\n";
   }
   return out;
 }
@@ -207,7 +251,7 @@ TEST_F(ViewerOffscreen, StickWhereItsVerticesProjectBackgroundElsewhere) {
   for (const ViewPreset view : {ViewPreset::front, ViewPreset::side, ViewPreset::orbit}) {
     SCOPED_TRACE(static_cast<int>(view));
     const Camera camera = frame_camera(bounds, view, double(kW) / kH);
-    const cv::Mat image = renderer_->render({make_draw_mesh(mesh, deflection, max), {}, {}}, camera, kW, kH);
+    const cv::Mat image = renderer_->render({make_draw_mesh(mesh, deflection, max), {}, {}, {}}, camera, kW, kH);
     ASSERT_EQ(image.size(), cv::Size(kW, kH));
     ASSERT_EQ(image.type(), CV_8UC3);
     const Eigen::Matrix4d vp = view_projection(camera, double(kW) / kH);
@@ -261,7 +305,7 @@ TEST_F(ViewerOffscreen, ColoursFollowDeflection) {
   const auto count_red_and_blue = [&](double tip_m, double scale_m) {
     const TriangleMesh mesh = bent_and_posed(rest, tip_m);
     const cv::Mat image =
-        renderer_->render({make_draw_mesh(mesh, deflection_from_rest(mesh, rest, grip_vertices(rest)), scale_m), {}, {}},
+        renderer_->render({make_draw_mesh(mesh, deflection_from_rest(mesh, rest, grip_vertices(rest)), scale_m), {}, {}, {}},
                           camera, 300, 200);
     std::pair<int, int> out{0, 0};
     for (int y = 0; y < image.rows; ++y)
@@ -314,11 +358,14 @@ TEST_F(ViewerOffscreen, GhostAndCloudOverlaysShowWhereTheyProject) {
   const cv::Vec3b cloud_colour = bgr(make_cloud_points(cloud).vertices[0].colour);
   const cv::Vec3b ghost_colour = bgr(make_ghost_lines(frame.rest_fitted, mesh.triangles).vertices[0].colour);
 
-  const cv::Mat plain = renderer_->render(make_scene(frame, 0.1, false, false), camera, kW, kH);
+  SceneOptions options;
+  options.max_deflection = 0.1;
+  const cv::Mat plain = renderer_->render(make_scene(frame, options), camera, kW, kH);
   EXPECT_EQ(count(plain, cloud_colour), 0);
   EXPECT_EQ(count(plain, ghost_colour), 0);
 
-  const cv::Mat with = renderer_->render(make_scene(frame, 0.1, true, true), camera, kW, kH);
+  options.ghost = options.cloud = true;
+  const cv::Mat with = renderer_->render(make_scene(frame, options), camera, kW, kH);
   int found = 0;
   for (const Vec3& p : cloud.points) {
     const Eigen::Vector3d px = project_to_pixel(vp, p, kW, kH);
@@ -333,6 +380,240 @@ TEST_F(ViewerOffscreen, GhostAndCloudOverlaysShowWhereTheyProject) {
   EXPECT_EQ(found, static_cast<int>(cloud.points.size()));
   // The blade end has moved 0.16 m from the fitted rest shape: its ghost lies off the mesh.
   EXPECT_GT(count(with, ghost_colour), 100);
+}
+
+TEST(ViewerScene, StrainPerVertexIsTheLargestOfItsTetsAndBadFilesAreNamed) {
+  const std::vector<Tet> tets = {{0, 1, 2, 3}, {2, 3, 4, 5}, {0, 1, 2, 9}};
+  const std::vector<double> v = strain_per_vertex(tets, {0.001, 0.004, 0.007}, 6);  // tet 2 is out of range
+  EXPECT_EQ(v, (std::vector<double>{0.001, 0.001, 0.004, 0.004, 0.004, 0.004}));
+
+  const fs::path dir = temp_dir("strain_files");
+  std::ofstream(dir / "good.csv") << "tet,strain\n0,0.5\n1,0.25\n";
+  EXPECT_EQ(read_tet_strain(dir / "good.csv", 2), (std::vector<double>{0.5, 0.25}));
+  try {
+    read_tet_strain(dir / "good.csv", 3);
+    ADD_FAILURE() << "a row count other than the tet count must fail";
+  } catch (const ResultError& e) {
+    EXPECT_NE(std::string(e.what()).find("good.csv has 2 rows but template/volume.ele has 3 tets"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "bad.csv") << "tet,strain\n0,0.5\n5,x\n";
+  EXPECT_THROW(read_tet_strain(dir / "bad.csv", 2), ResultError);
+  EXPECT_THROW(read_tet_strain(dir / "absent.csv", 2), ResultError);
+}
+
+TEST(ViewerResult, LoadsStrainAndTheCurveOfEachFrame) {
+  const fs::path out = write_result("strain_curve", 3);
+  ResultCache cache;
+  refresh(out, cache);
+  ASSERT_TRUE(cache.error.empty()) << cache.error;
+  EXPECT_EQ(cache.tets.size(), stand_in_tets(rest_stick().vertices.size()).size());
+  ASSERT_NE(cache.at(2), nullptr);
+  EXPECT_NEAR(cache.at(2)->max_strain, 0.004, 1e-9);
+  EXPECT_NEAR(cache.max_strain, 0.004, 1e-9);
+  ASSERT_TRUE(cache.at(1)->curve.has_value());
+  EXPECT_EQ(cache.at(1)->curve->frame, 1);
+  EXPECT_NEAR((cache.at(1)->curve->at(0.0) - stick_pose().translation).norm(), 0, 1e-9);
+  EXPECT_EQ(cache.index.curves.size(), 3u);
+}
+
+// Strain colours: red where the strain is high, blue where it is low, on the same mesh whose
+// deflection colouring is uniform.
+TEST_F(ViewerOffscreen, StrainColoursDifferWhereStrainDiffers) {
+  const TriangleMesh rest = rest_stick();
+  LoadedFrame frame;
+  frame.mesh = bent_and_posed(rest, 0.0);
+  frame.deflection.assign(frame.mesh.vertices.size(), 0.0);
+  frame.strain.resize(frame.mesh.vertices.size());
+  for (std::size_t i = 0; i < rest.vertices.size(); ++i) frame.strain[i] = rest.vertices[i].x() > 0.8 ? 0.003 : 0.0;
+  Bounds bounds;
+  bounds.add(frame.mesh);
+  constexpr int kW = 360, kH = 240;
+  const Camera camera = frame_camera(bounds, ViewPreset::front, double(kW) / kH);
+  const Eigen::Matrix4d vp = view_projection(camera, double(kW) / kH);
+  SceneOptions options;
+  options.colour = ColourBy::strain;
+  options.max_strain = 0.003;
+  options.max_deflection = 0.05;
+  const cv::Mat image = renderer_->render(make_scene(frame, options), camera, kW, kH);
+  // Each vertex's pixel (3x3, for silhouette vertices) is red on the strained part, blue elsewhere.
+  int high_red = 0, high = 0, low_blue = 0, low = 0;
+  for (std::size_t i = 0; i < rest.vertices.size(); ++i) {
+    const double x = rest.vertices[i].x();
+    if (std::abs(x - 0.8) < 0.05) continue;  // the colour ramps across the edge triangles
+    const Eigen::Vector3d p = project_to_pixel(vp, frame.mesh.vertices[i], kW, kH);
+    bool red = false, blue = false;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const cv::Vec3b c = image.at<cv::Vec3b>(std::clamp(int(p.y()) + dy, 0, kH - 1), std::clamp(int(p.x()) + dx, 0, kW - 1));
+        if (is_background(c)) continue;
+        red = red || c[2] > c[0] + 40;
+        blue = blue || c[0] > c[2] + 40;
+      }
+    if (x > 0.8) ++high, high_red += red ? 1 : 0;
+    else ++low, low_blue += blue ? 1 : 0;
+  }
+  ASSERT_GT(high, 100);
+  ASSERT_GT(low, 100);
+  EXPECT_GT(high_red, high * 95 / 100);
+  EXPECT_GT(low_blue, low * 95 / 100);
+  // The same frame coloured by deflection (zero everywhere) has no red at all.
+  options.colour = ColourBy::deflection;
+  const cv::Mat by_deflection = renderer_->render(make_scene(frame, options), camera, kW, kH);
+  int red_pixels = 0;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      const cv::Vec3b c = by_deflection.at<cv::Vec3b>(y, x);
+      red_pixels += !is_background(c) && c[2] > c[0] + 40 ? 1 : 0;
+    }
+  EXPECT_EQ(red_pixels, 0);
+  // Asked for strain without any: one grey, neither red nor blue.
+  frame.strain.clear();
+  options.colour = ColourBy::strain;
+  const DrawScene grey = make_scene(frame, options);
+  EXPECT_EQ(grey.mesh.vertices.front().colour, grey.mesh.vertices.back().colour);
+  EXPECT_EQ(grey.mesh.vertices.front().colour[0], grey.mesh.vertices.front().colour[2]);
+}
+
+// The fitted curve: its colour where its sample points project, and nowhere when it is off.
+TEST_F(ViewerOffscreen, CurvePixelsLandWhereItsPointsProject) {
+  const TriangleMesh rest = rest_stick();
+  LoadedFrame frame;
+  frame.mesh = bent_and_posed(rest, 0.0);
+  frame.deflection.assign(frame.mesh.vertices.size(), 0.0);
+  // The straight shaft's axis (the centre of its sections), inside the mesh as a real fit is:
+  // the overlay must show through the mesh.
+  Vec3 centre = Vec3::Zero();
+  int in_section = 0;
+  for (const Vec3& v : rest.vertices) {
+    if (std::abs(v.x() - 0.5) < 0.05) centre += v, ++in_section;
+  }
+  ASSERT_GT(in_section, 8);
+  centre /= in_section;
+  FittedCurve curve;
+  curve.frame = 0;
+  curve.s_min = 0.1;
+  curve.s_max = 1.1;
+  curve.c = {stick_pose().apply(Vec3(0, centre.y(), centre.z())), stick_pose().rotation * Vec3::UnitX(), Vec3::Zero(),
+             Vec3::Zero()};
+  frame.curve = curve;
+  Bounds bounds;
+  bounds.add(frame.mesh);
+  for (const DrawVertex& v : make_curve_lines(curve).vertices) {
+    const Vec3 p(v.position[0], v.position[1], v.position[2]);
+    bounds.min = bounds.min.cwiseMin(p), bounds.max = bounds.max.cwiseMax(p);
+  }
+  constexpr int kW = 400, kH = 300;
+  const Camera camera = frame_camera(bounds, ViewPreset::front, double(kW) / kH);
+  const Eigen::Matrix4d vp = view_projection(camera, double(kW) / kH);
+  const std::array<float, 3> c = make_curve_lines(curve).vertices[0].colour;
+  const cv::Vec3b colour(static_cast<std::uint8_t>(std::lround(c[2] * 255)), static_cast<std::uint8_t>(std::lround(c[1] * 255)),
+                         static_cast<std::uint8_t>(std::lround(c[0] * 255)));
+  const auto count = [&](const cv::Mat& image) {
+    int n = 0;
+    for (int y = 0; y < image.rows; ++y)
+      for (int x = 0; x < image.cols; ++x) n += image.at<cv::Vec3b>(y, x) == colour ? 1 : 0;
+    return n;
+  };
+  SceneOptions options;
+  options.max_deflection = 0.1;
+  EXPECT_EQ(count(renderer_->render(make_scene(frame, options), camera, kW, kH)), 0);
+  options.curve = true;
+  const cv::Mat with = renderer_->render(make_scene(frame, options), camera, kW, kH);
+  int found = 0, samples = 0;
+  for (int i = 0; i <= 20; ++i) {
+    const double s = curve.s_min + (curve.s_max - curve.s_min) * i / 20.0;
+    const Eigen::Vector3d px = project_to_pixel(vp, curve.at(s), kW, kH);
+    ++samples;
+    bool hit = false;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        hit = hit || with.at<cv::Vec3b>(std::clamp(int(px.y()) + dy, 0, kH - 1), std::clamp(int(px.x()) + dx, 0, kW - 1)) == colour;
+      }
+    found += hit ? 1 : 0;
+    EXPECT_TRUE(hit) << "no curve pixel near s = " << s << " at " << px.transpose();
+  }
+  EXPECT_EQ(found, samples);
+  // A line about as long as the curve's projection, one pixel wide: no more curve pixels than that.
+  const Eigen::Vector3d a = project_to_pixel(vp, curve.at(curve.s_min), kW, kH);
+  const Eigen::Vector3d b = project_to_pixel(vp, curve.at(curve.s_max), kW, kH);
+  const double length = (a - b).head<2>().norm();
+  EXPECT_GT(count(with), length * 0.8);
+  EXPECT_LT(count(with), length * 3);
+}
+
+// The mesh projected onto a synthetic shot's camera images: the overlay covers the pixels where
+// the synthetic renderer saw the stick (its label image), and stays off the others.
+TEST(ViewerCameraOverlay, ProjectedMeshLandsOnStickPixels) {
+  const fs::path shot_dir = temp_dir("overlay") / "shot";
+  const CommandRun synth = run_stickbend("synth --preset slapshot --frames 1 --out " + shot_dir.string());
+  ASSERT_EQ(synth.exit_code, 0) << synth.output;
+  const Shot shot = open_shot(shot_dir);
+  const TriangleMesh mesh = read_triangle_mesh(shot_dir / "truth" / "meshes" / "000000.ply");
+  const StereoPair pair = read_stereo_pair(shot, 0);
+  std::vector<double> zero(mesh.vertices.size(), 0.0);
+  const DrawMesh colours = make_draw_mesh(mesh, zero, 1.0);
+  synth::RayRenderer labeller;
+  const std::array<synth::RenderMesh, 1> meshes = {synth::RenderMesh{&mesh, nullptr, {}, 1}};
+  labeller.set_scene(meshes);
+  for (int camera = 0; camera < 2; ++camera) {
+    SCOPED_TRACE(camera);
+    const cv::Mat& image = camera == 0 ? pair.left : pair.right;
+    const cv::Mat overlay = overlay_mesh(image, colours, shot.calibration, camera);
+    ASSERT_EQ(overlay.size(), image.size());
+    ASSERT_EQ(overlay.type(), CV_8UC3);
+    cv::Mat original;
+    cv::cvtColor(image, original, cv::COLOR_GRAY2BGR);
+    cv::Mat changed_any = cv::Mat::zeros(image.size(), CV_8U);
+    for (int y = 0; y < image.rows; ++y)
+      for (int x = 0; x < image.cols; ++x) changed_any.at<std::uint8_t>(y, x) = overlay.at<cv::Vec3b>(y, x) != original.at<cv::Vec3b>(y, x) ? 255 : 0;
+
+    synth::PinholeCamera pinhole;
+    pinhole.K = camera == 0 ? shot.calibration.K0 : shot.calibration.K1;
+    if (camera == 1) {
+      pinhole.world_to_camera.rotation = shot.calibration.R;
+      pinhole.world_to_camera.translation = shot.calibration.T;
+    }
+    pinhole.width = image.cols;
+    pinhole.height = image.rows;
+    synth::RenderOptions ro;
+    ro.samples_per_pixel = 1;
+    const cv::Mat labels = labeller.render(pinhole, ro).labels;
+    cv::Mat stick = labels > 0, inner, outer;
+    const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});
+    cv::erode(stick, inner, kernel);
+    cv::dilate(stick, outer, kernel);
+    const int stick_pixels = cv::countNonZero(stick);
+    ASSERT_GT(stick_pixels, 2000);
+    // Every stick pixel away from the silhouette is overlaid; nothing a pixel beyond it is.
+    int inner_missed = 0, outside_hit = 0;
+    for (int y = 0; y < image.rows; ++y)
+      for (int x = 0; x < image.cols; ++x) {
+        const bool hit = changed_any.at<std::uint8_t>(y, x) != 0;
+        if (inner.at<std::uint8_t>(y, x) && !hit) ++inner_missed;
+        if (!outer.at<std::uint8_t>(y, x) && hit) ++outside_hit;
+      }
+    EXPECT_LT(inner_missed, cv::countNonZero(inner) / 100) << "stick pixels without the overlay";
+    EXPECT_LT(outside_hit, stick_pixels / 100) << "overlay off the stick";
+    EXPECT_GT(cv::countNonZero(changed_any), stick_pixels * 8 / 10);
+  }
+
+  // The window shows the same overlay on its camera images (colour_map's blue on grey).
+  if (std::system("command -v xvfb-run > /dev/null 2>&1") != 0 || gpu::list_devices().empty()) return;
+  const fs::path png = shot_dir.parent_path() / "view.png";
+  const CommandRun view = run_stickbend("view " + shot_dir.string() + " --size 1024x640 --frames 3 --screenshot " +
+                                            png.string(),
+                                        "STICKBEND_VALIDATION=1 xvfb-run -a -s '-screen 0 1280x800x24' ");
+  ASSERT_EQ(view.exit_code, 0) << view.output;
+  const cv::Mat screen = cv::imread(png.string());
+  ASSERT_EQ(screen.size(), cv::Size(1024, 640));
+  // The Cameras panel: below the 3D view, right of the Result panel, under its title bar.
+  int tinted = 0;
+  for (int y = 450; y < 625; ++y)
+    for (int x = 450; x < 1010; ++x) {
+      const cv::Vec3b p = screen.at<cv::Vec3b>(y, x);
+      tinted += p[0] > p[2] + 60 && p[1] > p[2] ? 1 : 0;
+    }
+  EXPECT_GT(tinted, 300) << "no mesh drawn over the camera images";
 }
 
 TEST(ViewerRenderCommand, WritesEveryFrameAndFailsClearlyOnBadInput) {
@@ -351,6 +632,23 @@ TEST(ViewerRenderCommand, WritesEveryFrameAndFailsClearlyOnBadInput) {
   const CommandRun single = run_stickbend("render " + out.string() + " --frame 2 --ghost --cloud --out " + one.string());
   ASSERT_EQ(single.exit_code, 0) << single.output;
   EXPECT_EQ(cv::imread(one.string()).size(), cv::Size(1280, 720));
+
+  const fs::path strain_png = frames / "strain.png";
+  const CommandRun strain = run_stickbend("render " + out.string() + " --frame 2 --colour strain --curve --size 320x200 --out " +
+                                          strain_png.string());
+  ASSERT_EQ(strain.exit_code, 0) << strain.output;
+  EXPECT_EQ(cv::imread(strain_png.string()).size(), cv::Size(320, 200));
+  const CommandRun bad_colour = run_stickbend("render " + out.string() + " --frame 2 --colour bend --out " + one.string());
+  EXPECT_NE(bad_colour.exit_code, 0);
+  EXPECT_NE(bad_colour.output.find("--colour"), std::string::npos) << bad_colour.output;
+  fs::remove(out / "strain" / "000001.csv");
+  const CommandRun no_strain = run_stickbend("render " + out.string() + " --all --colour strain --out " + frames.string());
+  EXPECT_NE(no_strain.exit_code, 0);
+  EXPECT_NE(no_strain.output.find("000001.csv: missing"), std::string::npos) << no_strain.output;
+  fs::remove(out / "template" / "volume.ele");
+  const CommandRun no_tets = run_stickbend("render " + out.string() + " --frame 2 --colour strain --out " + one.string());
+  EXPECT_NE(no_tets.exit_code, 0);
+  EXPECT_NE(no_tets.output.find("no template/volume.ele"), std::string::npos) << no_tets.output;
 
   const CommandRun absent = run_stickbend("render " + out.string() + " --frame 7 --out " + one.string());
   EXPECT_NE(absent.exit_code, 0);

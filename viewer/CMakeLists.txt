@@ -1,7 +1,7 @@
 # The viewer: one mesh renderer (Vulkan graphics) that draws off-screen for `stickbend render`
 # and into a GLFW window with Dear ImGui panels for `stickbend view`. GLFW and ImGui stay in
 # window.cpp; Vulkan in the renderer and window files.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs videoio)
 find_package(glfw3 3.3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui stb)
@@ -16,6 +16,7 @@ add_library(stickbend_viewer STATIC
   scene.cpp
   vulkan_device.cpp
   offscreen.cpp
+  camera_overlay.cpp
   render_command.cpp
   window.cpp
   commands.cpp)
@@ -23,5 +24,5 @@ target_include_directories(stickbend_viewer PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(stickbend_viewer
   PUBLIC stickbend_geometry stickbend_capture opencv_core CLI11::CLI11
   # libimgui.a's Vulkan backend calls the loader's exported functions, hence Vulkan::Vulkan.
-  PRIVATE stickbend_viewer_shaders stickbend_gpu_runtime PkgConfig::IMGUI glfw Vulkan::Vulkan ${CMAKE_DL_LIBS}
-          opencv_imgproc opencv_imgcodecs opencv_videoio stickbend_warnings)
+  PRIVATE stickbend_viewer_shaders stickbend_gpu_runtime stickbend_template PkgConfig::IMGUI glfw Vulkan::Vulkan ${CMAKE_DL_LIBS}
+          opencv_imgproc opencv_calib3d opencv_imgcodecs opencv_videoio stickbend_warnings)

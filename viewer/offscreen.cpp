@@ -18,6 +18,7 @@ struct OffscreenRenderer::Impl {
   std::unique_ptr<MeshDrawer> mesh;
   std::unique_ptr<MeshDrawer> ghost;
   std::unique_ptr<MeshDrawer> points;
+  std::unique_ptr<MeshDrawer> curve;
   // Recreated when the size changes.
   vk::Extent2D extent{0, 0};
   Image colour;
@@ -56,6 +57,8 @@ std::unique_ptr<OffscreenRenderer> OffscreenRenderer::create(const OffscreenOpti
   impl->mesh = std::make_unique<MeshDrawer>(*impl->gpu, impl->render_pass);
   impl->ghost = std::make_unique<MeshDrawer>(*impl->gpu, impl->render_pass, vk::PrimitiveTopology::eLineList);
   impl->points = std::make_unique<MeshDrawer>(*impl->gpu, impl->render_pass, vk::PrimitiveTopology::ePointList);
+  impl->curve = std::make_unique<MeshDrawer>(*impl->gpu, impl->render_pass, vk::PrimitiveTopology::eLineList,
+                                             /*depth_test=*/false);
   return std::unique_ptr<OffscreenRenderer>(new OffscreenRenderer(std::move(impl)));
 }
 
@@ -71,6 +74,7 @@ cv::Mat OffscreenRenderer::render(const DrawScene& scene, const Camera& camera, 
   m.mesh->upload(scene.mesh);
   m.ghost->upload(scene.ghost);
   m.points->upload(scene.points);
+  m.curve->upload(scene.curve);
   m.gpu->submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
     const std::array clear = {
         vk::ClearValue(vk::ClearColorValue(std::array<float, 4>{kBackgroundBgr[2] / 255.0f, kBackgroundBgr[1] / 255.0f,
@@ -81,6 +85,7 @@ cv::Mat OffscreenRenderer::render(const DrawScene& scene, const Camera& camera, 
     m.mesh->draw(cmd, camera, area);
     m.ghost->draw(cmd, camera, area);
     m.points->draw(cmd, camera, area);
+    m.curve->draw(cmd, camera, area);
     cmd.endRenderPass();
     const vk::BufferImageCopy region(0, 0, 0, vk::ImageSubresourceLayers(vk::ImageAspectFlagBits::eColor, 0, 0, 1),
                                      {0, 0, 0}, vk::Extent3D(extent, 1));
@@ -105,13 +110,18 @@ std::string OffscreenRenderer::validation_messages() const {
   return text;
 }
 
-cv::Rect draw_legend(cv::Mat& image, double max_mm, const std::string& title) {
+LegendScale legend_scale(bool strain, double max_deflection_m, double max_strain) {
+  if (strain) return {"strain", "mm/m", max_strain * 1000.0};
+  return {"deflection", "mm", max_deflection_m * 1000.0};
+}
+
+cv::Rect draw_legend(cv::Mat& image, double max_value, const std::string& title, const std::string& unit) {
   const int bar_w = std::max(8, image.cols / 60);
   const int bar_h = image.rows / 2;
   const int margin = std::max(6, image.cols / 80);
   const double font = std::clamp(image.rows / 900.0, 0.35, 1.0);
   int baseline = 0;
-  const cv::Size label_size = cv::getTextSize("000.0 mm", cv::FONT_HERSHEY_SIMPLEX, font, 1, &baseline);
+  const cv::Size label_size = cv::getTextSize("000.0 " + unit, cv::FONT_HERSHEY_SIMPLEX, font, 1, &baseline);
   const cv::Size title_size = cv::getTextSize(title, cv::FONT_HERSHEY_SIMPLEX, font, 1, &baseline);
   const int box_w = std::max(bar_w + margin + label_size.width, title_size.width) + 2 * margin;
   const cv::Rect box(image.cols - box_w - margin, (image.rows - bar_h) / 2 - title_size.height - 2 * margin, box_w,
@@ -126,14 +136,16 @@ cv::Rect draw_legend(cv::Mat& image, double max_mm, const std::string& title) {
     const auto c = colour_map(1.0 - static_cast<double>(y) / (bar_h - 1));  // maximum at the top
     cv::line(image, {bar_x, bar_y + y}, {bar_x + bar_w - 1, bar_y + y}, cv::Scalar(c[2] * 255, c[1] * 255, c[0] * 255));
   }
-  const auto label = [&](double value_mm, int y) {
+  // Two decimals below 10 units (strain in mm/m, small deflections), one above.
+  const int decimals = max_value < 10 ? 2 : 1;
+  const auto label = [&](double value, int y) {
     std::ostringstream text;
-    text << std::fixed << std::setprecision(1) << value_mm << " mm";
+    text << std::fixed << std::setprecision(decimals) << value << " " << unit;
     cv::putText(image, text.str(), {bar_x + bar_w + margin, y + label_size.height / 2}, cv::FONT_HERSHEY_SIMPLEX, font,
                 text_colour, 1, cv::LINE_AA);
   };
-  label(max_mm, bar_y);
-  label(max_mm / 2, bar_y + bar_h / 2);
+  label(max_value, bar_y);
+  label(max_value / 2, bar_y + bar_h / 2);
   label(0, bar_y + bar_h - 1);
   return clipped;
 }

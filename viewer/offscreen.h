@@ -46,8 +46,17 @@ class OffscreenRenderer {
   std::unique_ptr<Impl> impl_;
 };
 
-// A vertical colour bar at the right edge, labelled 0 .. max_mm, drawn into a BGR image; the
-// rectangle it covers is returned (tests leave it out of their checks).
-cv::Rect draw_legend(cv::Mat& image, double max_mm, const std::string& title = "deflection");
+// A vertical colour bar at the right edge, labelled 0 .. max_value in `unit`, drawn into a BGR
+// image; the rectangle it covers is returned (tests leave it out of their checks).
+cv::Rect draw_legend(cv::Mat& image, double max_value, const std::string& title = "deflection",
+                     const std::string& unit = "mm");
+
+// The legend of a colouring: deflection in mm, strain in mm/m (1e-3, what a stick reaches).
+struct LegendScale {
+  std::string title;
+  std::string unit;
+  double max_value = 0;
+};
+LegendScale legend_scale(bool strain, double max_deflection_m, double max_strain);
 
 }  // namespace sb::viewer

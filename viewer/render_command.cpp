@@ -56,14 +56,34 @@ RenderReport run_render(const RenderJob& job, std::ostream& log) {
   // Load everything first: a bad frame fails before any file is written, and one colour scale
   // and one camera framing hold for the whole sequence.
   const TriangleMesh rest = load_rest(index);
+  std::vector<Tet> tets;
+  if (job.strain) {
+    tets = load_tets(index);
+    if (tets.empty()) {
+      throw ResultError(index.dir.string() + ": no template/volume.ele, so strain/NNNNNN.csv cannot be mapped onto "
+                        "the surface. Colour by deflection, or re-run `stickbend process`.");
+    }
+  }
   std::vector<LoadedFrame> frames;
   Bounds bounds;
-  double max_deflection = 0;
+  SceneOptions scene;
+  scene.colour = job.strain ? ColourBy::strain : ColourBy::deflection;
+  scene.ghost = job.ghost;
+  scene.cloud = job.cloud;
+  scene.curve = job.curve;
   for (const std::size_t i : positions) {
-    frames.push_back(load_deflected_frame(index, i, rest));
-    bounds.add(frames.back().mesh);
-    max_deflection = std::max(max_deflection, frames.back().max_deflection);
+    frames.push_back(load_deflected_frame(index, i, rest, tets));
+    const LoadedFrame& f = frames.back();
+    if (job.strain && f.strain.empty()) {
+      throw ResultError(f.strain_error.empty() ? (index.dir / "strain" / frame_file_name(f.frame, ".csv")).string() +
+                                                     ": missing; colour by deflection, or re-run `stickbend process`."
+                                               : f.strain_error);
+    }
+    bounds.add(f.mesh);
+    scene.max_deflection = std::max(scene.max_deflection, f.max_deflection);
+    scene.max_strain = std::max(scene.max_strain, f.max_strain);
   }
+  const LegendScale legend = legend_scale(job.strain, scene.max_deflection, scene.max_strain);
 
   OffscreenOptions options;
   options.device = job.device;
@@ -88,10 +108,9 @@ RenderReport run_render(const RenderJob& job, std::ostream& log) {
     const double orbit_deg = 45.0 + 360.0 * static_cast<double>(k) / static_cast<double>(frames.size());
     const Camera camera = frame_camera(bounds, job.view, aspect, orbit_deg);
     RenderStats stats;
-    cv::Mat image = renderer->render(make_scene(frames[k], max_deflection, job.ghost, job.cloud), camera,
-                                     job.width, job.height, &stats);
+    cv::Mat image = renderer->render(make_scene(frames[k], scene), camera, job.width, job.height, &stats);
     times.push_back(stats.milliseconds);
-    if (job.legend) draw_legend(image, max_deflection * 1000.0);
+    if (job.legend) draw_legend(image, legend.max_value, legend.title, legend.unit);
     const fs::path path = job.frame ? job.out : job.out / frame_file_name(frames[k].frame, ".png");
     write_png(path, image);
     if (video.isOpened()) video.write(image);

@@ -7,7 +7,7 @@
 #include <string>
 #include <utility>
 
-#include "viewer/scene.h"
+#include "viewer/result.h"
 
 namespace sb::viewer {
 
@@ -21,6 +21,8 @@ struct RenderJob {
   bool legend = true;
   bool ghost = false;                  // the rest shape's edges, fitted at the grip
   bool cloud = false;                  // OUT/clouds/NNNNNN.ply, where present
+  bool curve = false;                  // the frame's row of OUT/curves.csv, where present
+  bool strain = false;                 // colour by OUT/strain/NNNNNN.csv instead of deflection
   bool mp4 = true;                     // with every frame: DIR/render.mp4 where OpenCV can encode it
   std::string device;
   bool validation = false;

@@ -8,6 +8,7 @@
 
 #include "capture/shot.h"
 #include "geometry/mesh_io.h"
+#include "stick_template/tetgen_format.h"
 
 namespace sb::viewer {
 namespace fs = std::filesystem;
@@ -67,6 +68,49 @@ std::vector<AngleSample> read_angles(const fs::path& path) {
   return out;
 }
 
+// curves.csv: frame,s_min,s_max,c0x,c0y,c0z,...,c3z, columns found by name.
+std::vector<FittedCurve> read_curves(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw ResultError(path.string() + ": cannot be opened for reading.");
+  std::string line;
+  if (!std::getline(in, line)) return {};
+  const std::vector<std::string> header = split_csv_line(line);
+  std::vector<std::string> names = {"frame", "s_min", "s_max"};
+  for (int k = 0; k < 4; ++k) {
+    for (const char axis : {'x', 'y', 'z'}) names.push_back("c" + std::to_string(k) + axis);
+  }
+  std::vector<std::size_t> column;
+  for (const std::string& name : names) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) {
+      throw ResultError(path.string() + ": no column '" + name +
+                        "' in the header; expected frame,s_min,s_max,c0x,...,c3z (docs/output-format.md).");
+    }
+    column.push_back(static_cast<std::size_t>(it - header.begin()));
+  }
+  std::vector<FittedCurve> out;
+  int line_number = 1;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty() || line == "\r") continue;
+    const std::vector<std::string> cells = split_csv_line(line);
+    try {
+      FittedCurve c;
+      c.frame = std::stoi(cells.at(column[0]));
+      c.s_min = std::stod(cells.at(column[1]));
+      c.s_max = std::stod(cells.at(column[2]));
+      for (std::size_t k = 0; k < 4; ++k) {
+        for (std::size_t a = 0; a < 3; ++a) c.c[k][static_cast<Eigen::Index>(a)] = std::stod(cells.at(column[3 + 3 * k + a]));
+      }
+      out.push_back(c);
+    } catch (const std::exception&) {
+      throw ResultError(path.string() + ":" + std::to_string(line_number) +
+                        ": not a row of numbers with every header column; the file is damaged.");
+    }
+  }
+  return out;
+}
+
 void check_same_layout(const TriangleMesh& mesh, const TriangleMesh& reference, const fs::path& path,
                        const std::string& reference_name) {
   if (mesh.vertices.size() != reference.vertices.size()) {
@@ -108,6 +152,8 @@ ResultIndex scan_result(const fs::path& requested, bool allow_empty) {
   }
   if (fs::is_regular_file(index.dir / "template" / "surface.ply")) index.rest_path = index.dir / "template" / "surface.ply";
   if (fs::is_regular_file(index.dir / "angles.csv")) index.angles = read_angles(index.dir / "angles.csv");
+  if (fs::is_regular_file(index.dir / "curves.csv")) index.curves = read_curves(index.dir / "curves.csv");
+  if (fs::is_regular_file(index.dir / "template" / "volume.ele")) index.tets_path = index.dir / "template" / "volume.ele";
   if (index.dir.filename() == "truth" && fs::is_regular_file(index.dir.parent_path() / "shot.json")) {
     index.shot_dir = index.dir.parent_path();
   }
@@ -156,6 +202,43 @@ TriangleMesh load_rest(const ResultIndex& index) {
   return rest;
 }
 
+std::vector<Tet> load_tets(const ResultIndex& index) {
+  if (!index.tets_path) return {};
+  try {
+    return read_tetgen_tets(*index.tets_path);
+  } catch (const std::exception& e) {
+    throw ResultError(std::string(e.what()) + " Strain cannot be shown without the tets.");
+  }
+}
+
+std::vector<double> read_tet_strain(const fs::path& path, std::size_t tet_count) {
+  std::ifstream in(path);
+  if (!in) throw ResultError(path.string() + ": cannot be opened for reading.");
+  std::string line;
+  if (!std::getline(in, line) || split_csv_line(line) != std::vector<std::string>{"tet", "strain"}) {
+    throw ResultError(path.string() + ": the header is not 'tet,strain' (docs/output-format.md).");
+  }
+  std::vector<double> out;
+  int line_number = 1;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty() || line == "\r") continue;
+    const std::vector<std::string> cells = split_csv_line(line);
+    try {
+      if (cells.size() != 2 || std::stoul(cells[0]) != out.size()) throw std::invalid_argument("row");
+      out.push_back(std::stod(cells[1]));
+    } catch (const std::exception&) {
+      throw ResultError(path.string() + ":" + std::to_string(line_number) + ": expected the row 'tet,strain' for tet " +
+                        std::to_string(out.size()) + "; the file is damaged.");
+    }
+  }
+  if (out.size() != tet_count) {
+    throw ResultError(path.string() + " has " + std::to_string(out.size()) + " rows but template/volume.ele has " +
+                      std::to_string(tet_count) + " tets; the strain was written for another template.");
+  }
+  return out;
+}
+
 std::optional<AngleMaximum> angle_maximum(const std::vector<AngleSample>& angles) {
   if (angles.empty()) return std::nullopt;
   AngleMaximum m{angles[0].frame, angles[0].angle_ab_deg, angles[0].frame, angles[0].angle_ac_deg};
@@ -172,7 +255,8 @@ std::optional<AngleMaximum> angle_maximum(const std::vector<AngleSample>& angles
 
 namespace sb::viewer {
 
-LoadedFrame load_deflected_frame(const ResultIndex& index, std::size_t i, const TriangleMesh& rest) {
+LoadedFrame load_deflected_frame(const ResultIndex& index, std::size_t i, const TriangleMesh& rest,
+                                 const std::vector<Tet>& tets) {
   LoadedFrame out;
   out.frame = index.frames.at(i);
   out.mesh = load_frame(index, i, &rest);
@@ -190,18 +274,38 @@ LoadedFrame load_deflected_frame(const ResultIndex& index, std::size_t i, const 
       out.cloud_error = e.what();
     }
   }
+  const fs::path strain = index.dir / "strain" / frame_file_name(out.frame, ".csv");
+  if (!tets.empty() && fs::is_regular_file(strain)) {
+    try {
+      out.strain = strain_per_vertex(tets, read_tet_strain(strain, tets.size()), out.mesh.vertices.size());
+      out.max_strain = *std::max_element(out.strain.begin(), out.strain.end());
+    } catch (const std::exception& e) {
+      out.strain_error = e.what();
+    }
+  }
+  for (const FittedCurve& c : index.curves) {
+    if (c.frame == out.frame) out.curve = c;
+  }
   return out;
+}
+
+ColourBy parse_colour(const std::string& name) {
+  if (name == "deflection") return ColourBy::deflection;
+  if (name == "strain") return ColourBy::strain;
+  throw std::invalid_argument("unknown colouring '" + name + "': use deflection or strain");
 }
 
 }  // namespace sb::viewer
 
 namespace sb::viewer {
 
-DrawScene make_scene(const LoadedFrame& frame, double max_deflection, bool ghost, bool cloud) {
+DrawScene make_scene(const LoadedFrame& frame, const SceneOptions& options) {
   DrawScene scene;
-  scene.mesh = make_draw_mesh(frame.mesh, frame.deflection, max_deflection);
-  if (ghost) scene.ghost = make_ghost_lines(frame.rest_fitted, frame.mesh.triangles);
-  if (cloud && frame.cloud) scene.points = make_cloud_points(*frame.cloud);
+  scene.mesh = options.colour == ColourBy::strain ? make_draw_mesh(frame.mesh, frame.strain, options.max_strain)
+                                                  : make_draw_mesh(frame.mesh, frame.deflection, options.max_deflection);
+  if (options.ghost) scene.ghost = make_ghost_lines(frame.rest_fitted, frame.mesh.triangles);
+  if (options.cloud && frame.cloud) scene.points = make_cloud_points(*frame.cloud);
+  if (options.curve && frame.curve) scene.curve = make_curve_lines(*frame.curve);
   return scene;
 }
 
@@ -226,7 +330,14 @@ void refresh(const fs::path& dir, ResultCache& cache) {
                     ": no frame meshes yet (waiting for `stickbend process`; a failed frame has no mesh, see report.json).";
       return;
     }
-    if (!cache.rest) cache.rest = load_rest(cache.index);
+    if (!cache.rest) {
+      cache.rest = load_rest(cache.index);
+      try {
+        cache.tets = load_tets(cache.index);
+      } catch (const std::exception& e) {
+        cache.tets_error = e.what();  // the meshes are still shown, without strain
+      }
+    }
   } catch (const std::exception& e) {
     cache.error = e.what();
     return;
@@ -235,8 +346,9 @@ void refresh(const fs::path& dir, ResultCache& cache) {
     const int frame = cache.index.frames[i];
     if (cache.frames.count(frame) || cache.frame_errors.count(frame)) continue;
     try {
-      LoadedFrame loaded = load_deflected_frame(cache.index, i, *cache.rest);
+      LoadedFrame loaded = load_deflected_frame(cache.index, i, *cache.rest, cache.tets);
       cache.max_deflection = std::max(cache.max_deflection, loaded.max_deflection);
+      cache.max_strain = std::max(cache.max_strain, loaded.max_strain);
       cache.bounds.add(loaded.mesh);
       cache.frames.emplace(frame, std::move(loaded));
     } catch (const std::exception& e) {

@@ -35,6 +35,8 @@ struct ResultIndex {
   std::vector<std::filesystem::path> mesh_paths;  // one per frame
   std::optional<std::filesystem::path> rest_path;  // template/surface.ply when present
   std::vector<AngleSample> angles;          // angles.csv rows; empty when absent
+  std::vector<FittedCurve> curves;          // curves.csv rows; empty when absent
+  std::optional<std::filesystem::path> tets_path;  // template/volume.ele, for strain/NNNNNN.csv
   std::optional<std::filesystem::path> shot_dir;  // the shot, when `dir` is SHOT/truth
 };
 
@@ -49,6 +51,13 @@ TriangleMesh load_frame(const ResultIndex& index, std::size_t i, const TriangleM
 
 // The rest shape: template/surface.ply when it matches frame meshes, else the first frame.
 TriangleMesh load_rest(const ResultIndex& index);
+
+// template/volume.ele when present (empty otherwise); throws ResultError for a damaged one.
+std::vector<Tet> load_tets(const ResultIndex& index);
+
+// strain/NNNNNN.csv (`tet,strain`, one row per tet, in tet order); throws ResultError naming the
+// file for a missing header, a bad row or another row count than `tet_count`.
+std::vector<double> read_tet_strain(const std::filesystem::path& path, std::size_t tet_count);
 
 // The largest |angle| of both angles and the frame it is at; nullopt without angles.
 struct AngleMaximum {
@@ -73,11 +82,30 @@ struct LoadedFrame {
   std::vector<Vec3> rest_fitted;
   std::optional<PointCloud> cloud;
   std::string cloud_error;  // a cloud file that could not be read; the mesh is still shown
+  std::vector<double> strain;  // per vertex (the max of its tets); empty without strain/NNNNNN.csv
+  double max_strain = 0;
+  std::string strain_error;    // a strain file that could not be read
+  std::optional<FittedCurve> curve;  // this frame's row of curves.csv
 };
-LoadedFrame load_deflected_frame(const ResultIndex& index, std::size_t i, const TriangleMesh& rest);
+// `tets` (load_tets) turns strain/NNNNNN.csv into per-vertex strain; empty: no strain.
+LoadedFrame load_deflected_frame(const ResultIndex& index, std::size_t i, const TriangleMesh& rest,
+                                 const std::vector<Tet>& tets = {});
 
-// What to draw of a frame: the mesh coloured on the scale 0 .. max_deflection, and the overlays asked for.
-DrawScene make_scene(const LoadedFrame& frame, double max_deflection, bool ghost, bool cloud);
+enum class ColourBy { deflection, strain };
+ColourBy parse_colour(const std::string& name);  // throws std::invalid_argument
+
+struct SceneOptions {
+  ColourBy colour = ColourBy::deflection;
+  double max_deflection = 0;  // meters: the top of the deflection scale
+  double max_strain = 0;      // the top of the strain scale
+  bool ghost = false;
+  bool cloud = false;
+  bool curve = false;
+};
+
+// What to draw of a frame: the mesh coloured on the chosen scale (grey when strain is asked for
+// and the frame has none), and the overlays asked for where the frame has them.
+DrawScene make_scene(const LoadedFrame& frame, const SceneOptions& options);
 
 }  // namespace sb::viewer
 
@@ -91,6 +119,9 @@ struct ResultCache {
   std::map<int, LoadedFrame> frames;
   std::map<int, std::string> frame_errors;  // frames that could not be loaded, and why
   double max_deflection = 0;                // meters, over the loaded frames
+  double max_strain = 0;                    // over the loaded frames
+  std::vector<Tet> tets;                    // template/volume.ele; empty: no strain shown
+  std::string tets_error;                   // why volume.ele could not be read
   Bounds bounds;                            // over the loaded frames
   std::string error;                        // about the result as a whole; empty: fine
 

@@ -130,7 +130,32 @@ DrawMesh make_cloud_points(const PointCloud& cloud) {
   return out;
 }
 
-DrawMesh make_draw_mesh(const TriangleMesh& mesh, const std::vector<double>& deflection, double max_deflection) {
+DrawMesh make_curve_lines(const FittedCurve& curve, int samples) {
+  constexpr std::array<float, 3> kCurve = {1.0f, 0.2f, 0.8f};  // magenta: in no colour map, 8-bit exact
+  DrawMesh out;
+  const int n = std::max(2, samples);
+  for (int i = 0; i < n; ++i) {
+    const double s = curve.s_min + (curve.s_max - curve.s_min) * i / (n - 1);
+    out.vertices.push_back({to_float(curve.at(s)), {0, 0, 0}, kCurve});
+    if (i > 0) out.indices.insert(out.indices.end(), {static_cast<std::uint32_t>(i - 1), static_cast<std::uint32_t>(i)});
+  }
+  return out;
+}
+
+std::vector<double> strain_per_vertex(const std::vector<Tet>& tets, const std::vector<double>& tet_strain,
+                                      std::size_t vertex_count) {
+  std::vector<double> out(vertex_count, 0.0);
+  for (std::size_t t = 0; t < tets.size() && t < tet_strain.size(); ++t) {
+    const bool valid = std::all_of(tets[t].begin(), tets[t].end(),
+                                   [&](std::int32_t v) { return v >= 0 && static_cast<std::size_t>(v) < vertex_count; });
+    if (!valid) continue;
+    for (const std::int32_t v : tets[t]) out[static_cast<std::size_t>(v)] = std::max(out[static_cast<std::size_t>(v)], tet_strain[t]);
+  }
+  return out;
+}
+
+DrawMesh make_draw_mesh(const TriangleMesh& mesh, const std::vector<double>& values, double max_value) {
+  constexpr std::array<float, 3> kNoValue = {0.55f, 0.55f, 0.55f};
   std::vector<Vec3> normals(mesh.vertices.size(), Vec3::Zero());
   for (const Triangle& t : mesh.triangles) {
     const Vec3& a = mesh.vertices[t[0]];
@@ -143,8 +168,9 @@ DrawMesh make_draw_mesh(const TriangleMesh& mesh, const std::vector<double>& def
   for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
     const double length = normals[i].norm();
     const Vec3 n = length > 0 ? Vec3(normals[i] / length) : Vec3::UnitZ();
-    const double d = i < deflection.size() ? deflection[i] : 0.0;
-    out.vertices.push_back({to_float(mesh.vertices[i]), to_float(n), colour_map(max_deflection > 0 ? d / max_deflection : 0)});
+    const double d = i < values.size() ? values[i] : 0.0;
+    const std::array<float, 3> colour = values.empty() ? kNoValue : colour_map(max_value > 0 ? d / max_value : 0);
+    out.vertices.push_back({to_float(mesh.vertices[i]), to_float(n), colour});
   }
   out.indices.reserve(mesh.triangles.size() * 3);
   for (const Triangle& t : mesh.triangles) {

@@ -31,6 +31,17 @@ struct DrawScene {
   DrawMesh mesh;    // triangles
   DrawMesh ghost;   // lines: the rest shape's edges, fitted onto the frame at the grip
   DrawMesh points;  // points: the frame's point cloud
+  DrawMesh curve;   // lines: the fitted shaft axis (curves.csv)
+};
+
+// One row of curves.csv: the fitted shaft axis p(s) = c0 + c1 s + c2 s^2 + c3 s^3 for s in
+// [s_min, s_max] (meters, camera-0 frame).
+struct FittedCurve {
+  int frame = 0;
+  double s_min = 0;
+  double s_max = 0;
+  std::array<Vec3, 4> c{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+  Vec3 at(double s) const { return c[0] + s * (c[1] + s * (c[2] + s * c[3])); }
 };
 
 // Blue (0) -> cyan -> green -> yellow -> red (1); t is clamped to [0, 1].
@@ -55,8 +66,17 @@ DrawMesh make_ghost_lines(const std::vector<Vec3>& positions, const std::vector<
 // One point per cloud point, in one colour.
 DrawMesh make_cloud_points(const PointCloud& cloud);
 
-// Smooth normals, colours from `deflection` / `max_deflection` through colour_map.
-DrawMesh make_draw_mesh(const TriangleMesh& mesh, const std::vector<double>& deflection, double max_deflection);
+// The curve sampled at `samples` points evenly in s, as a line list in one colour.
+DrawMesh make_curve_lines(const FittedCurve& curve, int samples = 64);
+
+// Smooth normals, colours from `values` / `max_value` through colour_map (deflection or strain
+// per vertex). Empty `values`: one neutral grey (a frame without strain when strain is asked for).
+DrawMesh make_draw_mesh(const TriangleMesh& mesh, const std::vector<double>& values, double max_value);
+
+// Per-vertex strain from per-tet strain: the largest of the tets sharing the vertex, so that a
+// peak inside the section still shows on the surface. Tets with out-of-range vertices are skipped.
+std::vector<double> strain_per_vertex(const std::vector<Tet>& tets, const std::vector<double>& tet_strain,
+                                      std::size_t vertex_count);
 
 enum class ViewPreset { front, side, orbit };
 ViewPreset parse_view(const std::string& name);  // throws std::invalid_argument

@@ -233,7 +233,7 @@ vk::raii::RenderPass make_render_pass(const GraphicsDevice& gpu, vk::Format colo
 }
 
 MeshDrawer::MeshDrawer(const GraphicsDevice& gpu, const vk::raii::RenderPass& render_pass,
-                       vk::PrimitiveTopology topology)
+                       vk::PrimitiveTopology topology, bool depth_test)
     : gpu_(&gpu), point_size_(gpu.large_points ? 3.0f : 1.0f) {
   const vk::PushConstantRange range(vk::ShaderStageFlagBits::eVertex | vk::ShaderStageFlagBits::eFragment, 0,
                                     sizeof(MeshPushConstants));
@@ -257,7 +257,7 @@ MeshDrawer::MeshDrawer(const GraphicsDevice& gpu, const vk::raii::RenderPass& re
                                                         false, 0, 0, 0, 1.0f);
   const vk::PipelineMultisampleStateCreateInfo multisample({}, vk::SampleCountFlagBits::e1);
   // Less-or-equal, so that a ghost edge lying on the surface (no bend there) still shows.
-  const vk::PipelineDepthStencilStateCreateInfo depth({}, true, true, vk::CompareOp::eLessOrEqual);
+  const vk::PipelineDepthStencilStateCreateInfo depth({}, depth_test, depth_test, vk::CompareOp::eLessOrEqual);
   const vk::PipelineColorBlendAttachmentState blend_attachment(
       false, {}, {}, {}, {}, {}, {},
       vk::ColorComponentFlagBits::eR | vk::ColorComponentFlagBits::eG | vk::ColorComponentFlagBits::eB |

@@ -86,8 +86,9 @@ vk::raii::RenderPass make_render_pass(const GraphicsDevice& gpu, vk::Format colo
 // the pipeline for one render pass.
 class MeshDrawer {
  public:
+  // `depth_test` false: drawn over everything drawn before it (the fitted axis, inside the mesh).
   MeshDrawer(const GraphicsDevice& gpu, const vk::raii::RenderPass& render_pass,
-             vk::PrimitiveTopology topology = vk::PrimitiveTopology::eTriangleList);
+             vk::PrimitiveTopology topology = vk::PrimitiveTopology::eTriangleList, bool depth_test = true);
   // Copies the mesh to the buffers; call when the GPU no longer reads them (after a fence).
   void upload(const DrawMesh& mesh);
   // Inside the render pass: sets viewport and scissor to `area` and draws.

@@ -17,10 +17,12 @@
 #include <cmath>
 #include <cstring>
 #include <ostream>
+#include <tuple>
 #include <numbers>
 
 #include "capture/shot.h"
 #include "geometry/files.h"
+#include "viewer/camera_overlay.h"
 #include "viewer/offscreen.h"
 #include "viewer/result.h"
 
@@ -110,6 +112,9 @@ struct ViewState {
   bool show_help = true;
   bool ghost = false;  // the rest shape's edges
   bool cloud = true;   // the frame's point cloud, where OUT/clouds has one
+  bool curve = true;   // the fitted shaft axis, where curves.csv has the frame
+  bool strain = false; // colour by strain instead of deflection
+  bool project = true; // the mesh drawn over the camera images
   bool camera_fitted = false;
 };
 
@@ -249,7 +254,7 @@ void angle_plot(const std::vector<AngleSample>& angles, int current_frame) {
   ImGui::TextUnformatted("bend angle (deg) over frames");
 }
 
-void legend_panel(double max_mm) {
+void legend_panel(const LegendScale& scale) {
   const ImVec2 p0 = ImGui::GetCursorScreenPos();
   const float w = ImGui::GetContentRegionAvail().x, h = 14;
   ImGui::InvisibleButton("legend", ImVec2(w, h));
@@ -261,7 +266,7 @@ void legend_panel(double max_mm) {
     draw->AddRectFilled(ImVec2(x0, p0.y), ImVec2(x1, p0.y + h),
                         IM_COL32(c[0] * 255, c[1] * 255, c[2] * 255, 255));
   }
-  ImGui::Text("deflection from rest: 0 mm .. %.1f mm", max_mm);
+  ImGui::Text("%s: 0 .. %.2f %s", scale.title.c_str(), scale.max_value, scale.unit.c_str());
 }
 
 void help_panel() {
@@ -277,6 +282,9 @@ void help_panel() {
       "R            fit the camera to the stick\n"
       "G            rest shape ghost on / off\n"
       "P            point cloud on / off\n"
+      "C            fitted curve on / off\n"
+      "S            colour by strain / deflection\n"
+      "M            mesh on the camera images on / off\n"
       "H            show / hide this help\n"
       "Esc, Q       quit");
 }
@@ -331,6 +339,7 @@ ViewReport run_view(const ViewOptions& options, std::ostream& log) {
   std::unique_ptr<MeshDrawer> mesh_drawer;
   std::unique_ptr<MeshDrawer> ghost_drawer;
   std::unique_ptr<MeshDrawer> cloud_drawer;
+  std::unique_ptr<MeshDrawer> curve_drawer;
   vk::raii::DescriptorPool imgui_pool = nullptr;
   std::array<CameraTexture, 2> cameras;
   HostBuffer screenshot_buffer;
@@ -365,6 +374,7 @@ ViewReport run_view(const ViewOptions& options, std::ostream& log) {
   mesh_drawer = std::make_unique<MeshDrawer>(*gpu, render_pass);
   ghost_drawer = std::make_unique<MeshDrawer>(*gpu, render_pass, vk::PrimitiveTopology::eLineList);
   cloud_drawer = std::make_unique<MeshDrawer>(*gpu, render_pass, vk::PrimitiveTopology::ePointList);
+  curve_drawer = std::make_unique<MeshDrawer>(*gpu, render_pass, vk::PrimitiveTopology::eLineList, /*depth_test=*/false);
   command_buffers = vk::raii::CommandBuffers(gpu->device, {*gpu->command_pool, vk::CommandBufferLevel::ePrimary, 1});
   acquired = vk::raii::Semaphore(gpu->device, vk::SemaphoreCreateInfo{});
   in_flight = vk::raii::Fence(gpu->device, vk::FenceCreateInfo(vk::FenceCreateFlagBits::eSignaled));
@@ -393,6 +403,7 @@ ViewReport run_view(const ViewOptions& options, std::ostream& log) {
   ViewState state;
   state.playing = options.play;
   state.ghost = options.ghost;
+  state.strain = options.strain;
   if (options.start_frame) {
     const auto& frames = loaded.index.frames;
     state.position = static_cast<std::size_t>(std::lower_bound(frames.begin(), frames.end(), *options.start_frame) -
@@ -400,7 +411,9 @@ ViewReport run_view(const ViewOptions& options, std::ostream& log) {
   }
   ViewPreset preset = ViewPreset::orbit;
   std::string status;
-  int camera_frame_loaded = -1;
+  // What the camera textures show: frame, mesh drawn over them, strain colours, colour scale
+  // (it grows while --follow loads frames).
+  std::tuple<int, bool, bool, double> camera_content{-1, false, false, 0.0};
   auto last_scan = std::chrono::steady_clock::now();
   auto last_time = glfwGetTime();
   ViewReport report;
@@ -447,6 +460,9 @@ ViewReport run_view(const ViewOptions& options, std::ostream& log) {
       if (ImGui::IsKeyPressed(GLFW_KEY_H)) state.show_help = !state.show_help;
       if (ImGui::IsKeyPressed(GLFW_KEY_G)) state.ghost = !state.ghost;
       if (ImGui::IsKeyPressed(GLFW_KEY_P)) state.cloud = !state.cloud;
+      if (ImGui::IsKeyPressed(GLFW_KEY_C)) state.curve = !state.curve;
+      if (ImGui::IsKeyPressed(GLFW_KEY_S)) state.strain = !state.strain;
+      if (ImGui::IsKeyPressed(GLFW_KEY_M)) state.project = !state.project;
       if (ImGui::IsKeyPressed(GLFW_KEY_ESCAPE) || ImGui::IsKeyPressed(GLFW_KEY_Q)) glfwSetWindowShouldClose(window.window, 1);
       const std::array<std::pair<int, ViewPreset>, 3> presets = {
           {{GLFW_KEY_1, ViewPreset::front}, {GLFW_KEY_2, ViewPreset::side}, {GLFW_KEY_3, ViewPreset::orbit}}};
@@ -480,6 +496,15 @@ ViewReport run_view(const ViewOptions& options, std::ostream& log) {
     }
     if (count > 0) state.position = std::min(state.position, count - 1);
     const int current_frame = count > 0 ? loaded.index.frames[state.position] : 0;
+    const LoadedFrame* shown = loaded.at(state.position);
+    SceneOptions scene_options;
+    scene_options.colour = state.strain ? ColourBy::strain : ColourBy::deflection;
+    scene_options.max_deflection = loaded.max_deflection;
+    scene_options.max_strain = loaded.max_strain;
+    scene_options.ghost = state.ghost;
+    scene_options.cloud = state.cloud;
+    scene_options.curve = state.curve;
+    const DrawScene scene = shown ? make_scene(*shown, scene_options) : DrawScene{};
 
     // Panels.
     ImGui_ImplVulkan_NewFrame();
@@ -515,16 +540,33 @@ ViewReport run_view(const ViewOptions& options, std::ostream& log) {
       ImGui::Text("maximum bend%s: A-B %.1f deg (frame %d), A-C %.1f deg (frame %d)", options.follow ? " so far" : "",
                   max->angle_ab_deg, max->frame_ab, max->angle_ac_deg, max->frame_ac);
     }
-    legend_panel(loaded.max_deflection * 1000.0);
+    int colour_by = state.strain ? 1 : 0;
+    ImGui::TextUnformatted("colour (S):");
+    ImGui::SameLine();
+    ImGui::RadioButton("deflection", &colour_by, 0);
+    ImGui::SameLine();
+    ImGui::RadioButton("strain", &colour_by, 1);
+    state.strain = colour_by == 1;
+    legend_panel(legend_scale(state.strain, loaded.max_deflection, loaded.max_strain));
     ImGui::Checkbox("rest shape ghost (G)", &state.ghost);
     ImGui::SameLine();
     ImGui::Checkbox("point cloud (P)", &state.cloud);
-    if (const LoadedFrame* f = loaded.at(state.position)) {
-      if (!f->cloud_error.empty()) {
-        ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", f->cloud_error.c_str());
-      } else if (!f->cloud) {
+    ImGui::Checkbox("fitted curve (C)", &state.curve);
+    ImGui::SameLine();
+    ImGui::Checkbox("mesh on cameras (M)", &state.project);
+    if (!loaded.tets_error.empty()) ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", loaded.tets_error.c_str());
+    if (shown) {
+      if (!shown->cloud_error.empty()) {
+        ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", shown->cloud_error.c_str());
+      } else if (!shown->cloud) {
         ImGui::TextDisabled("no point cloud for this frame");
       }
+      if (!shown->strain_error.empty()) {
+        ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", shown->strain_error.c_str());
+      } else if (state.strain && shown->strain.empty()) {
+        ImGui::TextDisabled("no strain for this frame (grey): OUT/strain/ or template/volume.ele is missing");
+      }
+      if (!shown->curve) ImGui::TextDisabled("no fitted curve for this frame");
     }
     ImGui::End();
 
@@ -544,21 +586,28 @@ ViewReport run_view(const ViewOptions& options, std::ostream& log) {
       if (!shot_error.empty()) {
         ImGui::TextColored(ImVec4(1, 0.4f, 0.4f, 1), "%s", shot_error.c_str());
       } else {
-        if (current_frame != camera_frame_loaded && count > 0) {
+        const std::tuple<int, bool, bool, double> wanted{current_frame, state.project && shown, state.strain,
+                                                         state.strain ? loaded.max_strain : loaded.max_deflection};
+        if (wanted != camera_content && count > 0) {
           // The GPU is done with the staging buffers: the previous frame's fence was waited on.
           if (gpu->device.waitForFences(*in_flight, VK_TRUE, UINT64_MAX) != vk::Result::eSuccess) {
             throw std::runtime_error("waiting for a Vulkan fence failed");
           }
           try {
             const StereoPair pair = read_stereo_pair(*shot, current_frame);
-            fill_camera(*gpu, pair.left, cameras[0]);
-            fill_camera(*gpu, pair.right, cameras[1]);
+            if (std::get<1>(wanted)) {
+              fill_camera(*gpu, overlay_mesh(pair.left, scene.mesh, shot->calibration, 0), cameras[0]);
+              fill_camera(*gpu, overlay_mesh(pair.right, scene.mesh, shot->calibration, 1), cameras[1]);
+            } else {
+              fill_camera(*gpu, pair.left, cameras[0]);
+              fill_camera(*gpu, pair.right, cameras[1]);
+            }
             status.clear();
           } catch (const std::exception& e) {
             cameras[0].valid = cameras[1].valid = false;
             status = e.what();
           }
-          camera_frame_loaded = current_frame;
+          camera_content = wanted;
         }
         const ImVec2 avail = ImGui::GetContentRegionAvail();
         for (int c = 0; c < 2; ++c) {
@@ -602,11 +651,10 @@ ViewReport run_view(const ViewOptions& options, std::ostream& log) {
       continue;
     }
     gpu->device.resetFences(*in_flight);
-    const LoadedFrame* shown = loaded.at(state.position);
-    const DrawScene scene = shown ? make_scene(*shown, loaded.max_deflection, state.ghost, state.cloud) : DrawScene{};
     mesh_drawer->upload(scene.mesh);
     ghost_drawer->upload(scene.ghost);
     cloud_drawer->upload(scene.points);
+    curve_drawer->upload(scene.curve);
     const bool take_screenshot = options.screenshot && report.frames_drawn + 1 >= std::max(1, options.frames);
     if (take_screenshot && !sc.can_copy) {
       throw NoWindowError("the swapchain cannot be copied from (no TRANSFER_SRC usage), so no screenshot; use `stickbend render`.");
@@ -629,6 +677,7 @@ ViewReport run_view(const ViewOptions& options, std::ostream& log) {
     mesh_drawer->draw(cmd, camera, view_rect);
     ghost_drawer->draw(cmd, camera, view_rect);
     cloud_drawer->draw(cmd, camera, view_rect);
+    curve_drawer->draw(cmd, camera, view_rect);
     ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), *cmd);
     cmd.endRenderPass();
 

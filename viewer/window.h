@@ -22,6 +22,7 @@ struct ViewOptions {
   bool play = false;                          // start playing
   std::optional<int> start_frame;             // the frame number shown first; default: the first
   bool ghost = false;                         // start with the rest shape ghost on
+  bool strain = false;                        // start colouring by strain instead of deflection
   std::string device;
   bool validation = false;
 };

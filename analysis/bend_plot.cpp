@@ -12,7 +12,7 @@
 namespace sb {
 
 void write_bend_plot(const std::filesystem::path& path, const std::vector<BendSample>& samples) {
-  const int width = 900, height = 450, left = 70, right = 20, top = 40, bottom = 50;
+  const int width = 900, height = 450, left = 70, right = 40, top = 40, bottom = 50;
   cv::Mat image(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
   const cv::Scalar axis_colour(60, 60, 60), grid(225, 225, 225);
   const cv::Scalar colours[2] = {cv::Scalar(200, 110, 20), cv::Scalar(30, 30, 200)};  // BGR: blue A-B, red A-C

@@ -32,7 +32,8 @@ void write_text(const fs::path& p, const std::string& text) { std::ofstream(p) <
 TEST(AppCli, HelpListsEverySubcommand) {
   const CommandRun help = run("--help");
   EXPECT_EQ(help.exit_code, 0);
-  for (const char* sub : {"template", "check-template", "synth", "eval", "demo", "devices"}) {
+  for (const char* sub : {"template", "check-template", "synth", "process", "eval", "demo", "devices", "calibrate",
+                          "import", "cameras", "capture", "capture-bench", "render", "view", "bench", "compare"}) {
     EXPECT_NE(help.output.find(sub), std::string::npos) << sub << " missing from:\n" << help.output;
     const CommandRun sub_help = run(std::string(sub) + " --help");
     EXPECT_EQ(sub_help.exit_code, 0) << sub;
@@ -59,6 +60,21 @@ TEST(AppCli, SynthThenEvalTruthAgainstItself) {
                        (dir / "eval.json").string());
   ASSERT_EQ(eval.exit_code, 0) << eval.output;
   EXPECT_NE(eval.output.find("failed: 0"), std::string::npos) << eval.output;
+
+  // process: a template path that does not exist, no template at all, a bad frame range.
+  const std::string shot_dir = (dir / "shot").string();
+  const CommandRun missing = run("process " + shot_dir + " --template " + (dir / "no_template").string() + " --out " +
+                                 (dir / "p1").string());
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("no_template"), std::string::npos) << missing.output;
+  const CommandRun none = run("process " + shot_dir + " --out " + (dir / "p2").string());
+  EXPECT_NE(none.exit_code, 0);
+  EXPECT_NE(none.output.find("--template DIR or --procedural"), std::string::npos) << none.output;
+  const CommandRun range = run("process " + shot_dir + " --template " + shot_dir + "/truth/template --frames 2:9 --out " +
+                               (dir / "p3").string());
+  EXPECT_NE(range.exit_code, 0);
+  EXPECT_NE(range.output.find("not within the shot's 3 frames"), std::string::npos) << range.output;
+  for (const char* out : {"p1", "p2", "p3"}) EXPECT_FALSE(fs::exists(dir / out / "report.json")) << out;
   EXPECT_NE(eval.output.find("shaft 0.00 mm"), std::string::npos) << eval.output;
   EXPECT_TRUE(fs::exists(dir / "eval.json"));
 }

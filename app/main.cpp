@@ -1,5 +1,7 @@
 // stickbend: one program, one subcommand per job. Each subcommand registers itself here.
+#include "app/bench_command.h"
 #include "app/calibrate_command.h"
+#include "app/compare_command.h"
 #include "app/capture_command.h"
 #include "app/demo_command.h"
 #include "app/devices_command.h"
@@ -37,6 +39,8 @@ int main(int argc, char** argv) {
   sb::app::add_capture_command(app);
   sb::app::add_capture_bench_command(app);
   sb::viewer::add_viewer_commands(app, device);
+  sb::app::add_bench_command(app, device);
+  sb::app::add_compare_command(app, device);
 
   try {
     app.parse(argc, argv);

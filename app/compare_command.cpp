@@ -1,0 +1,210 @@
+#include "app/compare_command.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iterator>
+#include <limits>
+#include <memory>
+#include <numbers>
+
+#include "analysis/bend_angles.h"
+#include "app/bench_command.h"
+#include "geometry/files.h"
+#include "pipeline/frame_pipeline.h"
+#include "runtime/context.h"
+
+namespace sb::app {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// One stage pair's differences over all frames: max and RMS of |gpu - cpu| per element.
+struct StageDifference {
+  std::string stage, unit, why;  // why: the tolerance's justification
+  double tolerance = 0;
+  double max = 0, sum_squared = 0;
+  std::size_t count = 0;
+  void add(double d) {
+    d = std::abs(d);
+    max = std::max(max, std::isfinite(d) ? d : std::numeric_limits<double>::infinity());
+    sum_squared += d * d;
+    ++count;
+  }
+  double rms() const { return count ? std::sqrt(sum_squared / static_cast<double>(count)) : 0; }
+  bool ok() const { return count > 0 && max <= tolerance; }
+};
+
+TriangleMesh with_positions(const TriangleMesh& surface, const std::vector<Vec3>& positions) {
+  return {positions, surface.triangles};
+}
+
+double rotation_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const Eigen::Matrix3d d = a.transpose() * b;
+  return std::acos(std::clamp((d.trace() - 1) / 2, -1.0, 1.0)) * 180 / std::numbers::pi;
+}
+
+// RANSAC's input for one frame: the CPU's fitted shaft curve sampled every 1 cm with a fixed
+// pseudo-random 1 mm scatter and every seventh sample thrown 2 cm off (outliers), so both
+// scorers see a medial axis like the pipeline's with a known answer.
+void curve_input(const ShaftCurve& curve, std::vector<double>& s, std::vector<Vec3>& points) {
+  s.clear();
+  points.clear();
+  int i = 0;
+  for (double u = curve.s_min; u <= curve.s_max; u += 0.01, ++i) {
+    const double phase = 2.3999632 * i;  // golden angle: scatter without a pattern
+    Vec3 p = curve.at(u) + 0.001 * Vec3(std::cos(phase), std::sin(phase), std::cos(1.7 * phase));
+    if (i % 7 == 3) p += Vec3(0.02, -0.015, 0.01);
+    s.push_back(u);
+    points.push_back(p);
+  }
+}
+
+}  // namespace
+
+void add_compare_command(CLI::App& app, const std::string& device) {
+  struct Args {
+    std::string shot, json_path;
+    int frames = 6;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "compare", "GPU stages against their CPU references on the same inputs; non-zero exit when out of tolerance");
+  cmd->add_option("SHOT", args->shot, "shot directory (default: a small synthetic slap shot made on the fly)")
+      ->check(CLI::ExistingDirectory);
+  cmd->add_option("--frames", args->frames, "frames from the start of the shot")->check(CLI::Range(2, 10000))->capture_default_str();
+  cmd->add_option("--json", args->json_path, "also write the table here (schema: benchmarks/README.md)");
+  cmd->callback([args, &device] {
+    fs::path shot_dir = args->shot;
+    const bool temporary = shot_dir.empty();
+    if (temporary) shot_dir = synthesize_temporary_shot(args->frames, "compare");
+    const LoadedFrames frames = load_frames(shot_dir, args->frames);
+    const StickTemplate stick = shot_template(shot_dir);
+    if (temporary) fs::remove_all(shot_dir);
+    gpu::DeviceOptions device_options;
+    device_options.name_filter = device;
+    std::unique_ptr<gpu::Context> context;
+    try {
+      context = gpu::Context::create(device_options);
+    } catch (const gpu::NoDeviceError& e) {
+      throw std::runtime_error(std::string(e.what()) + " (compare needs a Vulkan device; lavapipe will do)");
+    }
+    const PipelineOptions options;
+
+    // Tolerances, each with its reason.
+    StageDifference mask{"motion_mask", "pixels", "same integer function on both: bit for bit", 0};
+    StageDifference prune{"prune_distance", "m", "float on the GPU against double: 1e-4 m is 1% of the 1 cm cut", 1e-4};
+    StageDifference icp_t{"icp_translation", "mm", "float sums; 0.5 mm is a tenth of the stereo noise", 0.5};
+    StageDifference icp_r{"icp_rotation", "deg", "0.05 deg moves the blade end 1 mm", 0.05};
+    StageDifference curve{"curve_inliers", "points", "the same drawn hypotheses and integer scores: same inliers", 0};
+    StageDifference angles{"bend_angles", "deg", "end to end; a tenth of a degree, the accuracy asked for", 0.1};
+    StageDifference shape{"shape", "mm", "end to end: twice ICP's 0.5 mm", 1.0};
+
+    FramePipeline cpu(stick, frames.shot.calibration, Backend::cpu, nullptr, options);
+    FramePipeline gpu_pipeline(stick, frames.shot.calibration, Backend::gpu, context.get(), options);
+    CpuMotionMask cpu_mask(options.motion);
+    GpuMotionMask gpu_mask(*context, options.motion);
+    EmbreeClosestPoint cpu_closest;
+    GpuSurfaceCorrespondence gpu_closest(*context);
+    CpuIcp cpu_icp(options.icp);
+    GpuIcp gpu_icp(*context, options.icp);
+    CpuCurveRansac cpu_curve(options.curve);
+    GpuCurveRansac gpu_curve(*context, options.curve);
+
+    std::vector<Vec3> previous_cpu, previous_gpu;
+    RigidPose motion_cpu, motion_gpu;
+    std::vector<std::string> failures;
+    for (std::size_t k = 0; k < frames.left.size(); ++k) {
+      const cv::Mat& neighbour = k > 0 ? frames.left[k - 1] : frames.left[k + 1];
+      // Each stage pair on the same inputs.
+      const MotionMaskResult ma = cpu_mask.run(neighbour, frames.left[k]);
+      const MotionMaskResult mb = gpu_mask.run(neighbour, frames.left[k]);
+      if (ma.mask.size() != mb.mask.size() || ma.mask.type() != mb.mask.type())
+        mask.add(std::numeric_limits<double>::infinity());
+      else
+        for (int y = 0; y < ma.mask.rows; ++y)
+          for (int x = 0; x < ma.mask.cols; ++x)
+            mask.add(ma.mask.at<std::uint8_t>(y, x) != mb.mask.at<std::uint8_t>(y, x) ? 1.0 : 0.0);
+
+      const FrameResult a = cpu.run(frames.left[k], frames.right[k], neighbour, previous_cpu, motion_cpu);
+      const FrameResult b = gpu_pipeline.run(frames.left[k], frames.right[k], neighbour, previous_gpu, motion_gpu);
+      if (!a.ok) failures.push_back("frame " + std::to_string(k) + " cpu: " + a.failure);
+      if (!b.ok) failures.push_back("frame " + std::to_string(k) + " gpu: " + b.failure);
+      if (a.ok) {
+        // Second pruning: the CPU's kept cloud against the CPU's shape.
+        cpu_closest.set_surface(with_positions(stick.surface, a.positions));
+        gpu_closest.set_surface(with_positions(stick.surface, a.positions));
+        const SurfacePruneResult pa = SurfacePrune(cpu_closest, options.prune).run(a.cloud, RigidPose{});
+        const SurfacePruneResult pb = SurfacePrune(gpu_closest, options.prune).run(a.cloud, RigidPose{});
+        for (std::size_t i = 0; i < pa.distances.size() && i < pb.distances.size(); ++i)
+          prune.add(static_cast<double>(pa.distances[i]) - static_cast<double>(pb.distances[i]));
+        // ICP: this frame's kept cloud against the previous CPU shape, from the previous move.
+        if (!previous_cpu.empty()) {
+          cpu_icp.set_surface(with_positions(stick.surface, previous_cpu));
+          gpu_icp.set_surface(with_positions(stick.surface, previous_cpu));
+          const IcpResult ia = cpu_icp.run(a.cloud.points, motion_cpu);
+          const IcpResult ib = gpu_icp.run(a.cloud.points, motion_cpu);
+          icp_t.add(1000 * (ia.pose.translation - ib.pose.translation).norm());
+          icp_r.add(rotation_deg(ia.pose.rotation, ib.pose.rotation));
+        }
+        std::vector<double> s;
+        std::vector<Vec3> points;
+        curve_input(a.curve, s, points);
+        const CurveRansacResult ca = cpu_curve.run(s, points);
+        const CurveRansacResult cb = gpu_curve.run(s, points);
+        std::vector<std::uint32_t> inliers_a = ca.inliers, inliers_b = cb.inliers, only;
+        std::sort(inliers_a.begin(), inliers_a.end());
+        std::sort(inliers_b.begin(), inliers_b.end());
+        std::set_symmetric_difference(inliers_a.begin(), inliers_a.end(), inliers_b.begin(), inliers_b.end(), std::back_inserter(only));
+        curve.add(static_cast<double>(only.size()));
+      }
+      // The two pipelines end to end, each on its own track.
+      if (a.ok && b.ok) {
+        const BendAngles aa = bend_angles(stick, a.positions), ab = bend_angles(stick, b.positions);
+        angles.add(aa.ab_deg - ab.ab_deg);
+        angles.add(aa.ac_deg - ab.ac_deg);
+        for (std::size_t v = 0; v < a.positions.size(); ++v) shape.add(1000 * (a.positions[v] - b.positions[v]).norm());
+      } else if (a.ok != b.ok) {
+        angles.add(std::numeric_limits<double>::infinity());  // one backend lost the frame
+      }
+      if (a.ok) previous_cpu = a.positions;
+      if (b.ok) previous_gpu = b.positions;
+      motion_cpu = a.ok ? a.motion : RigidPose{};
+      motion_gpu = b.ok ? b.motion : RigidPose{};
+    }
+
+    std::printf("compare on %s: %zu frames of %s\n", context->device_name().c_str(), frames.left.size(),
+                temporary ? "a synthetic slap shot" : shot_dir.string().c_str());
+    std::printf("%-16s %6s %12s %12s %12s %8s  %s\n", "stage", "unit", "max", "rms", "tolerance", "", "why");
+    json rows = json::array();
+    bool all_ok = true;
+    for (const StageDifference* d : {&mask, &prune, &icp_t, &icp_r, &curve, &angles, &shape}) {
+      std::printf("%-16s %6s %12.4g %12.4g %12.4g %8s  %s\n", d->stage.c_str(), d->unit.c_str(), d->max, d->rms(),
+                  d->tolerance, d->count == 0 ? "NO DATA" : d->ok() ? "ok" : "OUT", d->why.c_str());
+      // JSON has no infinity: null where a backend lost a frame the other kept.
+      const json max = std::isfinite(d->max) ? json(d->max) : json(nullptr);
+      const json rms = std::isfinite(d->rms()) ? json(d->rms()) : json(nullptr);
+      rows.push_back({{"stage", d->stage}, {"unit", d->unit}, {"max", max}, {"rms", rms}, {"count", d->count},
+                      {"tolerance", d->tolerance}, {"ok", d->ok()}, {"why", d->why}});
+      all_ok = all_ok && d->ok();
+    }
+    for (const std::string& f : failures) std::printf("  %s\n", f.c_str());
+    if (!args->json_path.empty()) {
+      const json j = {{"format", "stickbend-compare"}, {"version", 1},          {"device", context->device_name()},
+                      {"frames", frames.left.size()},  {"stages", rows},        {"failures", failures},
+                      {"ok", all_ok}};
+      write_file_atomically(args->json_path, [&](std::ostream& out) { out << j.dump(1) << '\n'; }, false);
+      std::printf("wrote %s\n", args->json_path.c_str());
+    }
+    if (!all_ok) {
+      std::printf("compare: some stages are out of tolerance (or have no data)\n");
+      throw CLI::RuntimeError(2);
+    }
+  });
+}
+
+}  // namespace sb::app

@@ -1,0 +1,131 @@
+// `stickbend bench` and `stickbend compare` on a tiny synthetic shot: the JSON carries the
+// documented fields (benchmarks/README.md) with measured values, and compare's exit status
+// agrees with its own table.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cli_test_support.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+using sb::testing::CommandRun;
+CommandRun run(const std::string& args) { return sb::testing::run_stickbend(args); }
+
+fs::path scratch() { return fs::path(STICKBEND_TEST_TMP) / ("bench_" + std::to_string(::getpid())); }
+
+class Cleanup : public ::testing::Environment {
+ public:
+  void TearDown() override { fs::remove_all(scratch()); }
+};
+const auto* cleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
+
+// Six frames of a slap shot (the first three can fail global alignment: ICP fitness near 0.3) at the capture size, 1 sample per pixel, made once.
+const fs::path& shot() {
+  static const fs::path dir = [] {
+    fs::remove_all(scratch());
+    fs::create_directories(scratch());
+    const fs::path d = scratch() / "shot";
+    const CommandRun synth = run("synth --frames 6 --samples 1 --out " + d.string());
+    EXPECT_EQ(synth.exit_code, 0) << synth.output;
+    return d;
+  }();
+  return dir;
+}
+
+json read_json(const fs::path& path) {
+  std::ifstream in(path);
+  json j;
+  in >> j;
+  return j;
+}
+
+}  // namespace
+
+TEST(Bench, WritesTheDocumentedJsonWithMeasuredTimes) {
+  const fs::path out = scratch() / "bench.json";
+  const CommandRun bench =
+      run("bench " + shot().string() + " --frames 5 --warmup 0 --repeats 1 --gpu-fem-iterations 50 --json " + out.string());
+  ASSERT_EQ(bench.exit_code, 0) << bench.output;
+  EXPECT_NE(bench.output.find("baseline: reference system (i7-6700)"), std::string::npos) << bench.output;
+  const json j = read_json(out);
+  EXPECT_EQ(j.at("format"), "stickbend-bench");
+  EXPECT_EQ(j.at("reference").at("frame_ms").get<double>(), 100000);
+  EXPECT_EQ(j.at("reference").at("bend_step_ms").get<double>(), 87000);
+  EXPECT_GT(j.at("peak_memory_mib").get<double>(), 10);
+  EXPECT_FALSE(j.at("device").get<std::string>().empty());
+  ASSERT_EQ(j.at("backends").size(), 2u);
+  for (const json& b : j.at("backends")) {
+    SCOPED_TRACE(b.at("backend").get<std::string>());
+    EXPECT_EQ(b.at("measured_frames").get<int>(), 5);
+    EXPECT_LT(b.at("failed_frames").get<int>(), 5) << b.at("failures").dump();
+    for (const char* stage : {"stereo", "motion_mask", "icp", "prune", "curve", "fem", "total"}) {
+      ASSERT_TRUE(b.at("stages").contains(stage)) << stage;
+      const json& s = b.at("stages").at(stage);
+      EXPECT_GT(s.at("median_ms").get<double>(), 0) << stage;
+      EXPECT_GE(s.at("p90_ms").get<double>(), s.at("median_ms").get<double>()) << stage;
+    }
+    // The stages' sum cannot exceed the frame's total.
+    EXPECT_LT(b["stages"]["stereo"]["median_ms"].get<double>(), b["stages"]["total"]["median_ms"].get<double>());
+  }
+  const json& gpu = j["backends"][1];
+  EXPECT_EQ(gpu.at("backend"), "gpu");
+  EXPECT_GT(gpu["stages"]["motion_mask"].at("gpu").at("median_ms").get<double>(), 0) << "GPU timestamps";
+
+  const json& icp = j.at("peers").at("icp");
+  for (const char* k : {"ours_cpu", "ours_gpu", "open3d"}) {
+    SCOPED_TRACE(k);
+    EXPECT_GT(icp.at(k).at("ms").get<double>(), 0);
+    EXPECT_GT(icp.at(k).at("fitness").get<double>(), 0.5);
+    EXPECT_TRUE(std::isfinite(icp.at(k).at("rmse_mm").get<double>()));
+  }
+  EXPECT_GT(j["peers"].at("flow").at("opencv_dis_fast_ms").get<double>(), 0);
+  EXPECT_GT(j["peers"].at("fem").at("cpu_ldlt").at("ms").get<double>(), 0);
+  EXPECT_LE(j["peers"]["fem"].at("gpu").at("linear_iterations").get<int>(), 50 + 100)
+      << "capped (plus at most one spectrum estimate)";
+}
+
+TEST(Compare, ExitStatusAgreesWithItsTable) {
+  const fs::path out = scratch() / "compare.json";
+  const CommandRun compare = run("compare " + shot().string() + " --frames 6 --json " + out.string());
+  std::cout << compare.output;
+  ASSERT_TRUE(compare.exit_code == 0 || compare.exit_code == 2) << compare.output;
+  const json j = read_json(out);
+  std::set<std::string> names;
+  bool all_ok = true;
+  for (const json& row : j.at("stages")) {
+    const std::string name = row.at("stage").get<std::string>();
+    names.insert(name);
+    // max is null where one backend lost a frame the other kept.
+    const bool ok = row.at("count").get<std::size_t>() > 0 && row.at("max").is_number() &&
+                    row["max"].get<double>() <= row.at("tolerance").get<double>();
+    EXPECT_EQ(row.at("ok").get<bool>(), ok) << name;
+    all_ok = all_ok && ok;
+  }
+  EXPECT_EQ(names, (std::set<std::string>{"motion_mask", "prune_distance", "icp_translation", "icp_rotation",
+                                          "curve_inliers", "bend_angles", "shape"}));
+  EXPECT_EQ(compare.exit_code == 0, all_ok) << compare.output;
+  // The one stage specified to be bit for bit on every device.
+  for (const json& row : j["stages"]) {
+    if (row["stage"] == "motion_mask") {
+      EXPECT_TRUE(row["ok"].get<bool>()) << compare.output;
+    }
+  }
+}
+
+TEST(Bench, BadInputIsReportedNotCrashed) {
+  const CommandRun missing = run("bench " + (scratch() / "no-such-shot").string());
+  EXPECT_NE(missing.exit_code, 0);
+  const CommandRun too_many = run("compare " + shot().string() + " --frames 40");
+  EXPECT_EQ(too_many.exit_code, 1) << too_many.output;
+  EXPECT_NE(too_many.output.find("fewer than the 40"), std::string::npos) << too_many.output;
+}

@@ -33,80 +33,71 @@ std::vector<std::string> split_csv_line(const std::string& line) {
   return out;
 }
 
-// angles.csv of either layout: the columns are found by name.
-std::vector<AngleSample> read_angles(const fs::path& path) {
+// The named columns of a CSV file with a header, as numbers, one vector per row; `expected`
+// says in the error what the header should look like.
+std::vector<std::vector<double>> read_csv_columns(const fs::path& path, const std::vector<std::string>& names,
+                                                  const std::string& expected) {
   std::ifstream in(path);
   if (!in) throw ResultError(path.string() + ": cannot be opened for reading.");
   std::string line;
   if (!std::getline(in, line)) return {};
   const std::vector<std::string> header = split_csv_line(line);
-  std::map<std::string, std::size_t> column;
-  for (std::size_t i = 0; i < header.size(); ++i) column[header[i]] = i;
-  for (const char* needed : {"frame", "angle_ab_deg", "angle_ac_deg"}) {
-    if (!column.count(needed)) {
-      throw ResultError(path.string() + ": no column '" + needed +
-                        "' in the header; expected frame,...,angle_ab_deg,angle_ac_deg (docs/output-format.md).");
-    }
-  }
-  std::vector<AngleSample> out;
-  int line_number = 1;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.empty() || line == "\r") continue;
-    const std::vector<std::string> cells = split_csv_line(line);
-    try {
-      AngleSample s;
-      s.frame = std::stoi(cells.at(column["frame"]));
-      s.angle_ab_deg = std::stod(cells.at(column["angle_ab_deg"]));
-      s.angle_ac_deg = std::stod(cells.at(column["angle_ac_deg"]));
-      out.push_back(s);
-    } catch (const std::exception&) {
-      throw ResultError(path.string() + ":" + std::to_string(line_number) +
-                        ": not a row of numbers with every header column; the file is damaged.");
-    }
-  }
-  return out;
-}
-
-// curves.csv: frame,s_min,s_max,c0x,c0y,c0z,...,c3z, columns found by name.
-std::vector<FittedCurve> read_curves(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw ResultError(path.string() + ": cannot be opened for reading.");
-  std::string line;
-  if (!std::getline(in, line)) return {};
-  const std::vector<std::string> header = split_csv_line(line);
-  std::vector<std::string> names = {"frame", "s_min", "s_max"};
-  for (int k = 0; k < 4; ++k) {
-    for (const char axis : {'x', 'y', 'z'}) names.push_back("c" + std::to_string(k) + axis);
-  }
   std::vector<std::size_t> column;
   for (const std::string& name : names) {
     const auto it = std::find(header.begin(), header.end(), name);
     if (it == header.end()) {
-      throw ResultError(path.string() + ": no column '" + name +
-                        "' in the header; expected frame,s_min,s_max,c0x,...,c3z (docs/output-format.md).");
+      throw ResultError(path.string() + ": no column '" + name + "' in the header; expected " + expected +
+                        " (docs/output-format.md).");
     }
     column.push_back(static_cast<std::size_t>(it - header.begin()));
   }
-  std::vector<FittedCurve> out;
+  std::vector<std::vector<double>> rows;
   int line_number = 1;
   while (std::getline(in, line)) {
     ++line_number;
     if (line.empty() || line == "\r") continue;
     const std::vector<std::string> cells = split_csv_line(line);
     try {
-      FittedCurve c;
-      c.frame = std::stoi(cells.at(column[0]));
-      c.s_min = std::stod(cells.at(column[1]));
-      c.s_max = std::stod(cells.at(column[2]));
-      for (std::size_t k = 0; k < 4; ++k) {
-        for (std::size_t a = 0; a < 3; ++a) c.c[k][static_cast<Eigen::Index>(a)] = std::stod(cells.at(column[3 + 3 * k + a]));
-      }
-      out.push_back(c);
+      std::vector<double> row;
+      for (std::size_t c : column) row.push_back(std::stod(cells.at(c)));
+      rows.push_back(std::move(row));
     } catch (const std::exception&) {
       throw ResultError(path.string() + ":" + std::to_string(line_number) +
                         ": not a row of numbers with every header column; the file is damaged.");
     }
+  }
+  return rows;
+}
+
+// angles.csv of either layout (process output or a shot's truth): the columns are found by name.
+std::vector<AngleSample> read_angles(const fs::path& path) {
+  std::vector<AngleSample> out;
+  for (const std::vector<double>& row :
+       read_csv_columns(path, {"frame", "angle_ab_deg", "angle_ac_deg"}, "frame,...,angle_ab_deg,angle_ac_deg")) {
+    AngleSample a;
+    a.frame = static_cast<int>(row[0]);
+    a.angle_ab_deg = row[1];
+    a.angle_ac_deg = row[2];
+    out.push_back(a);
+  }
+  return out;
+}
+
+// curves.csv: frame,s_min,s_max,c0x,c0y,c0z,...,c3z.
+std::vector<FittedCurve> read_curves(const fs::path& path) {
+  std::vector<std::string> names = {"frame", "s_min", "s_max"};
+  for (int k = 0; k < 4; ++k) {
+    for (const char axis : {'x', 'y', 'z'}) names.push_back(std::string{'c', static_cast<char>('0' + k), axis});
+  }
+  std::vector<FittedCurve> out;
+  for (const std::vector<double>& row : read_csv_columns(path, names, "frame,s_min,s_max,c0x,...,c3z")) {
+    FittedCurve c;
+    c.frame = static_cast<int>(row[0]);
+    c.s_min = row[1];
+    c.s_max = row[2];
+    for (std::size_t k = 0; k < 4; ++k)
+      for (std::size_t a = 0; a < 3; ++a) c.c[k][static_cast<Eigen::Index>(a)] = row[3 + 3 * k + a];
+    out.push_back(c);
   }
   return out;
 }

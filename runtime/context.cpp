@@ -207,8 +207,9 @@ std::optional<std::uint32_t> Context::Impl::find_memory_type(
   return std::nullopt;
 }
 
-void Context::Impl::submit_and_wait(const std::function<void(const vk::raii::CommandBuffer&)>& record) const {
-  vk::raii::CommandBuffers buffers(device, {*command_pool, vk::CommandBufferLevel::ePrimary, 1});
+void submit_and_wait(const vk::raii::Device& device, const vk::raii::CommandPool& pool, const vk::raii::Queue& queue,
+                     const std::function<void(const vk::raii::CommandBuffer&)>& record) {
+  vk::raii::CommandBuffers buffers(device, {*pool, vk::CommandBufferLevel::ePrimary, 1});
   const vk::raii::CommandBuffer& cmd = buffers.front();
   cmd.begin({vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
   record(cmd);
@@ -219,6 +220,10 @@ void Context::Impl::submit_and_wait(const std::function<void(const vk::raii::Com
   if (device.waitForFences(*fence, VK_TRUE, UINT64_MAX) != vk::Result::eSuccess) {
     throw std::runtime_error("waiting for a Vulkan fence failed");
   }
+}
+
+void Context::Impl::submit_and_wait(const std::function<void(const vk::raii::CommandBuffer&)>& record) const {
+  gpu::submit_and_wait(device, command_pool, queue, record);
 }
 
 Context::Context(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}

@@ -12,6 +12,11 @@
 
 namespace sb::gpu {
 
+// Records one command buffer from `pool` with `record`, submits it to `queue` and waits on a
+// fence. Shared by the compute context and the viewer's graphics device.
+void submit_and_wait(const vk::raii::Device& device, const vk::raii::CommandPool& pool, const vk::raii::Queue& queue,
+                     const std::function<void(const vk::raii::CommandBuffer&)>& record);
+
 // Members in construction order; destruction runs in reverse, device before instance.
 struct Context::Impl {
   DeviceOptions options;

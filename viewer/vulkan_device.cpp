@@ -1,5 +1,7 @@
 #include "viewer/vulkan_device.h"
 
+#include "runtime/vulkan_impl.h"
+
 #include <cstdlib>
 #include <cstring>
 
@@ -156,17 +158,7 @@ std::uint32_t GraphicsDevice::memory_type(std::uint32_t type_bits, vk::MemoryPro
 }
 
 void GraphicsDevice::submit_and_wait(const std::function<void(const vk::raii::CommandBuffer&)>& record) const {
-  vk::raii::CommandBuffers buffers(device, {*command_pool, vk::CommandBufferLevel::ePrimary, 1});
-  const vk::raii::CommandBuffer& cmd = buffers.front();
-  cmd.begin({vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
-  record(cmd);
-  cmd.end();
-  const vk::raii::Fence fence(device, vk::FenceCreateInfo{});
-  const vk::CommandBuffer handle = *cmd;
-  queue.submit(vk::SubmitInfo({}, {}, handle), *fence);
-  if (device.waitForFences(*fence, VK_TRUE, UINT64_MAX) != vk::Result::eSuccess) {
-    throw std::runtime_error("waiting for a Vulkan fence failed");
-  }
+  gpu::submit_and_wait(device, command_pool, queue, record);
 }
 
 vk::Format GraphicsDevice::depth_format() const {

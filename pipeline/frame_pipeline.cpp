@@ -102,8 +102,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   r.ms["stereo"] = stereo.wall_ms;
   r.stereo_points = stereo.cloud.size();
   if (!stereo.ok) return fail("stereo", stereo.failure);
-  const cv::Mat& mono_left = left;
-  const MotionMaskResult mask = s.motion->run(neighbour_left, mono_left);
+  const MotionMaskResult mask = s.motion->run(neighbour_left, left);
   r.ms["motion_mask"] = mask.wall_ms;
   gpu_time("motion_mask", mask.gpu_ms);
   if (!mask.ok) return fail("motion mask", mask.failure);

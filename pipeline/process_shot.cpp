@@ -161,15 +161,6 @@ json frame_json(int frame, double time_s, const FrameResult& r) {
   return f;
 }
 
-// A failure that never reached the pipeline (a dropped or unreadable frame).
-json skipped_json(int frame, double time_s, const std::string& why) {
-  FrameResult r;
-  r.failure = why;
-  json f = frame_json(frame, time_s, r);
-  f["ms"] = json::object();
-  return f;
-}
-
 }  // namespace
 
 std::vector<MarkerFrame> read_marker_frames(const fs::path& path, std::size_t vertex_count) {
@@ -325,7 +316,9 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
       }
     }
     if (!skip.empty()) {
-      frames.push_back(skipped_json(k, time_of(k), skip));
+      FrameResult skipped;
+      skipped.failure = skip;
+      frames.push_back(frame_json(k, time_of(k), skipped));
       previous_left = cv::Mat();
       motion = RigidPose{};
     } else {

@@ -65,8 +65,8 @@ void print_report(const AcquisitionReport& r) {
               r.unpaired);
   for (int c = 0; c < 2; ++c) {
     const CameraCounts& k = r.cameras[c];
-    std::printf("camera %d: %d buffers, %d incomplete, %d lost, %d found the ring full\n", c, k.received, k.incomplete,
-                k.lost, k.overflow);
+    std::printf("camera %d: %d buffers, %d incomplete, %d with an unbelievable counter, %d lost, %d found the ring full\n",
+                c, k.received, k.incomplete, k.unplaced, k.lost, k.overflow);
   }
   std::printf("%.2f s, %.1f pairs/s acquired, writer %.1f pairs/s, ring %d of %d pairs at most in use\n", r.seconds,
               r.acquired_pairs_per_s, r.written_pairs_per_s, r.ring_high_water, r.ring_pairs);

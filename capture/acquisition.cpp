@@ -64,6 +64,15 @@ class Ring {
            (options_.seconds > 0 && std::chrono::duration<double>(Clock::now() - start_).count() >= options_.seconds);
   }
 
+  std::int64_t ns_since_start(Clock::time_point t) const {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(t - start_).count();
+  }
+
+  // Trigger periods between two host times, rounded up: the most pairs that can have passed.
+  std::int64_t frames_since(std::int64_t from_ns, std::int64_t to_ns) const {
+    return static_cast<std::int64_t>(std::ceil(static_cast<double>(std::max<std::int64_t>(0, to_ns - from_ns)) / period_ns_));
+  }
+
   void note(std::int64_t pair, const std::string& what) {
     std::string& n = notes_[pair];
     if (n.find(what) == std::string::npos) n += (n.empty() ? "" : "; ") + what;
@@ -82,6 +91,7 @@ class Ring {
     std::uint64_t last_sequence = 0;
     std::int64_t base_ts = 0;
     std::int64_t next_expected = 0;
+    std::int64_t last_host_ns = 0;
     for (;;) {
       {
         std::lock_guard lock(mutex_);
@@ -111,9 +121,9 @@ class Ring {
       report_.seconds = std::chrono::duration<double>(now - start_).count();
       CameraCounts& counts = report_.cameras[c];
       ++counts.received;
-      if (first && !f->complete && source_.synchronized()) {
-        // Its timestamp may be garbage; the pairs are counted from the first good frame.
-        ++counts.incomplete;
+      if (first && !f->complete) {
+        // Its counter and timestamp may be garbage; the pairs are counted from the first good frame.
+        ++counts.unplaced;
         continue;
       }
       if (first) {
@@ -142,6 +152,15 @@ class Ring {
         p = next_expected - 1 + static_cast<std::int64_t>(f->sequence - last_sequence);
       }
       if (p < next_expected) continue;  // a repeat: ignore
+      const std::int64_t host_ns = f->host_timestamp_ns != 0 ? f->host_timestamp_ns : ns_since_start(now);
+      if (!f->complete && p > next_expected + frames_since(last_host_ns, host_ns) + 1) {
+        // A damaged buffer's counter can be garbage too (seen: a jump of 118 on Aravis's fake
+        // camera): more pairs than the time since the last frame allows. Not placed; the pair
+        // it belonged to is marked lost when the next good frame arrives.
+        ++counts.unplaced;
+        continue;
+      }
+      last_host_ns = host_ns;
       last_sequence = f->sequence;
       if (options_.frames > 0 && p >= options_.frames) break;
       for (std::int64_t gap = next_expected; gap < p; ++gap) {

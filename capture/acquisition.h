@@ -36,6 +36,7 @@ struct CameraCounts {
   int received = 0;    // buffers delivered, damaged ones included
   int incomplete = 0;  // buffers that arrived damaged
   int lost = 0;        // gaps in the camera's frame counter
+  int unplaced = 0;    // damaged buffers whose counter could not be believed: their pair counts as lost
   int overflow = 0;    // frames that found the ring full (the writer fell behind)
 };
 

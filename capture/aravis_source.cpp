@@ -87,11 +87,16 @@ struct Camera {
     if (camera) g_object_unref(camera);
   }
 
-  std::uint64_t unwrap(std::uint64_t raw) {
-    if (!first && raw < last_raw_id && last_raw_id <= 0xFFFF && last_raw_id - raw > 0x8000) wraps += 0xFFFF;
-    first = false;
-    last_raw_id = raw;
-    return raw + wraps;
+  // A damaged buffer's id may be garbage: it is unwrapped but never taken as the last id.
+  std::uint64_t unwrap(std::uint64_t raw, bool trusted) {
+    std::uint64_t w = wraps;
+    if (!first && raw < last_raw_id && last_raw_id <= 0xFFFF && last_raw_id - raw > 0x8000) w += 0xFFFF;
+    if (trusted) {
+      first = false;
+      last_raw_id = raw;
+      wraps = w;
+    }
+    return raw + w;
   }
 };
 
@@ -154,12 +159,12 @@ class AravisSource : public FrameSource {
     if (!buffer) return std::nullopt;
     c.held = buffer;
     CameraFrame f;
-    f.sequence = c.unwrap(arv_buffer_get_frame_id(buffer));
+    const ArvBufferStatus status = arv_buffer_get_status(buffer);
+    f.complete = status == ARV_BUFFER_STATUS_SUCCESS;
+    f.sequence = c.unwrap(arv_buffer_get_frame_id(buffer), f.complete);
     const guint64 ts = arv_buffer_get_timestamp(buffer);
     f.host_timestamp_ns = static_cast<std::int64_t>(arv_buffer_get_system_timestamp(buffer));
     f.timestamp_ns = ts != 0 ? static_cast<std::int64_t>(ts) : f.host_timestamp_ns;
-    const ArvBufferStatus status = arv_buffer_get_status(buffer);
-    f.complete = status == ARV_BUFFER_STATUS_SUCCESS;
     if (!f.complete) {
       f.problem = status_text(status);
       return f;

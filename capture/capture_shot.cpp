@@ -136,7 +136,7 @@ nlohmann::json to_json(const AcquisitionReport& r) {
   nlohmann::json cameras = nlohmann::json::array();
   for (const CameraCounts& c : r.cameras) {
     cameras.push_back(
-        {{"received", c.received}, {"incomplete", c.incomplete}, {"lost", c.lost}, {"ring_full", c.overflow}});
+        {{"received", c.received}, {"incomplete", c.incomplete}, {"lost", c.lost}, {"unplaced", c.unplaced}, {"ring_full", c.overflow}});
   }
   nlohmann::json dropped = nlohmann::json::array();
   for (const DroppedPair& d : r.dropped) dropped.push_back({{"index", d.index}, {"reason", d.reason}});

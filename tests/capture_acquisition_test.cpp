@@ -104,6 +104,30 @@ TEST(Acquisition, LostDamagedAndLateFramesAreMarkedNotSkipped) {
   EXPECT_EQ(rec.rows[12].right, 12) << "pairing resumes after the gap";
 }
 
+// Aravis's fake camera with lost packets once delivered a damaged buffer whose counter was 118
+// ahead: taken at its word, it ended that camera's capture early. Its pair is marked lost instead.
+TEST(Acquisition, DamagedBufferWithAGarbledCounterIsNotPlaced) {
+  ScriptedCamera cam0, cam1;
+  cam0.incomplete = {0};
+  cam1.garbled = {15};
+  ScriptedSource source(500, cam0, cam1);
+  Recorder rec;
+  const sb::AcquisitionReport r = sb::acquire_pairs(source, frames(30), rec.writer());
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.stopped_because, "frame count reached");
+  ASSERT_EQ(rec.rows.size(), 30u);
+  EXPECT_EQ(r.cameras[1].unplaced, 1);
+  EXPECT_EQ(r.cameras[1].lost, 1);
+  EXPECT_EQ(r.cameras[0].unplaced, 1) << "a damaged first frame cannot set the count's origin";
+  ASSERT_EQ(r.dropped.size(), 2u);
+  EXPECT_EQ(r.dropped[0].index, 0);
+  EXPECT_NE(r.dropped[0].reason.find("camera 0: frame lost"), std::string::npos) << r.dropped[0].reason;
+  EXPECT_EQ(r.dropped[1].index, 15);
+  EXPECT_NE(r.dropped[1].reason.find("camera 1: frame lost"), std::string::npos) << r.dropped[1].reason;
+  EXPECT_EQ(rec.rows[16].left, 16);
+  EXPECT_EQ(rec.rows[16].right, 16) << "pairing goes on after the garbled buffer";
+}
+
 // The writer takes 3x a frame period: nothing is lost while the ring absorbs the backlog,
 // then the frames that find it full are counted and marked, and acquisition never waited.
 TEST(Acquisition, SlowWriterLosesNothingUntilTheRingIsFull) {

@@ -1,6 +1,6 @@
 // A scripted pair of cameras for the acquisition tests: frames paced at a fixed rate, each
 // image filled with its sequence number (so a test sees which frame landed where), and faults
-// on cue: lost frames, damaged buffers, a late timestamp, a camera that stops.
+// on cue: lost frames, damaged buffers (some with a garbled counter), a late timestamp, a camera that stops.
 #pragma once
 
 #include "capture/frame_source.h"
@@ -15,6 +15,7 @@ namespace sb::test {
 struct ScriptedCamera {
   std::set<std::uint64_t> lost;        // sequences never delivered
   std::set<std::uint64_t> incomplete;  // delivered damaged
+  std::set<std::uint64_t> garbled;     // delivered damaged with a counter 118 ahead
   std::set<std::uint64_t> late;        // timestamp 0.4 periods late
   std::uint64_t stop_after = ~0ull;    // delivers nothing from this sequence on
 };
@@ -49,11 +50,11 @@ class ScriptedSource : public FrameSource {
     }
     std::this_thread::sleep_until(due);
     CameraFrame f;
-    f.sequence = seq + 1000;  // cameras do not count from 0
+    f.sequence = seq + 1000 + (s.garbled.count(seq) ? 118 : 0);  // cameras do not count from 0
     f.timestamp_ns = static_cast<std::int64_t>(static_cast<double>(seq) * 1e9 / fps_) +
                      (s.late.count(seq) ? static_cast<std::int64_t>(0.4e9 / fps_) : 0);
     f.host_timestamp_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(due.time_since_epoch()).count();
-    f.complete = !s.incomplete.count(seq);
+    f.complete = !s.incomplete.count(seq) && !s.garbled.count(seq);
     if (!f.complete) f.problem = "missing packets";
     std::vector<std::uint8_t>& px = pixels_[camera];
     std::fill(px.begin(), px.end(), static_cast<std::uint8_t>(seq % 256));

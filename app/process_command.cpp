@@ -30,6 +30,7 @@ void add_process_command(CLI::App& app, const std::string& device) {
   struct Args {
     std::string shot, template_dir, out, backend = "cpu", frames, markers;
     bool procedural = false, resume = false, no_final_alignment = false, gpu_fem = false;
+    fem::StickConstraintWeights weights = PipelineOptions{}.weights;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("process", "Reconstruct the bending stick in every frame of a shot");
@@ -49,7 +50,14 @@ void add_process_command(CLI::App& app, const std::string& device) {
       ->check(CLI::ExistingFile);
   cmd->add_flag("--resume", args->resume, "continue an interrupted run in the same --out");
   cmd->add_flag("--gpu-fem", args->gpu_fem,
-                "gpu backend: bend step on the GPU solver too (unfinished: slow and not yet within 0.1 mm)");
+                "gpu backend: bend step on the GPU solver too (on lavapipe about twice the CPU bend step's time)");
+  cmd->add_option("--line-weight", args->weights.line,
+                  "bend step: stiffness pulling each constraint-strip vertex onto the fitted curve (N/m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--blade-weight", args->weights.blade, "bend step: stiffness holding the blade against roll (N/m)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_flag("--no-final-alignment", args->no_final_alignment, "skip the last rigid fit of the bent shape");
   cmd->callback([args, &device] {
     if (args->template_dir.empty() && !args->procedural)
@@ -62,6 +70,7 @@ void add_process_command(CLI::App& app, const std::string& device) {
     options.resume = args->resume;
     options.pipeline.final_alignment = !args->no_final_alignment;
     options.pipeline.gpu_bend_solver = args->gpu_fem;
+    options.pipeline.weights = args->weights;
     const StickTemplate stick =
         args->procedural ? build_template(make_procedural_stick(StickParams{})).stick : load_template(args->template_dir);
     ProgressLine progress("process");

@@ -127,7 +127,7 @@ nlohmann::json summarize(const std::string& name, const std::vector<FrameStats>&
   return j;
 }
 
-// How far the GPU is from the CPU on frame `k` after a fixed number of iterations (tolerance
+// How far the GPU is from the CPU on frame `k` after a fixed number of iterations (tolerances
 // 0, so every run does all of them), warm-started from the CPU's frame k - 1 so that both start
 // from the same shape; and the first count that lands within 0.1 mm.
 nlohmann::json iteration_ladder(gpu::Context& context, const StickTemplate& stick, GpuSolveOptions options,
@@ -135,6 +135,7 @@ nlohmann::json iteration_ladder(gpu::Context& context, const StickTemplate& stic
                                 std::size_t k) {
   const int max_iterations = options.max_iterations;
   options.tolerance = 0.0;
+  options.step_tolerance_m = 0.0;
   GpuCorotationalSolver solver(context, stick.volume, Material{}, options);
   nlohmann::json rows = nlohmann::json::array();
   nlohmann::json within;
@@ -158,9 +159,10 @@ nlohmann::json iteration_ladder(gpu::Context& context, const StickTemplate& stic
 
 int main(int argc, char** argv) {
   CLI::App app{"Bend-step benchmark: CPU reference and GPU solvers on the stick template over a synthetic shot"};
-  int frames_count = 20, vertices = 2200, max_iterations = GpuSolveOptions{}.max_iterations;
-  int coarse_aggregates = GpuSolveOptions{}.coarse_aggregates;
+  int frames_count = 20, vertices = 2200;
+  GpuSolveOptions gpu_options;
   double fps = 275.0;
+  bool pcg_only = false;
   std::string template_dir, json_path, device;
   bool run_ladder = false;
   StickConstraintWeights weights;
@@ -172,9 +174,16 @@ int main(int argc, char** argv) {
   app.add_option("--line-weight", weights.line, "constraint strip stiffness per vertex (N/m)")->check(CLI::PositiveNumber);
   app.add_option("--blade-weight", weights.blade, "blade constraint stiffness per vertex (N/m)")->check(CLI::PositiveNumber);
   app.add_option("--device", device, "Vulkan device: a substring of its name");
-  app.add_option("--max-iterations", max_iterations, "GPU linear iterations per frame at most")->check(CLI::PositiveNumber);
-  app.add_option("--coarse-aggregates", coarse_aggregates, "aggregates of PCG's coarse level (0: block Jacobi alone)")
+  app.add_option("--max-iterations", gpu_options.max_iterations, "GPU linear iterations per frame at most")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--coarse-aggregates", gpu_options.coarse_aggregates,
+                 "aggregates of PCG's coarse level (0: block Jacobi alone)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--step-tolerance", gpu_options.step_tolerance_m,
+                 "PCG stops after --stall-iterations steps that move no vertex more than this (m; 0: off)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--stall-iterations", gpu_options.stall_iterations, "see --step-tolerance")->check(CLI::PositiveNumber);
+  app.add_flag("--pcg-only", pcg_only, "skip the Chebyshev solver");
   app.add_option("--json", json_path, "also write the results as JSON to this file");
   app.add_flag("--ladder", run_ladder,
                "instead of the GPU sequences, the distance to the CPU on one frame after 250, 500, ... iterations");
@@ -202,8 +211,10 @@ int main(int argc, char** argv) {
                           {"tets", stick.volume.tets.size()},
                           {"frames", frames_count},
                           {"fps", fps},
-                          {"gpu_max_iterations", max_iterations},
-                          {"coarse_aggregates", coarse_aggregates},
+                          {"gpu_max_iterations", gpu_options.max_iterations},
+                          {"coarse_aggregates", gpu_options.coarse_aggregates},
+                          {"step_tolerance_m", gpu_options.step_tolerance_m},
+                          {"stall_iterations", gpu_options.stall_iterations},
                           {"line_weight", weights.line},
                           {"blade_weight", weights.blade}};
     std::vector<std::vector<Vec3>> cpu_shapes;
@@ -221,12 +232,12 @@ int main(int argc, char** argv) {
     if (context) {
       out["device"] = context->device_name();
       std::printf("device: %s\n", context->device_name().c_str());
-      for (GpuMethod method : {GpuMethod::pcg, GpuMethod::chebyshev}) {
+      std::vector<GpuMethod> methods = {GpuMethod::pcg};
+      if (!pcg_only) methods.push_back(GpuMethod::chebyshev);
+      for (GpuMethod method : methods) {
         if (run_ladder) break;
-        GpuSolveOptions options;
+        GpuSolveOptions options = gpu_options;
         options.method = method;
-        options.max_iterations = max_iterations;
-        options.coarse_aggregates = coarse_aggregates;
         GpuCorotationalSolver solver(*context, stick.volume, Material{}, options);
         out["solvers"].push_back(summarize(solver.name(), run_sequence(solver, frames, &cpu_shapes, nullptr), true));
       }
@@ -234,11 +245,9 @@ int main(int argc, char** argv) {
         const std::size_t k = frames.size() / 2;
         std::printf("iteration ladder on frame %zu (%.1f deg), warm-started from the CPU's frame %zu:\n", k,
                     frames[k].bend_deg, k - 1);
-        for (GpuMethod method : {GpuMethod::pcg, GpuMethod::chebyshev}) {
-          GpuSolveOptions options;
+        for (GpuMethod method : methods) {
+          GpuSolveOptions options = gpu_options;
           options.method = method;
-          options.max_iterations = max_iterations;
-          options.coarse_aggregates = coarse_aggregates;
           out["ladder"].push_back(iteration_ladder(*context, stick, options, frames, cpu_shapes, k));
         }
       }

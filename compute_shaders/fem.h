@@ -30,12 +30,16 @@ SB_CONSTANT(FEM_BINDING_COARSE_INVERSE, 16) // C^-1 as (2m)^2 4x4 blocks (row bl
 SB_CONSTANT(FEM_BINDING_COARSE_VECTOR, 17) // vec4 [2m] Z^T r (per aggregate: force, torque), then [2m] C^-1 Z^T r
 SB_CONSTANT(FEM_BUFFER_COUNT, 18)
 
-// State carried from one round to the next, at 0: r.z of the last PCG iteration.
+// State carried from one round to the next, at 0: r.z of the last PCG iteration; at 1: the
+// number of consecutive PCG iterations so far whose largest vertex move was under pc.stop_step.
 SB_CONSTANT(FEM_STAT_CARRIED_RZ, 0)
+SB_CONSTANT(FEM_STAT_CARRIED_SMALL_STEPS, 1)
 // Per round (one rotation refresh and the linear iterations after it), at 8 * (round + 1):
 SB_CONSTANT(FEM_STAT_INITIAL_RESIDUAL_SQ, 0)  // |b - K x|^2 right after the refresh
 SB_CONSTANT(FEM_STAT_FINAL_RESIDUAL_SQ, 1)    // |b - K x|^2 at the end
 SB_CONSTANT(FEM_STAT_ITERATIONS, 2)           // linear iterations done
+SB_CONSTANT(FEM_STAT_STALLED, 3)              // 1: it ended on pc.stall_iterations small steps
+SB_CONSTANT(FEM_STAT_LAST_STEP, 4)            // the largest vertex move of its last PCG iteration (m)
 SB_CONSTANT(FEM_STATS_PER_ROUND, 8)
 // PCG also writes (alpha_j, beta_j) of each iteration at FEM_HISTORY_OFFSET + 2 j (the Lanczos
 // coefficients the Chebyshev setup takes its eigenvalue estimates from).
@@ -61,6 +65,10 @@ SB_PUSH_CONSTANTS_BEGIN(FemPush)
   float chebyshev_half_width;  // (lambda_max - lambda_min) / 2
   uint coarse_aggregates;      // m of the coarse level; 0: block Jacobi alone
   float max_step;              // PCG: most a vertex moves per iteration (m); 0: no limit
+  // PCG: the solve ends once stall_iterations consecutive iterations (across rounds) each moved
+  // no vertex more than stop_step (m): the float residual has a floor, the step test sees it.
+  float stop_step;             // 0: off
+  uint stall_iterations;
 SB_PUSH_CONSTANTS_END(FemPush)
 
 #endif

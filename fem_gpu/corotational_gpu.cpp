@@ -48,7 +48,8 @@ std::size_t stats_floats(const GpuSolveOptions& o) {
 void check(const GpuSolveOptions& o) {
   if (o.rotation_refresh_every < 0 || o.max_iterations < 0 || o.coarse_aggregates < 0 || o.rounds_per_submit < 1 ||
       o.rotation_iterations < 0 || o.start_rotation_iterations < 0 || o.spectrum_iterations < 2 ||
-      !(o.tolerance >= 0.0) || !(o.lambda_max_margin >= 1.0) || !(o.lambda_min_fraction > 0.0) || !(o.max_step_m >= 0.0)) {
+      !(o.tolerance >= 0.0) || !(o.lambda_max_margin >= 1.0) || !(o.lambda_min_fraction > 0.0) || !(o.max_step_m >= 0.0) ||
+      !(o.step_tolerance_m >= 0.0) || o.stall_iterations < 1) {
     throw std::invalid_argument("fem gpu: invalid GpuSolveOptions");
   }
   if (!std::has_single_bit(o.workgroup_size)) {
@@ -359,6 +360,9 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
   // spectrum estimate's Lanczos coefficients need the plain CG steps.
   push.max_step = round.coarse ? static_cast<float>(options_.max_step_m) : 0.0f;
   push.coarse_aggregates = round.coarse ? static_cast<std::uint32_t>(aggregate_offsets_.size() - 1) : 0u;
+  // Not for the spectrum estimate (no history offset): its Lanczos run must not stop early.
+  push.stop_step = round.history_offset == 0 ? static_cast<float>(options_.step_tolerance_m) : 0.0f;
+  push.stall_iterations = static_cast<std::uint32_t>(options_.stall_iterations);
   if (spectrum_) {
     push.chebyshev_center = static_cast<float>(0.5 * (spectrum_->lambda_max + spectrum_->lambda_min));
     push.chebyshev_half_width = static_cast<float>(0.5 * (spectrum_->lambda_max - spectrum_->lambda_min));
@@ -470,6 +474,12 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
       if (refreshed && s[FEM_STAT_FINAL_RESIDUAL_SQ] < stop_sq) {
         result.converged = true;
         result.message = "converged";
+        break;
+      }
+      if (s[FEM_STAT_STALLED] != 0.0f) {
+        result.converged = true;
+        result.message = "converged (" + std::to_string(options_.stall_iterations) + " steps under " +
+                         std::to_string(options_.step_tolerance_m * 1e3) + " mm)";
         break;
       }
     }

@@ -73,6 +73,12 @@ struct GpuSolveOptions {
   // direction with K(R) fixed ignores that a linearised rotation stretches, and the coarse
   // level's directions rotate whole aggregates: unlimited, a solve from rest diverged.
   double max_step_m = 0.01;
+  // PCG: also converged once this many consecutive iterations each moved no vertex more than
+  // step_tolerance_m (0: off). The residual test alone never fires on small bends: the float
+  // residual's floor is absolute, so relative to a small load it stays above the tolerance
+  // while the shape no longer moves (fem_gpu/README.md, "Stopping").
+  double step_tolerance_m = 3e-7;
+  int stall_iterations = 4;
 };
 
 class GpuCorotationalSolver final : public BendSolver {

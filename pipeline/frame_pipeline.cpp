@@ -175,7 +175,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.ransac_inliers = curve.best_inliers;
     r.curve_rmse = curve.rmse;
     if (!curve.ok) return fail("curve", curve.failure);
-    r.curve = fit_shaft_curve(medial.s, medial.points, curve.inliers, options_.curve_degree);
+    r.curve = fit_shaft_curve(medial.s, medial.points, curve.inliers, options_.curve_fit);
 
     // Bend step: the constraint line onto the curve (plus each vertex's offset), the blade
     // held lightly where the predicted shape has it, so it cannot roll about the line.

@@ -50,16 +50,18 @@ struct PipelineOptions {
   MedialAxisOptions medial;
   CurveRansacOptions curve;
   fem::Material material;
-  // The line at 1e4 N/m a vertex (fem's default 1e5 follows the curve's noise near the
-  // hosel: measured +3.0 degrees A-C at the peak of a synthetic slap shot, -0.9 at 1e4).
-  fem::StickConstraintWeights weights{.line = 1e4};
+  // fem's defaults (line 1e5 N/m a vertex). With one cubic, extrapolated past the hidden hosel,
+  // 1e5 followed its swing (+3.0 degrees A-C at a synthetic slap shot's peak) and 1e4 was used;
+  // with two cubics, straight past the fitted range, 1e4 lagged the curve by 1 to 2 degrees
+  // (-1.6 at the peak) and 1e5 follows it (-0.5 A-B, +0.1 A-C; 3e4: -0.7, -0.5).
+  fem::StickConstraintWeights weights;
   fem::SolveOptions fem;         // CPU reference
-  // The gpu backend's bend step on the GPU solver. Off by default: on the 2,228-vertex
-  // template it does not yet reach the CPU reference (1.6 mm off with the default blade
-  // weight) and takes seconds per frame on lavapipe (fem_gpu/README.md); the CPU reference then
-  // serves both backends and report.json names it.
+  // The gpu backend's bend step on the GPU solver. Off by default: within 0.01 mm of the CPU
+  // reference on the 2,228-vertex template (fem_bench) but on lavapipe about twice its time
+  // (fem 184 against 95 ms a frame, two passes); the CPU reference then serves both backends
+  // and report.json names it. Turn on where a real GPU is measured to be faster.
   bool gpu_bend_solver = false;
-  int curve_degree = 3;          // of the shaft curve refitted on RANSAC's inliers
+  ShaftCurveOptions curve_fit;   // the shaft curve refitted on RANSAC's inliers
   // Second pruning to FEM, repeated from the bent shape: one frame's change of bend (up to 6
   // degrees when the stick springs back) is more than one pass follows.
   int passes = 2;

@@ -72,7 +72,7 @@ void write_tables(const fs::path& out, const std::vector<json>& frames) {
   std::ostringstream angles, markers, curves;
   angles << "frame,time_s,angle_ab_deg,angle_ac_deg,tip_deflection_mm\n";
   markers << "frame,marker,x,y,z\n";
-  curves << "frame,s_min,s_max,c0x,c0y,c0z,c1x,c1y,c1z,c2x,c2y,c2z,c3x,c3y,c3z\n";
+  curves << "frame,s_min,s_max,c0x,c0y,c0z,c1x,c1y,c1z,c2x,c2y,c2z,c3x,c3y,c3z,knot,jx,jy,jz\n";
   angles.precision(10);
   markers.precision(10);
   curves.precision(10);
@@ -88,6 +88,10 @@ void write_tables(const fs::path& out, const std::vector<json>& frames) {
     curves << k << ',' << c.at("s_min").get<double>() << ',' << c.at("s_max").get<double>();
     for (const char* key : {"c0", "c1", "c2", "c3"})
       for (int j = 0; j < 3; ++j) curves << ',' << c.at(key)[static_cast<std::size_t>(j)].get<double>();
+    // A record resumed from a run before the knot was fitted holds one cubic.
+    curves << ',' << c.value("knot", 0.0);
+    const json jump = c.value("jump", json::array({0.0, 0.0, 0.0}));
+    for (int j = 0; j < 3; ++j) curves << ',' << jump[static_cast<std::size_t>(j)].get<double>();
     curves << '\n';
   }
   write_text(out / "angles.csv", angles.str());
@@ -349,7 +353,8 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
         f["markers"] = markers;
         f["motion"] = pose_json(r.motion);
         f["curve"] = {{"s_min", r.curve.s_min}, {"s_max", r.curve.s_max}, {"c0", vec_json(r.curve.c[0])},
-                      {"c1", vec_json(r.curve.c[1])}, {"c2", vec_json(r.curve.c[2])}, {"c3", vec_json(r.curve.c[3])}};
+                      {"c1", vec_json(r.curve.c[1])}, {"c2", vec_json(r.curve.c[2])}, {"c3", vec_json(r.curve.c[3])},
+                      {"knot", r.curve.knot},         {"jump", vec_json(r.curve.jump)}};
         previous_shape = r.positions;
       }
       motion = r.ok ? r.motion : RigidPose{};

@@ -3,27 +3,56 @@
 #include <Eigen/QR>
 
 #include <algorithm>
+#include <optional>
 #include <stdexcept>
 
 namespace sb {
 
+namespace {
+
+// The middle of the widest gap between the sorted samples, where it qualifies.
+std::optional<double> knot_at_widest_gap(std::vector<double> s, const ShaftCurveOptions& o) {
+  if (o.knot_min_gap_m <= 0 || o.knot_min_samples < 1) return std::nullopt;
+  std::sort(s.begin(), s.end());
+  const auto first = static_cast<std::size_t>(o.knot_min_samples);
+  std::optional<double> knot;
+  double widest = o.knot_min_gap_m;
+  for (std::size_t i = first; i + first <= s.size(); ++i) {
+    if (s[i] - s[i - 1] >= widest) {
+      widest = s[i] - s[i - 1];
+      knot = 0.5 * (s[i] + s[i - 1]);
+    }
+  }
+  return knot;
+}
+
+}  // namespace
+
 ShaftCurve fit_shaft_curve(const std::vector<double>& s, const std::vector<Vec3>& points,
-                           const std::vector<std::uint32_t>& use, int degree) {
+                           const std::vector<std::uint32_t>& use, const ShaftCurveOptions& options) {
   if (use.size() < 3) throw std::invalid_argument("shaft curve: fewer than 3 points");
-  degree = std::clamp(degree, 2, 3);
+  int degree = std::clamp(options.degree, 2, 3);
   if (use.size() < static_cast<std::size_t>(degree + 3)) degree = 2;
   ShaftCurve curve;
-  curve.s_min = curve.s_max = s[use.front()];
-  for (std::uint32_t i : use) curve.s_min = std::min(curve.s_min, s[i]), curve.s_max = std::max(curve.s_max, s[i]);
+  std::vector<double> used;
+  for (std::uint32_t i : use) used.push_back(s[i]);
+  curve.s_min = *std::min_element(used.begin(), used.end());
+  curve.s_max = *std::max_element(used.begin(), used.end());
+  const std::optional<double> knot = degree == 3 ? knot_at_widest_gap(used, options) : std::nullopt;
   // Solved in u = (s - m) / h in [-1, 1] for conditioning, then expanded into powers of s.
   const double m = 0.5 * (curve.s_min + curve.s_max), h = std::max(0.5 * (curve.s_max - curve.s_min), 1e-6);
+  const int columns = degree + 1 + (knot ? 1 : 0);
   const auto n = static_cast<Eigen::Index>(use.size());
-  Eigen::MatrixXd a(n, degree + 1), b(n, 3);
+  Eigen::MatrixXd a(n, columns), b(n, 3);
   for (Eigen::Index r = 0; r < n; ++r) {
     const auto i = use[static_cast<std::size_t>(r)];
     const double u = (s[i] - m) / h;
     double power = 1;
     for (int k = 0; k <= degree; ++k, power *= u) a(r, k) = power;
+    if (knot) {
+      const double d = std::max(0.0, (s[i] - *knot) / h);
+      a(r, degree + 1) = d * d * d;
+    }
     b.row(r) = points[i].transpose();
   }
   const Eigen::MatrixXd in_u = a.colPivHouseholderQr().solve(b);  // row k: coefficient of u^k
@@ -35,6 +64,10 @@ ShaftCurve fit_shaft_curve(const std::vector<double>& s, const std::vector<Vec3>
       curve.c[static_cast<std::size_t>(j)] += binom * std::pow(-m, k - j) * ck;
       binom = binom * (k - j) / (j + 1);
     }
+  }
+  if (knot) {
+    curve.knot = *knot;
+    curve.jump = in_u.row(degree + 1).transpose() / (h * h * h);
   }
   return curve;
 }

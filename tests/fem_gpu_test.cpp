@@ -102,8 +102,9 @@ TEST_F(FemGpu, PcgMatchesCpuOnABentBeamFromRest) {
   GpuCorotationalSolver gpu(context(), beam.mesh, Material{});
   ASSERT_EQ(gpu.options().method, GpuMethod::pcg);
   const SolveResult result = gpu.solve(constraints);
+  // From rest the float residual stays above the relative tolerance (1e-3 measured); the step
+  // test ends the solve once the shape stops moving.
   EXPECT_TRUE(result.converged) << result.message;
-  EXPECT_LT(result.relative_residual, gpu.options().tolerance);
   const double difference = max_difference(result.positions, cpu_reference(beam.mesh, constraints).positions);
   print("beam 20 deg from rest", GpuMethod::pcg, beam.mesh, result, difference);
   EXPECT_LE(difference, kMaxDifference);
@@ -151,6 +152,7 @@ TEST_P(FemGpuMethod, TheCpuSolutionOnTheStickTemplateIsAGpuFixedPoint) {
   GpuSolveOptions o = solve_options();
   o.max_iterations = 300;
   o.tolerance = 0.0;
+  o.step_tolerance_m = 0.0;
   GpuCorotationalSolver gpu(context(), mesh, Material{}, o);
   const SolveResult result = gpu.solve(constraints, cpu.positions);
   const double difference = max_difference(result.positions, cpu.positions);
@@ -202,6 +204,7 @@ TEST_F(FemGpu, PcgMatchesCpuOnTheStickTemplateFromThePreviousFrame) {
   GpuSolveOptions jacobi;
   jacobi.coarse_aggregates = 0;
   jacobi.tolerance = 0.0;
+  jacobi.step_tolerance_m = 0.0;
   jacobi.max_iterations = 4 * result.linear_iterations;
   gpu.set_options(jacobi);
   const SolveResult alone = gpu.solve(next, previous);
@@ -223,6 +226,26 @@ TEST_F(FemGpu, WarmStartFromThePreviousFrameTakesFewerIterations) {
               warm.linear_iterations, warm.milliseconds, cold.linear_iterations, cold.milliseconds);
   EXPECT_LT(warm.linear_iterations, cold.linear_iterations);
   EXPECT_LE(max_difference(warm.positions, cpu_reference(beam.mesh, next).positions), kMaxDifference);
+}
+
+// A small bend (the start and end of a shot): the load |W (t - X)| is small, so the float
+// residual's absolute floor keeps the relative residual above the tolerance and, before the step
+// test, the solve ran to the iteration cap (1,500 on the 2,228-vertex template, ~7 s on lavapipe).
+TEST_F(FemGpu, SmallBendEndsOnTheStepTestNearTheCpu) {
+  const StickProblem& stick = StickProblem::get();
+  const TetMesh& mesh = stick.stick.volume;
+  const std::vector<Vec3> previous = cpu_reference(mesh, stick.frame(0.3)).positions;
+  const auto next = stick.frame(0.6);
+  GpuSolveOptions o;
+  o.max_iterations = 1500;
+  GpuCorotationalSolver gpu(context(), mesh, Material{}, o);
+  const SolveResult result = gpu.solve(next, previous);
+  const double difference = max_difference(result.positions, cpu_reference(mesh, next, previous).positions);
+  print("stick 0.3 -> 0.6 deg A-C", GpuMethod::pcg, mesh, result, difference);
+  EXPECT_TRUE(result.converged) << result.message;
+  EXPECT_NE(result.message.find("steps under"), std::string::npos) << result.message;
+  EXPECT_LT(result.linear_iterations, 300);
+  EXPECT_LE(difference, kMaxDifference);
 }
 
 TEST_P(FemGpuMethod, TheSameSolveGivesTheSameBits) {

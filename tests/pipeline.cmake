@@ -4,3 +4,7 @@ stickbend_add_test(pipeline_tests
   SOURCES pipeline_process_test.cpp
   LIBS stickbend_pipeline stickbend_synth stickbend_analysis opencv_imgcodecs
   LABELS gpu pipeline)
+stickbend_add_test(pipeline_shaft_curve_tests
+  SOURCES pipeline_shaft_curve_test.cpp
+  LIBS stickbend_pipeline
+  LABELS cpu pipeline)

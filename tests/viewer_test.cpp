@@ -98,7 +98,7 @@ fs::path write_result(const std::string& name, int frames) {
   std::ofstream angles(out / "angles.csv");
   angles << "frame,time_s,angle_ab_deg,angle_ac_deg,tip_deflection_mm\n";
   std::ofstream curves(out / "curves.csv");
-  curves << "frame,s_min,s_max,c0x,c0y,c0z,c1x,c1y,c1z,c2x,c2y,c2z,c3x,c3y,c3z\n";
+  curves << "frame,s_min,s_max,c0x,c0y,c0z,c1x,c1y,c1z,c2x,c2y,c2z,c3x,c3y,c3z,knot,jx,jy,jz\n";
   const RigidPose pose = stick_pose();
   for (int k = 0; k < frames; ++k) {
     write_triangle_mesh(out / "meshes" / frame_file_name(k, ".ply"), bent_and_posed(rest, 0.08 * k));
@@ -110,7 +110,7 @@ fs::path write_result(const std::string& name, int frames) {
     // The straight axis x in [0, 1.2] of the rest stick, posed: c0 = pose(0), c1 = R e_x.
     const Vec3 c0 = pose.translation, c1 = pose.rotation * Vec3::UnitX();
     curves << k << ",0,1.2," << c0.x() << "," << c0.y() << "," << c0.z() << "," << c1.x() << "," << c1.y() << ","
-           << c1.z() << ",0,0,0,0,0,0\n";
+           << c1.z() << ",0,0,0,0,0,0,0,0,0,0\n";
   }
   return out;
 }
@@ -412,7 +412,7 @@ TEST(ViewerResult, LoadsStrainAndTheCurveOfEachFrame) {
   EXPECT_NEAR(cache.max_strain, 0.004, 1e-9);
   ASSERT_TRUE(cache.at(1)->curve.has_value());
   EXPECT_EQ(cache.at(1)->curve->frame, 1);
-  EXPECT_NEAR((cache.at(1)->curve->at(0.0) - stick_pose().translation).norm(), 0, 1e-9);
+  EXPECT_NEAR((cache.at(1)->curve->axis.at(0.0) - stick_pose().translation).norm(), 0, 1e-9);
   EXPECT_EQ(cache.index.curves.size(), 3u);
 }
 
@@ -491,9 +491,9 @@ TEST_F(ViewerOffscreen, CurvePixelsLandWhereItsPointsProject) {
   centre /= in_section;
   FittedCurve curve;
   curve.frame = 0;
-  curve.s_min = 0.1;
-  curve.s_max = 1.1;
-  curve.c = {stick_pose().apply(Vec3(0, centre.y(), centre.z())), stick_pose().rotation * Vec3::UnitX(), Vec3::Zero(),
+  curve.axis.s_min = 0.1;
+  curve.axis.s_max = 1.1;
+  curve.axis.c = {stick_pose().apply(Vec3(0, centre.y(), centre.z())), stick_pose().rotation * Vec3::UnitX(), Vec3::Zero(),
              Vec3::Zero()};
   frame.curve = curve;
   Bounds bounds;
@@ -521,8 +521,8 @@ TEST_F(ViewerOffscreen, CurvePixelsLandWhereItsPointsProject) {
   const cv::Mat with = renderer_->render(make_scene(frame, options), camera, kW, kH);
   int found = 0, samples = 0;
   for (int i = 0; i <= 20; ++i) {
-    const double s = curve.s_min + (curve.s_max - curve.s_min) * i / 20.0;
-    const Eigen::Vector3d px = project_to_pixel(vp, curve.at(s), kW, kH);
+    const double s = curve.axis.s_min + (curve.axis.s_max - curve.axis.s_min) * i / 20.0;
+    const Eigen::Vector3d px = project_to_pixel(vp, curve.axis.at(s), kW, kH);
     ++samples;
     bool hit = false;
     for (int dy = -1; dy <= 1; ++dy)
@@ -534,8 +534,8 @@ TEST_F(ViewerOffscreen, CurvePixelsLandWhereItsPointsProject) {
   }
   EXPECT_EQ(found, samples);
   // A line about as long as the curve's projection, one pixel wide: no more curve pixels than that.
-  const Eigen::Vector3d a = project_to_pixel(vp, curve.at(curve.s_min), kW, kH);
-  const Eigen::Vector3d b = project_to_pixel(vp, curve.at(curve.s_max), kW, kH);
+  const Eigen::Vector3d a = project_to_pixel(vp, curve.axis.at(curve.axis.s_min), kW, kH);
+  const Eigen::Vector3d b = project_to_pixel(vp, curve.axis.at(curve.axis.s_max), kW, kH);
   const double length = (a - b).head<2>().norm();
   EXPECT_GT(count(with), length * 0.8);
   EXPECT_LT(count(with), length * 3);

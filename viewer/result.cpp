@@ -83,20 +83,23 @@ std::vector<AngleSample> read_angles(const fs::path& path) {
   return out;
 }
 
-// curves.csv: frame,s_min,s_max,c0x,c0y,c0z,...,c3z.
+// curves.csv: frame,s_min,s_max,c0x,c0y,c0z,...,c3z,knot,jx,jy,jz.
 std::vector<FittedCurve> read_curves(const fs::path& path) {
   std::vector<std::string> names = {"frame", "s_min", "s_max"};
   for (int k = 0; k < 4; ++k) {
     for (const char axis : {'x', 'y', 'z'}) names.push_back(std::string{'c', static_cast<char>('0' + k), axis});
   }
+  for (const char* name : {"knot", "jx", "jy", "jz"}) names.push_back(name);
   std::vector<FittedCurve> out;
-  for (const std::vector<double>& row : read_csv_columns(path, names, "frame,s_min,s_max,c0x,...,c3z")) {
+  for (const std::vector<double>& row : read_csv_columns(path, names, "frame,s_min,s_max,c0x,...,c3z,knot,jx,jy,jz")) {
     FittedCurve c;
     c.frame = static_cast<int>(row[0]);
-    c.s_min = row[1];
-    c.s_max = row[2];
+    c.axis.s_min = row[1];
+    c.axis.s_max = row[2];
     for (std::size_t k = 0; k < 4; ++k)
-      for (std::size_t a = 0; a < 3; ++a) c.c[k][static_cast<Eigen::Index>(a)] = row[3 + 3 * k + a];
+      for (std::size_t a = 0; a < 3; ++a) c.axis.c[k][static_cast<Eigen::Index>(a)] = row[3 + 3 * k + a];
+    c.axis.knot = row[15];
+    c.axis.jump = Vec3(row[16], row[17], row[18]);
     out.push_back(c);
   }
   return out;

@@ -135,8 +135,9 @@ DrawMesh make_curve_lines(const FittedCurve& curve, int samples) {
   DrawMesh out;
   const int n = std::max(2, samples);
   for (int i = 0; i < n; ++i) {
-    const double s = curve.s_min + (curve.s_max - curve.s_min) * i / (n - 1);
-    out.vertices.push_back({to_float(curve.at(s)), {0, 0, 0}, kCurve});
+    const ShaftCurve& c = curve.axis;
+    const double s = c.s_min + (c.s_max - c.s_min) * i / (n - 1);
+    out.vertices.push_back({to_float(c.at(s)), {0, 0, 0}, kCurve});
     if (i > 0) out.indices.insert(out.indices.end(), {static_cast<std::uint32_t>(i - 1), static_cast<std::uint32_t>(i)});
   }
   return out;

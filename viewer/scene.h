@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "geometry/types.h"
+#include "pipeline/shaft_curve.h"
 
 namespace sb::viewer {
 
@@ -34,14 +35,10 @@ struct DrawScene {
   DrawMesh curve;   // lines: the fitted shaft axis (curves.csv)
 };
 
-// One row of curves.csv: the fitted shaft axis p(s) = c0 + c1 s + c2 s^2 + c3 s^3 for s in
-// [s_min, s_max] (meters, camera-0 frame).
+// One row of curves.csv: the fitted shaft axis (pipeline/shaft_curve.h; meters, camera-0 frame).
 struct FittedCurve {
   int frame = 0;
-  double s_min = 0;
-  double s_max = 0;
-  std::array<Vec3, 4> c{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
-  Vec3 at(double s) const { return c[0] + s * (c[1] + s * (c[2] + s * c[3])); }
+  ShaftCurve axis;
 };
 
 // Blue (0) -> cyan -> green -> yellow -> red (1); t is clamped to [0, 1].

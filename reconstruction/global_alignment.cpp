@@ -88,7 +88,9 @@ std::vector<RigidPose> shaft_line_candidates(const TriangleMesh& surface, const 
     double score;
     RigidPose pose;
   };
-  std::vector<Scored> scored;
+  // Per placement (direction along the line, butt or hosel at the run's end): the two ends
+  // of a shaft score alike, and one placement's rolls can crowd out the right one's.
+  std::vector<std::vector<Scored>> scored;
   CpuSurfaceCorrespondence closest;
   closest.set_surface(surface);
   const double near = o.icp.max_distance;
@@ -98,6 +100,7 @@ std::vector<RigidPose> shaft_line_candidates(const TriangleMesh& surface, const 
     // The butt at the run's start, or the hosel at its end.
     const double start_t = sign > 0 ? best_start : -best_end, end_t = sign > 0 ? best_end : -best_start;
     for (double butt_t : {start_t, end_t - axis.length}) {
+      scored.emplace_back();
       for (int step = 0; step < o.shaft_line_roll_steps; ++step) {
         RigidPose pose;
         pose.rotation = Eigen::AngleAxisd(2 * M_PI * step / o.shaft_line_roll_steps, direction).toRotationMatrix() * onto;
@@ -105,14 +108,16 @@ std::vector<RigidPose> shaft_line_candidates(const TriangleMesh& surface, const 
         const CorrespondenceResult c = closest.run(sample, pose);
         std::size_t hits = 0;
         for (const SurfacePoint& q : c.closest) hits += q.distance < near;
-        scored.push_back({static_cast<double>(hits), pose});
+        scored.back().push_back({static_cast<double>(hits), pose});
       }
     }
   }
-  std::sort(scored.begin(), scored.end(), [](const Scored& x, const Scored& y) { return x.score > y.score; });
   std::vector<RigidPose> out;
-  for (std::size_t i = 0; i < scored.size() && i < static_cast<std::size_t>(o.shaft_line_refined); ++i)
-    out.push_back(scored[i].pose);
+  for (std::vector<Scored>& placement : scored) {
+    std::sort(placement.begin(), placement.end(), [](const Scored& x, const Scored& y) { return x.score > y.score; });
+    for (std::size_t i = 0; i < placement.size() && i < static_cast<std::size_t>(o.shaft_line_refined); ++i)
+      out.push_back(placement[i].pose);
+  }
   return out;
 }
 

@@ -38,7 +38,10 @@ struct GlobalAlignmentOptions {
   double shaft_line_distance = 0.015;  // inlier distance from the line (m)
   int shaft_line_iterations = 2000;
   int shaft_line_roll_steps = 24;      // about the shaft axis (15 degrees)
-  int shaft_line_refined = 6;          // candidates refined by ICP
+  // Candidates refined by ICP from each of the 4 placements along the line (2 directions, the
+  // butt at either end of the run): seed 31 of the slap shot, with the 6 best of all refined,
+  // got 6 rolls of the end-for-end pose (fitness 0.338, 0.85 m off) and none of the right one.
+  int shaft_line_refined = 2;
   // ICP fitness below this: the frame fails. The moving cloud holds the player too: on a
   // synthetic slap shot the true pose scores 0.34 to 0.59, wrong ones below 0.25.
   double min_fitness = 0.3;

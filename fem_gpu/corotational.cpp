@@ -13,9 +13,6 @@
 namespace sb::fem {
 namespace {
 
-// A tet whose volume is below this fraction of its longest edge cubed is flat (a regular tet
-// has 0.118); its stiffness would be garbage and its rotation undefined.
-constexpr double kFlatVolumeRatio = 1e-6;
 // A rigid motion whose constraint stiffness is below this fraction of the stiffest one is free.
 constexpr double kFreeRigidModeRatio = 1e-9;
 // A pivot below this fraction of the largest is roundoff: the system is singular.
@@ -99,17 +96,11 @@ std::vector<std::string> mesh_problems(const TetMesh& mesh) {
       repeated.push_back(i);
       continue;
     }
-    const Vec3* p[4] = {&mesh.vertices[t[0]], &mesh.vertices[t[1]], &mesh.vertices[t[2]],
-                        &mesh.vertices[t[3]]};
-    double longest = 0.0;
-    for (int a = 0; a < 4; ++a) {
-      for (int b = a + 1; b < 4; ++b) longest = std::max(longest, (*p[a] - *p[b]).norm());
-    }
-    const double volume = tet_volume(*p[0], *p[1], *p[2], *p[3]);
-    const double threshold = kFlatVolumeRatio * longest * longest * longest;
-    if (volume < -threshold) {
+    const double ratio = tet_shape_ratio(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]],
+                                         mesh.vertices[t[3]]);
+    if (ratio < -kFlatTetRatio) {
       inverted.push_back(i);
-    } else if (!(volume > threshold)) {  // also catches NaN
+    } else if (!(ratio > kFlatTetRatio)) {  // also catches NaN
       flat.push_back(i);
     }
   }

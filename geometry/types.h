@@ -2,6 +2,8 @@
 // Positions are in meters. Indices are 0-based int32 (what GPU buffers and PLY files hold).
 #pragma once
 
+#include <algorithm>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -81,6 +83,18 @@ struct RigidPose {
 // Signed volume of a tet, positive for the orientation TetMesh requires.
 inline double tet_volume(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
   return (b - a).dot((c - a).cross(d - a)) / 6.0;
+}
+
+// Signed volume over the longest edge cubed (a regular tet has 0.118). Below kFlatTetRatio in
+// size a tet is flat: its stiffness would be garbage and its rotation undefined (the FEM
+// rejects it; the template builder drops such slivers).
+constexpr double kFlatTetRatio = 1e-6;
+inline double tet_shape_ratio(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {
+  const Vec3* p[4] = {&a, &b, &c, &d};
+  double longest = 0.0;
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) longest = std::max(longest, (*p[i] - *p[j]).norm());
+  return tet_volume(a, b, c, d) / (longest * longest * longest);
 }
 
 }  // namespace sb

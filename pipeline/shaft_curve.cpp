@@ -3,19 +3,20 @@
 #include <Eigen/QR>
 
 #include <algorithm>
-#include <optional>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace sb {
 
 namespace {
 
-// The middle of the widest gap between the sorted samples, where it qualifies.
-std::optional<double> knot_at_widest_gap(std::vector<double> s, const ShaftCurveOptions& o) {
-  if (o.knot_min_gap_m <= 0 || o.knot_min_samples < 1) return std::nullopt;
+// The middle of the widest gap between the sorted samples, where it qualifies; NaN otherwise.
+double knot_at_widest_gap(std::vector<double> s, const ShaftCurveOptions& o) {
+  double knot = std::numeric_limits<double>::quiet_NaN();
+  if (o.knot_min_gap_m <= 0 || o.knot_min_samples < 1) return knot;
   std::sort(s.begin(), s.end());
   const auto first = static_cast<std::size_t>(o.knot_min_samples);
-  std::optional<double> knot;
   double widest = o.knot_min_gap_m;
   for (std::size_t i = first; i + first <= s.size(); ++i) {
     if (s[i] - s[i - 1] >= widest) {
@@ -38,10 +39,11 @@ ShaftCurve fit_shaft_curve(const std::vector<double>& s, const std::vector<Vec3>
   for (std::uint32_t i : use) used.push_back(s[i]);
   curve.s_min = *std::min_element(used.begin(), used.end());
   curve.s_max = *std::max_element(used.begin(), used.end());
-  const std::optional<double> knot = degree == 3 ? knot_at_widest_gap(used, options) : std::nullopt;
+  const double knot = degree == 3 ? knot_at_widest_gap(used, options) : std::numeric_limits<double>::quiet_NaN();
+  const bool knotted = std::isfinite(knot);
   // Solved in u = (s - m) / h in [-1, 1] for conditioning, then expanded into powers of s.
   const double m = 0.5 * (curve.s_min + curve.s_max), h = std::max(0.5 * (curve.s_max - curve.s_min), 1e-6);
-  const int columns = degree + 1 + (knot ? 1 : 0);
+  const int columns = degree + 1 + (knotted ? 1 : 0);
   const auto n = static_cast<Eigen::Index>(use.size());
   Eigen::MatrixXd a(n, columns), b(n, 3);
   for (Eigen::Index r = 0; r < n; ++r) {
@@ -49,8 +51,8 @@ ShaftCurve fit_shaft_curve(const std::vector<double>& s, const std::vector<Vec3>
     const double u = (s[i] - m) / h;
     double power = 1;
     for (int k = 0; k <= degree; ++k, power *= u) a(r, k) = power;
-    if (knot) {
-      const double d = std::max(0.0, (s[i] - *knot) / h);
+    if (knotted) {
+      const double d = std::max(0.0, (s[i] - knot) / h);
       a(r, degree + 1) = d * d * d;
     }
     b.row(r) = points[i].transpose();
@@ -65,8 +67,8 @@ ShaftCurve fit_shaft_curve(const std::vector<double>& s, const std::vector<Vec3>
       binom = binom * (k - j) / (j + 1);
     }
   }
-  if (knot) {
-    curve.knot = *knot;
+  if (knotted) {
+    curve.knot = knot;
     curve.jump = in_u.row(degree + 1).transpose() / (h * h * h);
   }
   return curve;

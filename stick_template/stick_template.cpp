@@ -89,8 +89,9 @@ TemplateBuild build_template(const TriangleMesh& input, const TemplateOptions& o
     try {
       TetgenResult tets = tetrahedralize(stick.surface, options.tetgen);
       report.tetgen_seconds += tets.seconds;
-      say(format("tetrahedralized: %zu tets on the same %zu vertices in %.2f s", tets.mesh.tets.size(),
-                 tets.mesh.vertices.size(), tets.seconds));
+      say(format("tetrahedralized: %zu tets on the same %zu vertices in %.2f s%s", tets.mesh.tets.size(),
+                 tets.mesh.vertices.size(), tets.seconds,
+                 tets.retried ? " (rerun with more flips: the first run left flat slivers)" : ""));
       stick.volume = std::move(tets.mesh);
       report.attempts = attempt;
       break;

@@ -97,8 +97,10 @@ std::string run_tetgen(const TetgenOptions& options, const fs::path& input, cons
 
 }  // namespace
 
-TetgenResult tetrahedralize(const TriangleMesh& surface, const TetgenOptions& options) {
-  require_closed(surface);
+namespace {
+
+// One TetGen run with options.switches; tets with positive volume, slivers included.
+TetgenResult run_once(const TriangleMesh& surface, const TetgenOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const ScratchDir dir;
   const fs::path input = dir.path() / "surface.smesh";
@@ -148,6 +150,42 @@ TetgenResult tetrahedralize(const TriangleMesh& surface, const TetgenOptions& op
   }
   if (result.mesh.tets.empty()) throw TemplateError("tetgen made no tets; tetgen said: " + tail(log));
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+std::vector<std::size_t> slivers(const TetMesh& mesh) {
+  std::vector<std::size_t> out;
+  const auto& x = mesh.vertices;
+  for (std::size_t r = 0; r < mesh.tets.size(); ++r) {
+    const Tet& t = mesh.tets[r];
+    if (!(tet_shape_ratio(x[t[0]], x[t[1]], x[t[2]], x[t[3]]) > kFlatTetRatio)) out.push_back(r);
+  }
+  return out;
+}
+
+}  // namespace
+
+TetgenResult tetrahedralize(const TriangleMesh& surface, const TetgenOptions& options) {
+  require_closed(surface);
+  TetgenResult result = run_once(surface, options);
+  std::vector<std::size_t> flat = slivers(result.mesh);
+  if (!flat.empty() && !options.sliver_switches.empty()) {
+    TetgenOptions retry = options;
+    retry.switches = options.sliver_switches;
+    TetgenResult again = run_once(surface, retry);
+    again.seconds += result.seconds;
+    again.retried = true;
+    result = std::move(again);
+    flat = slivers(result.mesh);
+  }
+  if (!flat.empty()) {
+    std::string which;
+    for (std::size_t i = 0; i < flat.size() && i < 5; ++i) which += (i ? ", " : "") + std::to_string(flat[i]);
+    throw TemplateError("tetgen made " + std::to_string(flat.size()) + " flat tets (" + which +
+                        "), which the FEM rejects" +
+                        (options.sliver_switches.empty() ? "" : ", also with -" + options.sliver_switches) +
+                        "; try another --vertices");
+  }
   return result;
 }
 

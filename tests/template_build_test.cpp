@@ -35,6 +35,26 @@ TEST(TemplateBuild, ProceduralStickCountsAndCheck) {
   EXPECT_TRUE(check.ok) << (check.problems.empty() ? "" : check.problems.front());
 }
 
+// At 10k vertices TetGen's flips-only run leaves 3 slivers the FEM rejects as flat; the rerun
+// with more flipping leaves none (bench --sweep needs this size).
+TEST(TemplateBuild, TenThousandVerticesHasNoTetTheFemRejects) {
+  TemplateOptions o;
+  o.remesh.target_vertices = 10000;
+  const StickTemplate t = build_template(make_procedural_stick({}), o).stick;
+  std::size_t flat = 0;
+  const auto& x = t.volume.vertices;
+  for (const Tet& k : t.volume.tets) flat += !(tet_shape_ratio(x[k[0]], x[k[1]], x[k[2]], x[k[3]]) > kFlatTetRatio);
+  EXPECT_EQ(flat, 0u) << "of " << t.volume.tets.size();
+  EXPECT_TRUE(check_template(t).ok);
+  o.tetgen.sliver_switches.clear();
+  try {
+    build_template(make_procedural_stick({}), o);
+    ADD_FAILURE() << "without the rerun the slivers stay, and the builder must say so";
+  } catch (const TemplateError& e) {
+    EXPECT_NE(std::string(e.what()).find("flat tets"), std::string::npos) << e.what();
+  }
+}
+
 TEST(TemplateBuild, LabelsFitTheProceduralStick) {
   const StickParams p;
   const StickTemplate& t = procedural_template();

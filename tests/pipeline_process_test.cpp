@@ -83,8 +83,8 @@ TEST(Process, CpuBackendMatchesTheTruth) {
   EXPECT_EQ(e.failed_frames, 0);
   // Issue 7 asks for 1.0 degree and 5 mm on 60-frame shots. This one is 36 frames from the start
   // of the bend, half of them the release, where the stick springs back up to 7 degrees a frame
-  // and tracking is worst (12 to 20 mm shaft RMS on frames 18 to 23): measured -0.95 (A-B) and
-  // -0.63 (A-C) degrees, 5.40 mm (with one cubic at 1e4 N/m: -1.50, -0.88, 4.33 mm). The bounds
+  // and tracking is worst (12 to 20 mm shaft RMS on frames 18 to 23): measured -1.05 (A-B) and
+  // -0.63 (A-C) degrees, 5.31 mm (with one cubic at 1e4 N/m: -1.50, -0.88, 4.33 mm). The bounds
   // guard what is reached, with a margin.
   EXPECT_LE(std::abs(e.max_angle_ab_error_deg), 1.2);
   EXPECT_LE(std::abs(e.max_angle_ac_error_deg), 1.2);

@@ -1,7 +1,8 @@
 #include "reconstruction/surface.h"
 
+#include "reconstruction/vertex_kdtree.h"
+
 #include <embree3/rtcore.h>
-#include <nanoflann.hpp>
 
 #include <cmath>
 #include <limits>
@@ -63,18 +64,6 @@ Vec3 triangle_normal(const SurfaceModel& m, std::size_t t) {
   const Vec3& c = m.vertices[static_cast<std::size_t>(f[2])];
   return (b - a).cross(c - a).normalized();
 }
-
-struct VertexCloud {
-  const std::vector<Vec3>* vertices;
-  std::size_t kdtree_get_point_count() const { return vertices->size(); }
-  double kdtree_get_pt(std::size_t i, std::size_t dim) const { return (*vertices)[i][static_cast<Eigen::Index>(dim)]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const {
-    return false;
-  }
-};
-using VertexTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, VertexCloud>, VertexCloud, 3,
-                                                        std::uint32_t>;
 
 }  // namespace
 

@@ -28,16 +28,6 @@ std::string version_string(std::uint32_t v) {
          std::to_string(VK_API_VERSION_PATCH(v));
 }
 
-std::string type_name(vk::PhysicalDeviceType type) {
-  switch (type) {
-    case vk::PhysicalDeviceType::eDiscreteGpu: return "discrete";
-    case vk::PhysicalDeviceType::eIntegratedGpu: return "integrated";
-    case vk::PhysicalDeviceType::eVirtualGpu: return "virtual";
-    case vk::PhysicalDeviceType::eCpu: return "cpu";
-    default: return "other";
-  }
-}
-
 // Lower is preferred.
 int type_rank(const std::string& type) {
   const std::array<const char*, 4> order = {"discrete", "integrated", "virtual", "cpu"};
@@ -60,7 +50,7 @@ DeviceInfo describe(const vk::raii::PhysicalDevice& physical) {
   const vk::PhysicalDeviceProperties props = physical.getProperties();
   DeviceInfo info;
   info.name = props.deviceName.data();
-  info.type = type_name(props.deviceType);
+  info.type = device_type_name(props.deviceType);
   info.api_version = version_string(props.apiVersion);
   const auto family = compute_queue_family(physical);
   info.usable = props.apiVersion >= VK_API_VERSION_1_1 && family.has_value();
@@ -149,6 +139,16 @@ std::string describe_all(const std::vector<DeviceInfo>& devices) {
 }
 
 }  // namespace
+
+std::string device_type_name(vk::PhysicalDeviceType type) {
+  switch (type) {
+    case vk::PhysicalDeviceType::eDiscreteGpu: return "discrete";
+    case vk::PhysicalDeviceType::eIntegratedGpu: return "integrated";
+    case vk::PhysicalDeviceType::eVirtualGpu: return "virtual";
+    case vk::PhysicalDeviceType::eCpu: return "cpu";
+    default: return "other";
+  }
+}
 
 std::size_t select_device(const std::vector<DeviceInfo>& devices, const std::string& filter) {
   std::optional<std::size_t> best;

@@ -5,12 +5,17 @@
 
 #include <functional>
 #include <optional>
+#include <string>
 
 #include "runtime/buffer.h"
 #include "runtime/context.h"
 #include "runtime/pipeline.h"
 
 namespace sb::gpu {
+
+// "discrete", "integrated", "virtual", "cpu" or "other" (DeviceInfo::type). Shared by the
+// compute context and the viewer's graphics device.
+std::string device_type_name(vk::PhysicalDeviceType type);
 
 // Records one command buffer from `pool` with `record`, submits it to `queue` and waits on a
 // fence. Shared by the compute context and the viewer's graphics device.

@@ -27,16 +27,6 @@ vk::DebugUtilsMessengerCreateInfoEXT messenger_info(gpu::ValidationLog* log) {
   return {{}, S::eWarning | S::eError, T::eGeneral | T::eValidation | T::ePerformance, &on_validation_message, log};
 }
 
-std::string type_name(vk::PhysicalDeviceType type) {
-  switch (type) {
-    case vk::PhysicalDeviceType::eDiscreteGpu: return "discrete";
-    case vk::PhysicalDeviceType::eIntegratedGpu: return "integrated";
-    case vk::PhysicalDeviceType::eVirtualGpu: return "virtual";
-    case vk::PhysicalDeviceType::eCpu: return "cpu";
-    default: return "other";
-  }
-}
-
 std::optional<std::uint32_t> graphics_family(const vk::raii::PhysicalDevice& physical, const DeviceSetup& setup) {
   const auto families = physical.getQueueFamilyProperties();
   for (std::uint32_t i = 0; i < families.size(); ++i) {
@@ -117,7 +107,7 @@ void GraphicsDevice::open_device(const DeviceSetup& setup) {
     const vk::PhysicalDeviceProperties props = candidate.getProperties();
     gpu::DeviceInfo info;
     info.name = props.deviceName.data();
-    info.type = type_name(props.deviceType);
+    info.type = gpu::device_type_name(props.deviceType);
     families.push_back(graphics_family(candidate, setup));
     info.usable = props.apiVersion >= VK_API_VERSION_1_1 && families.back().has_value();
     infos.push_back(info);

@@ -39,7 +39,6 @@ SB_CONSTANT(FEM_STAT_INITIAL_RESIDUAL_SQ, 0)  // |b - K x|^2 right after the ref
 SB_CONSTANT(FEM_STAT_FINAL_RESIDUAL_SQ, 1)    // |b - K x|^2 at the end
 SB_CONSTANT(FEM_STAT_ITERATIONS, 2)           // linear iterations done
 SB_CONSTANT(FEM_STAT_STALLED, 3)              // 1: it ended on pc.stall_iterations small steps
-SB_CONSTANT(FEM_STAT_LAST_STEP, 4)            // the largest vertex move of its last PCG iteration (m)
 SB_CONSTANT(FEM_STATS_PER_ROUND, 8)
 // PCG also writes (alpha_j, beta_j) of each iteration at FEM_HISTORY_OFFSET + 2 j (the Lanczos
 // coefficients the Chebyshev setup takes its eigenvalue estimates from).

@@ -2,10 +2,10 @@
 #extension GL_GOOGLE_include_directive : require
 // One round of the bend solve: up to pc.max_iterations of block-Jacobi preconditioned nonlinear
 // CG or of Chebyshev-accelerated block Jacobi on the corotated energy, ending once |r|^2 is
-// below pc.stop_residual_sq or (PCG) after pc.stall_iterations steps under pc.stop_step. r = b - K(R(x)) x is the exact negative gradient of that energy
-// (with polar R), so both are descent methods on one energy; the rotations are refreshed in the
-// residual pass every pc.rotation_refresh_every iterations, the preconditioner stays the
-// round's. Every iteration computes the true residual from x (no recurrence): in float, a
+// below pc.stop_residual_sq or (PCG) after pc.stall_iterations steps under pc.stop_step.
+// r = b - K(R(x)) x is the exact negative gradient of that energy (with polar R), so both are
+// descent methods on one energy; the rotations are refreshed in the residual pass every
+// pc.rotation_refresh_every iterations, the preconditioner stays the round's. Every iteration computes the true residual from x (no recurrence): in float, a
 // recurrence drifts away from b - K x, and a changed R would make it wrong anyway. x is
 // x_ref + u (fem.h): the iterations move u only.
 //
@@ -165,7 +165,6 @@ void main() {
   float rz_last = pc.continue_direction != 0 ? carried_rz : 0.0;
   uint small_steps = pc.continue_direction != 0 ? uint(carried_small_steps) : 0u;
   const bool step_test = pc.method == FEM_METHOD_PCG && pc.stop_step > 0.0 && pc.stall_iterations > 0;
-  float last_step = 0.0;
   const float rho = pc.chebyshev_half_width / pc.chebyshev_center;
   float omega = 1.0;
 
@@ -191,8 +190,7 @@ void main() {
       float alpha = curvature.y / curvature.x;
       if (pc.max_step > 0.0) alpha = min(alpha, pc.max_step / curvature.w);
       for (uint v = first; v < n; v += stride) u[v].xyz += alpha * p[v].xyz;
-      last_step = abs(alpha) * curvature.w;
-      small_steps = last_step < pc.stop_step ? small_steps + 1 : 0;
+      small_steps = abs(alpha) * curvature.w < pc.stop_step ? small_steps + 1 : 0;
       if (pc.history_offset != 0 && first == 0) {
         stats[pc.history_offset + 2 * done] = alpha;
         if (done > 0) stats[pc.history_offset + 2 * done - 1] = beta;
@@ -218,6 +216,5 @@ void main() {
     stats[stats_at + FEM_STAT_FINAL_RESIDUAL_SQ] = rr;
     stats[stats_at + FEM_STAT_ITERATIONS] = float(done);
     stats[stats_at + FEM_STAT_STALLED] = step_test && small_steps >= pc.stall_iterations ? 1.0 : 0.0;
-    stats[stats_at + FEM_STAT_LAST_STEP] = last_step;
   }
 }

@@ -95,11 +95,7 @@ std::string run_tetgen(const TetgenOptions& options, const fs::path& input, cons
   return {};
 }
 
-}  // namespace
-
-namespace {
-
-// One TetGen run with options.switches; tets with positive volume, slivers included.
+// One TetGen run with options.switches, tets oriented positively; flat ones (slivers) included.
 TetgenResult run_once(const TriangleMesh& surface, const TetgenOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const ScratchDir dir;
@@ -144,8 +140,6 @@ TetgenResult run_once(const TriangleMesh& surface, const TetgenOptions& options)
       std::swap(t[2], t[3]);
       ++result.flipped_tets;
     }
-    if (!(tet_volume(x[t[0]], x[t[1]], x[t[2]], x[t[3]]) > 0))
-      throw TemplateError("tetgen made a flat tet (" + std::to_string(r) + ")");
     result.mesh.tets.push_back(t);
   }
   if (result.mesh.tets.empty()) throw TemplateError("tetgen made no tets; tetgen said: " + tail(log));

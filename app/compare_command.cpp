@@ -108,7 +108,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     FramePipeline gpu_pipeline(stick, frames.shot.calibration, Backend::gpu, context.get(), options);
     CpuMotionMask cpu_mask(options.motion);
     GpuMotionMask gpu_mask(*context, options.motion);
-    EmbreeClosestPoint cpu_closest;
+    CpuSurfaceCorrespondence cpu_closest;  // the CPU backend's own stage: same algorithm, double
     GpuSurfaceCorrespondence gpu_closest(*context);
     CpuIcp cpu_icp(options.icp);
     GpuIcp gpu_icp(*context, options.icp);

@@ -65,7 +65,11 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
   } else {
     s.motion = std::make_unique<CpuMotionMask>(options_.motion);
     s.icp = std::make_unique<CpuIcp>(options_.icp);
-    s.closest = std::make_unique<EmbreeClosestPoint>();
+    // The GPU stage's own algorithm (nearest vertex, then its one-ring) in double, not Embree's
+    // exact closest point: with Embree the two backends picked different triangles for the
+    // same point and their bend angles parted by a median 0.08 deg a frame on the demo shot
+    // (0.03 with the same algorithm). Embree stays the independent reference in the tests.
+    s.closest = std::make_unique<CpuSurfaceCorrespondence>();
     s.curve = std::make_unique<CpuCurveRansac>(options_.curve);
   }
   if (backend == Backend::gpu && options_.gpu_bend_solver)

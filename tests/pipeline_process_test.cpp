@@ -83,9 +83,10 @@ TEST(Process, CpuBackendMatchesTheTruth) {
   EXPECT_EQ(e.failed_frames, 0);
   // Issue 7 asks for 1.0 degree and 5 mm on 60-frame shots. This one is 36 frames from the start
   // of the bend, half of them the release, where the stick springs back up to 7 degrees a frame
-  // and tracking is worst (12 to 20 mm shaft RMS on frames 18 to 23): measured -1.05 (A-B) and
-  // -0.63 (A-C) degrees, 5.31 mm (with one cubic at 1e4 N/m: -1.50, -0.88, 4.33 mm). The bounds
-  // guard what is reached, with a margin.
+  // and tracking is worst (12 to 20 mm shaft RMS on frames 18 to 23): measured -0.73 (A-B) and
+  // -0.51 (A-C) degrees, 5.69 mm (second pruning by Embree's closest points: -1.05, -0.63,
+  // 5.31 mm; with one cubic at 1e4 N/m: -1.50, -0.88, 4.33 mm). The bounds guard what is
+  // reached, with a margin.
   EXPECT_LE(std::abs(e.max_angle_ab_error_deg), 1.2);
   EXPECT_LE(std::abs(e.max_angle_ac_error_deg), 1.2);
   EXPECT_LE(e.mean_shaft_rms_mm, 6.0);
@@ -125,9 +126,9 @@ TEST_F(ProcessGpu, SameAnglesAsTheCpuBackend) {
   std::cout << "largest per-frame angle difference gpu - cpu: " << worst << " deg\n";
   // Issue 7 asks for 0.1 degree; not met. Float correspondences and sums change ICP's pose a
   // little, the bend step follows, and the tracks part where the stick bends fastest: measured
-  // 0.37 deg, and 0.99 after the global alignment's candidates changed (the first pose moved a
-  // little; both backends share it). This guards against worse, not the target.
-  EXPECT_LE(worst, 1.5);
+  // 0.27 deg since the CPU backend prunes with the GPU stage's own algorithm (0.99 with Embree's
+  // closest points on the CPU). This guards against worse, not the target.
+  EXPECT_LE(worst, 0.5);
 }
 
 TEST(Process, ResumeContinuesWhereTheRunStopped) {

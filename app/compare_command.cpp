@@ -28,12 +28,13 @@ struct StageDifference {
   std::string stage, unit, why;  // why: the tolerance's justification
   double tolerance = 0;
   double max = 0, sum_squared = 0;
-  std::size_t count = 0;
+  std::size_t count = 0, within = 0;  // within: differences at or under the tolerance
   void add(double d) {
     d = std::abs(d);
     max = std::max(max, std::isfinite(d) ? d : std::numeric_limits<double>::infinity());
     sum_squared += d * d;
     ++count;
+    if (d <= tolerance) ++within;
   }
   double rms() const { return count ? std::sqrt(sum_squared / static_cast<double>(count)) : 0; }
   bool ok() const { return count > 0 && max <= tolerance; }
@@ -179,17 +180,18 @@ void add_compare_command(CLI::App& app, const std::string& device) {
 
     std::printf("compare on %s: %zu frames of %s\n", context->device_name().c_str(), frames.left.size(),
                 temporary ? "a synthetic slap shot" : shot_dir.string().c_str());
-    std::printf("%-16s %6s %12s %12s %12s %8s  %s\n", "stage", "unit", "max", "rms", "tolerance", "", "why");
+    std::printf("%-16s %6s %12s %12s %12s %13s %8s  %s\n", "stage", "unit", "max", "rms", "tolerance", "within", "", "why");
     json rows = json::array();
     bool all_ok = true;
     for (const StageDifference* d : {&mask, &prune, &icp_t, &icp_r, &curve, &angles, &shape}) {
-      std::printf("%-16s %6s %12.4g %12.4g %12.4g %8s  %s\n", d->stage.c_str(), d->unit.c_str(), d->max, d->rms(),
-                  d->tolerance, d->count == 0 ? "NO DATA" : d->ok() ? "ok" : "OUT", d->why.c_str());
+      const std::string within = std::to_string(d->within) + "/" + std::to_string(d->count);
+      std::printf("%-16s %6s %12.4g %12.4g %12.4g %13s %8s  %s\n", d->stage.c_str(), d->unit.c_str(), d->max, d->rms(),
+                  d->tolerance, within.c_str(), d->count == 0 ? "NO DATA" : d->ok() ? "ok" : "OUT", d->why.c_str());
       // JSON has no infinity: null where a backend lost a frame the other kept.
       const json max = std::isfinite(d->max) ? json(d->max) : json(nullptr);
       const json rms = std::isfinite(d->rms()) ? json(d->rms()) : json(nullptr);
       rows.push_back({{"stage", d->stage}, {"unit", d->unit}, {"max", max}, {"rms", rms}, {"count", d->count},
-                      {"tolerance", d->tolerance}, {"ok", d->ok()}, {"why", d->why}});
+                      {"within", d->within},  {"tolerance", d->tolerance}, {"ok", d->ok()}, {"why", d->why}});
       all_ok = all_ok && d->ok();
     }
     for (const std::string& f : failures) std::printf("  %s\n", f.c_str());

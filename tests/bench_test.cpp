@@ -109,6 +109,9 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
     const bool ok = row.at("count").get<std::size_t>() > 0 && row.at("max").is_number() &&
                     row["max"].get<double>() <= row.at("tolerance").get<double>();
     EXPECT_EQ(row.at("ok").get<bool>(), ok) << name;
+    const auto within = row.at("within").get<std::size_t>(), count = row["count"].get<std::size_t>();
+    EXPECT_LE(within, count) << name;
+    if (ok) EXPECT_EQ(within, count) << name << ": every difference is within a tolerance its maximum is";
     all_ok = all_ok && ok;
   }
   EXPECT_EQ(names, (std::set<std::string>{"motion_mask", "prune_distance", "icp_translation", "icp_rotation",

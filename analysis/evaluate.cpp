@@ -9,7 +9,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <fstream>
+#include <map>
 
 namespace sb {
 
@@ -143,6 +145,48 @@ nlohmann::json to_json(const ShotEvaluation& e) {
           {"truth_max_angle_ac_deg", e.truth_max_angle_ac_deg},
           {"max_angle_ac_error_deg", e.max_angle_ac_error_deg},
           {"frames", frames}};
+}
+
+BackendAgreement compare_backends(const ShotEvaluation& reference, const ShotEvaluation& other, double tolerance_deg) {
+  BackendAgreement a;
+  a.tolerance_deg = tolerance_deg;
+  a.max_angle_ab_deg = std::abs(reference.max_angle_ab_deg - other.max_angle_ab_deg);
+  a.max_angle_ac_deg = std::abs(reference.max_angle_ac_deg - other.max_angle_ac_deg);
+  std::map<int, const FrameEvaluation*> by_frame;
+  for (const FrameEvaluation& f : other.frames) by_frame[f.frame] = &f;
+  std::vector<double> differences;
+  for (const FrameEvaluation& r : reference.frames) {
+    const auto it = by_frame.find(r.frame);
+    const bool other_failed = it == by_frame.end() || it->second->failed;
+    if (r.failed && other_failed) continue;
+    if (r.failed != other_failed) {
+      ++a.unmatched_frames;
+      continue;
+    }
+    for (const double d : {std::abs(r.angle_ab_deg - it->second->angle_ab_deg), std::abs(r.angle_ac_deg - it->second->angle_ac_deg)}) {
+      differences.push_back(d);
+      if (d <= tolerance_deg) ++a.within;
+      if (d > a.worst_deg) {
+        a.worst_deg = d;
+        a.worst_frame = r.frame;
+      }
+    }
+  }
+  a.angles = differences.size();
+  if (!differences.empty()) {
+    const auto middle = differences.begin() + static_cast<std::ptrdiff_t>(differences.size() / 2);
+    std::nth_element(differences.begin(), middle, differences.end());
+    a.median_deg = *middle;
+  }
+  return a;
+}
+
+nlohmann::json to_json(const BackendAgreement& a) {
+  return {{"tolerance_deg", a.tolerance_deg},   {"max_angle_ab_difference_deg", a.max_angle_ab_deg},
+          {"max_angle_ac_difference_deg", a.max_angle_ac_deg}, {"angles_compared", a.angles},
+          {"angles_within", a.within},          {"median_difference_deg", a.median_deg},
+          {"worst_difference_deg", a.worst_deg}, {"worst_frame", a.worst_frame},
+          {"unmatched_frames", a.unmatched_frames}};
 }
 
 }  // namespace sb

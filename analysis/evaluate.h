@@ -39,4 +39,20 @@ ShotEvaluation evaluate_reconstruction(const std::filesystem::path& out, const s
 
 nlohmann::json to_json(const ShotEvaluation& evaluation);
 
+// Two reconstructions of one shot (the gpu backend's against the cpu's): how far apart their
+// bend angles are, frame by frame and at the shot's maxima.
+struct BackendAgreement {
+  double tolerance_deg = 0.1;
+  double max_angle_ab_deg = 0, max_angle_ac_deg = 0;  // |difference| of the shot's maxima
+  std::size_t angles = 0, within = 0;  // per-frame angles (A-B and A-C) compared; at or under the tolerance
+  double median_deg = 0, worst_deg = 0;
+  int worst_frame = -1;
+  int unmatched_frames = 0;  // failed in one, not the other
+};
+
+// Frames are matched by number; frames failed in both are left out.
+BackendAgreement compare_backends(const ShotEvaluation& reference, const ShotEvaluation& other, double tolerance_deg = 0.1);
+
+nlohmann::json to_json(const BackendAgreement& agreement);
+
 }  // namespace sb

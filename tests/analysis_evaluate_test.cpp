@@ -99,3 +99,29 @@ TEST(Evaluate, AngleErrorAndFailedFrames) {
     EXPECT_NEAR(e.frames[static_cast<std::size_t>(f)].angle_ab_error_deg, 0.0, 1e-6);
   }
 }
+
+// The gpu backend's evaluation against the cpu's: plain data, no shot.
+TEST(CompareBackends, CountsPerFrameAnglesWithinTheToleranceAndSkipsFailures) {
+  const auto frame = [](int k, double ab, double ac, bool failed = false) {
+    sb::FrameEvaluation f;
+    f.frame = k;
+    f.angle_ab_deg = ab;
+    f.angle_ac_deg = ac;
+    f.failed = failed;
+    return f;
+  };
+  sb::ShotEvaluation cpu, gpu;
+  cpu.frames = {frame(0, 1.0, 2.0), frame(1, 5.0, 8.0), frame(2, 9.0, 15.0), frame(3, 4.0, 6.0, true), frame(4, 2.0, 3.0, true)};
+  gpu.frames = {frame(0, 1.05, 2.0), frame(1, 5.0, 8.5), frame(2, 9.09, 14.99), frame(3, 4.0, 6.0), frame(4, 0, 0, true)};
+  cpu.max_angle_ab_deg = 9.0, cpu.max_angle_ac_deg = 15.0;
+  gpu.max_angle_ab_deg = 9.09, gpu.max_angle_ac_deg = 14.99;
+  const sb::BackendAgreement a = sb::compare_backends(cpu, gpu);
+  EXPECT_EQ(a.angles, 6u) << "frames 0 to 2; frame 3 failed on one side, frame 4 on both";
+  EXPECT_EQ(a.within, 5u) << "all but frame 1's A-C (0.5 deg)";
+  EXPECT_EQ(a.unmatched_frames, 1);
+  EXPECT_NEAR(a.worst_deg, 0.5, 1e-12);
+  EXPECT_EQ(a.worst_frame, 1);
+  EXPECT_NEAR(a.median_deg, 0.05, 1e-12) << "of 0.05, 0, 0, 0.5, 0.09, 0.01";
+  EXPECT_NEAR(a.max_angle_ab_deg, 0.09, 1e-12);
+  EXPECT_NEAR(a.max_angle_ac_deg, 0.01, 1e-12);
+}

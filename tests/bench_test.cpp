@@ -1,6 +1,6 @@
 // `stickbend bench` and `stickbend compare` on a tiny synthetic shot: the JSON carries the
 // documented fields (benchmarks/README.md) with measured values, and compare's exit status
-// agrees with its own table.
+// agrees with its own table. And `stickbend demo --backend both`, the other GPU-against-CPU view.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -131,4 +131,22 @@ TEST(Bench, BadInputIsReportedNotCrashed) {
   const CommandRun too_many = run("compare " + shot().string() + " --frames 40");
   EXPECT_EQ(too_many.exit_code, 1) << too_many.output;
   EXPECT_NE(too_many.output.find("fewer than the 40"), std::string::npos) << too_many.output;
+}
+
+TEST(Demo, BothBackendsAreEvaluatedAndCompared) {
+  const fs::path out = scratch() / "demo";
+  // 36 frames: the synthetic bend peaks at 45% of the shot and takes 16 frames to rise, so a
+  // shorter shot starts already bent and the first frame cannot be aligned.
+  const CommandRun demo = run("demo --frames 36 --backend both --out " + out.string());
+  ASSERT_EQ(demo.exit_code, 0) << demo.output;
+  for (const char* line : {"slapshot, 36 frames, cpu backend", "slapshot, 36 frames, gpu backend", "gpu backend against cpu",
+                           "angles within 0.1 deg"})
+    EXPECT_NE(demo.output.find(line), std::string::npos) << line << " missing from:\n" << demo.output;
+  EXPECT_TRUE(fs::exists(out / "result" / "eval.json"));
+  EXPECT_TRUE(fs::exists(out / "result_gpu" / "eval.json"));
+  const json a = read_json(out / "backends.json");
+  const auto compared = a.at("angles_compared").get<std::size_t>();
+  EXPECT_EQ(compared, 72u) << "no frame failed: " << a.dump() << "\n" << demo.output;
+  EXPECT_LE(a.at("angles_within").get<std::size_t>(), compared);
+  EXPECT_GE(a.at("worst_difference_deg").get<double>(), a.at("median_difference_deg").get<double>());
 }

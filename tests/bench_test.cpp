@@ -135,8 +135,9 @@ TEST(Bench, BadInputIsReportedNotCrashed) {
 
 TEST(Demo, BothBackendsAreEvaluatedAndCompared) {
   const fs::path out = scratch() / "demo";
-  // The test shot of pipeline_process_test. 36 frames: the synthetic bend peaks at 45% of the shot and takes 16 frames to rise, so a
-  // shorter shot starts already bent and the first frame cannot be aligned.
+  // Seed 7 as pipeline_process_test's shot (there at 1 sample a pixel). 36 frames: the synthetic
+  // bend peaks at 45% of the shot and takes 16 frames to rise, so a shorter shot starts already
+  // bent and its first frame cannot be aligned.
   const CommandRun demo = run("demo --frames 36 --seed 7 --backend both --out " + out.string());  // 2026 stays unseen
   ASSERT_EQ(demo.exit_code, 0) << demo.output;
   for (const char* line : {"slapshot, 36 frames, cpu backend", "slapshot, 36 frames, gpu backend", "gpu backend against cpu",

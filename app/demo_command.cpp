@@ -14,6 +14,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -51,14 +53,22 @@ void add_demo_command(CLI::App& app, const std::string& device) {
     else
       runs = {{backend_from_string(args->backend), fs::path(args->out) / "result"}};
     const fs::path agreement_json = fs::path(args->out) / "backends.json";
-    fs::remove_all(shot);
-    for (const auto& run : runs) fs::remove_all(run.second);
-    fs::remove(agreement_json);
     const int steps = static_cast<int>(runs.size()) + 2;
     synth::SynthOptions synth_options;
     synth_options.preset = args->preset;
     synth_options.frames = args->full ? 275 : args->frames;
     synth_options.seed = args->seed;
+    const synth::ShotPreset preset = synth::shot_preset(args->preset);
+    const int fewest = synth::frames_to_start_straight(preset, synth_options.rig.fps);
+    if (synth_options.frames < fewest)
+      throw std::invalid_argument("a " + std::to_string(synth_options.frames) + "-frame " + args->preset +
+                                  " starts already bent (its bend peaks at " +
+                                  std::to_string(std::lround(100 * preset.peak_at)) +
+                                  "% of the shot), and the first frame's alignment needs a straight stick: use "
+                                  "--frames " + std::to_string(fewest) + " or more");
+    fs::remove_all(shot);
+    for (const auto& run : runs) fs::remove_all(run.second);
+    fs::remove(agreement_json);
     std::printf("1/%d synthesizing a %d-frame %s into %s\n", steps, synth_options.frames, args->preset.c_str(), shot.c_str());
     {
       ProgressLine progress("synth");

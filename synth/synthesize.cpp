@@ -35,6 +35,16 @@ std::uint64_t frame_seed(std::uint64_t seed, int frame, int camera) {
 
 }  // namespace
 
+int peak_frame(const ShotPreset& preset, int frames) {
+  return static_cast<int>(std::lround(preset.peak_at * (frames - 1)));
+}
+
+int frames_to_start_straight(const ShotPreset& preset, double fps) {
+  int frames = 2;
+  while (peak_frame(preset, frames) < preset.rise_s * fps) ++frames;
+  return frames;
+}
+
 SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
   const auto start = std::chrono::steady_clock::now();
   if (options.frames < 1 || options.frames > 100000) throw std::invalid_argument("synth: --frames must be 1 to 100000");
@@ -66,7 +76,7 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
   SynthReport report;
   report.frames = options.frames;
   report.template_vertices = static_cast<int>(stick.surface.vertices.size());
-  const int peak_frame = static_cast<int>(std::lround(preset.peak_at * (options.frames - 1)));
+  const int peak = peak_frame(preset, options.frames);
   std::ofstream angles(truth / "angles.csv"), poses(truth / "poses.csv");
   angles << "frame,angle_ab_deg,angle_ac_deg\n";
   poses << "frame,r00,r01,r02,t0,r10,r11,r12,t1,r20,r21,r22,t2\n";
@@ -75,7 +85,7 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
 
   RayRenderer renderer;
   for (int f = 0; f < options.frames; ++f) {
-    const double t = (f - peak_frame) / options.rig.fps;
+    const double t = (f - peak) / options.rig.fps;
     const SceneFrame frame = scene.frame_at(t);
     const auto render_start = std::chrono::steady_clock::now();
     // Without blur one instant with all samples; with blur one sample at each of several

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "synth/rig.h"
+#include "synth/stick_motion.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -40,6 +41,12 @@ struct SynthReport {
   double render_seconds = 0;
   double total_seconds = 0;
 };
+
+// The frame of a `frames`-frame shot where the bend peaks.
+int peak_frame(const ShotPreset& preset, int frames);
+// The fewest frames for a shot whose first frame comes before the bend starts (the first-frame
+// alignment needs a straight stick): the bend rises over rise_s to its peak at peak_at of the shot.
+int frames_to_start_straight(const ShotPreset& preset, double fps);
 
 // Writes the shot into `out` (atomically: `out.partial` until it is complete). Throws
 // std::invalid_argument for bad options and FileError for files it cannot write.

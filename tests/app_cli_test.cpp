@@ -43,6 +43,15 @@ TEST(AppCli, HelpListsEverySubcommand) {
   EXPECT_NE(none.exit_code, 0) << "a subcommand is required";
 }
 
+TEST(AppCli, DemoTooShortToStartStraightIsAClearErrorBeforeAnyWork) {
+  const fs::path dir = temp_dir("cli_demo_short");
+  const CommandRun demo = run("demo --frames 20 --out " + (dir / "demo").string());
+  EXPECT_NE(demo.exit_code, 0);
+  EXPECT_NE(demo.output.find("starts already bent"), std::string::npos) << demo.output;
+  EXPECT_NE(demo.output.find("--frames 36 or more"), std::string::npos) << demo.output;
+  EXPECT_FALSE(fs::exists(dir / "demo" / "shot")) << "nothing synthesized";
+}
+
 TEST(AppCli, SynthThenEvalTruthAgainstItself) {
   const fs::path dir = temp_dir("cli_synth");
   write_text(dir / "rig.json", R"({"width": 160, "height": 144, "focal_px": 240})");

@@ -124,3 +124,17 @@ TEST(SynthShot, MotionBlurChangesOnlyWhatMoves) {
   EXPECT_GT(max_diff, 40) << "the moving stick must smear";
   EXPECT_LT(cv::countNonZero(diff > 20), diff.total() / 50) << "the still rink must not";
 }
+
+TEST(SynthShot, FramesToStartStraightIsTheFewestWithAStraightFirstFrame) {
+  for (const char* name : {"slapshot", "wristshot"}) {
+    const sb::synth::ShotPreset preset = sb::synth::shot_preset(name);
+    const double fps = sb::synth::RigParams{}.fps;
+    const int fewest = sb::synth::frames_to_start_straight(preset, fps);
+    const auto first_frame_bend = [&](int frames) {
+      return sb::synth::bend_angle_ac_at(preset, -sb::synth::peak_frame(preset, frames) / fps);
+    };
+    EXPECT_EQ(first_frame_bend(fewest), 0.0) << name;
+    EXPECT_GT(first_frame_bend(fewest - 1), 0.0) << name;
+    EXPECT_LE(fewest, 60) << name << ": the demo's default shot starts straight";
+  }
+}

@@ -122,7 +122,11 @@ class Ring {
       CameraCounts& counts = report_.cameras[c];
       ++counts.received;
       if (first && !f->complete) {
-        // Its counter and timestamp may be garbage; the pairs are counted from the first good frame.
+        // Its counter and timestamp may be garbage; the pairs are counted from the first good
+        // frame. Its host timestamp is the host's own, though: as the reference it keeps the
+        // other camera's first frame at pair 0 even when this camera's next frame is handled
+        // first (else that pulse became pair 0 and the other camera's first frame was dropped).
+        if (!host_reference_ && f->host_timestamp_ns != 0) host_reference_ = f->host_timestamp_ns;
         ++counts.unplaced;
         continue;
       }

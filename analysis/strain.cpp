@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "fem_gpu/corotational.h"
+#include "geometry/rigid_fit.h"
 
 namespace sb {
 
@@ -19,7 +19,7 @@ std::vector<double> equivalent_strain(const TetMesh& rest, const std::vector<Vec
       ds.col(k) = positions[b] - positions[a];
     }
     const Eigen::Matrix3d f = ds * dm.inverse();
-    const Eigen::Matrix3d s = fem::rotation_of(f).transpose() * f;
+    const Eigen::Matrix3d s = polar_rotation(f).transpose() * f;
     const Eigen::Matrix3d e = 0.5 * (s + s.transpose()) - Eigen::Matrix3d::Identity();
     const Eigen::Matrix3d dev = e - (e.trace() / 3.0) * Eigen::Matrix3d::Identity();
     out.push_back(std::sqrt(2.0 / 3.0 * dev.squaredNorm()));

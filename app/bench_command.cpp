@@ -82,7 +82,6 @@ struct BackendRun {
   std::vector<std::string> failures;
   std::map<std::string, std::vector<double>> ms, gpu_ms;  // per stage, measured frames only
   FrameResult last;                                        // the last good measured frame
-  std::vector<Vec3> previous_of_last;                      // the shape it started from
 };
 
 // The pipeline over frames [0, warmup + measured) as `process` runs it (each frame from the last
@@ -94,13 +93,12 @@ BackendRun run_backend(const LoadedFrames& frames, const StickTemplate& stick, B
   if (context) run.device = context->device_name();
   FramePipeline pipeline(stick, frames.shot.calibration, backend, context);
   run.bend_solver = pipeline.bend_solver_name();
-  std::vector<Vec3> previous;
-  RigidPose motion;
+  Track track;
   const int count = static_cast<int>(frames.left.size());
   for (int k = 0; k < count; ++k) {
     const auto ku = static_cast<std::size_t>(k);
     const cv::Mat& neighbour = k > 0 ? frames.left[ku - 1] : frames.left[ku + 1];
-    FrameResult r = pipeline.run(frames.left[ku], frames.right[ku], neighbour, previous, motion);
+    FrameResult r = pipeline.run(frames.left[ku], frames.right[ku], neighbour, track);
     if (k >= warmup) {
       ++run.measured;
       if (!r.ok) {
@@ -111,12 +109,8 @@ BackendRun run_backend(const LoadedFrames& frames, const StickTemplate& stick, B
         for (const auto& [stage, value] : r.gpu_ms) run.gpu_ms[stage].push_back(value);
       }
     }
-    motion = r.ok ? r.motion : RigidPose{};
-    if (r.ok) {
-      if (k >= warmup) run.previous_of_last = previous;
-      previous = r.positions;
-      if (k >= warmup) run.last = std::move(r);
-    }
+    track.advance(r);
+    if (r.ok && k >= warmup) run.last = std::move(r);
   }
   return run;
 }

@@ -116,8 +116,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     CpuCurveRansac cpu_curve(options.curve);
     GpuCurveRansac gpu_curve(*context, options.curve);
 
-    std::vector<Vec3> previous_cpu, previous_gpu;
-    RigidPose motion_cpu, motion_gpu;
+    Track track_cpu, track_gpu;
     std::vector<std::string> failures;
     for (std::size_t k = 0; k < frames.left.size(); ++k) {
       const cv::Mat& neighbour = k > 0 ? frames.left[k - 1] : frames.left[k + 1];
@@ -131,8 +130,8 @@ void add_compare_command(CLI::App& app, const std::string& device) {
           for (int x = 0; x < ma.mask.cols; ++x)
             mask.add(ma.mask.at<std::uint8_t>(y, x) != mb.mask.at<std::uint8_t>(y, x) ? 1.0 : 0.0);
 
-      const FrameResult a = cpu.run(frames.left[k], frames.right[k], neighbour, previous_cpu, motion_cpu);
-      const FrameResult b = gpu_pipeline.run(frames.left[k], frames.right[k], neighbour, previous_gpu, motion_gpu);
+      const FrameResult a = cpu.run(frames.left[k], frames.right[k], neighbour, track_cpu);
+      const FrameResult b = gpu_pipeline.run(frames.left[k], frames.right[k], neighbour, track_gpu);
       if (!a.ok) failures.push_back("frame " + std::to_string(k) + " cpu: " + a.failure);
       if (!b.ok) failures.push_back("frame " + std::to_string(k) + " gpu: " + b.failure);
       if (a.ok) {
@@ -144,11 +143,11 @@ void add_compare_command(CLI::App& app, const std::string& device) {
         for (std::size_t i = 0; i < pa.distances.size() && i < pb.distances.size(); ++i)
           prune.add(static_cast<double>(pa.distances[i]) - static_cast<double>(pb.distances[i]));
         // ICP: this frame's kept cloud against the previous CPU shape, from the previous move.
-        if (!previous_cpu.empty()) {
-          cpu_icp.set_surface(with_positions(stick.surface, previous_cpu));
-          gpu_icp.set_surface(with_positions(stick.surface, previous_cpu));
-          const IcpResult ia = cpu_icp.run(a.cloud.points, motion_cpu);
-          const IcpResult ib = gpu_icp.run(a.cloud.points, motion_cpu);
+        if (!track_cpu.shape.empty()) {
+          cpu_icp.set_surface(with_positions(stick.surface, track_cpu.shape));
+          gpu_icp.set_surface(with_positions(stick.surface, track_cpu.shape));
+          const IcpResult ia = cpu_icp.run(a.cloud.points, track_cpu.motion);
+          const IcpResult ib = gpu_icp.run(a.cloud.points, track_cpu.motion);
           icp_t.add(1000 * (ia.pose.translation - ib.pose.translation).norm());
           icp_r.add(rotation_deg(ia.pose.rotation, ib.pose.rotation));
         }
@@ -172,10 +171,8 @@ void add_compare_command(CLI::App& app, const std::string& device) {
       } else if (a.ok != b.ok) {
         angles.add(std::numeric_limits<double>::infinity());  // one backend lost the frame
       }
-      if (a.ok) previous_cpu = a.positions;
-      if (b.ok) previous_gpu = b.positions;
-      motion_cpu = a.ok ? a.motion : RigidPose{};
-      motion_gpu = b.ok ? b.motion : RigidPose{};
+      track_cpu.advance(a);
+      track_gpu.advance(b);
     }
 
     std::printf("compare on %s: %zu frames of %s\n", context->device_name().c_str(), frames.left.size(),

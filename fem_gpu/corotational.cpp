@@ -1,8 +1,9 @@
 #include "fem_gpu/corotational.h"
 
+#include "geometry/rigid_fit.h"
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
-#include <Eigen/SVD>
 
 #include <algorithm>
 #include <chrono>
@@ -265,15 +266,6 @@ LameParameters lame_parameters(const Material& material) {
   return {e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)), e / (2.0 * (1.0 + nu))};
 }
 
-Eigen::Matrix3d rotation_of(const Eigen::Matrix3d& f) {
-  // Square 3x3: the QR preconditioner only costs time.
-  const Eigen::JacobiSVD<Eigen::Matrix3d, Eigen::NoQRPreconditioner> svd(f, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d u = svd.matrixU();
-  const Eigen::Matrix3d& v = svd.matrixV();
-  if ((u * v.transpose()).determinant() < 0.0) u.col(2) = -u.col(2);  // smallest singular value last
-  return u * v.transpose();
-}
-
 CorotationalSolver::CorotationalSolver(TetMesh rest_mesh, Material material)
     : mesh_(std::move(rest_mesh)), material_(material) {
   if (const auto problems = mesh_problems(mesh_); !problems.empty()) {
@@ -362,7 +354,7 @@ Eigen::Matrix3d CorotationalSolver::deformation_gradient(std::size_t tet,
 
 void CorotationalSolver::compute_rotations(std::span<const Vec3> positions) {
   for (std::size_t i = 0; i < mesh_.tets.size(); ++i) {
-    rotations_[i] = rotation_of(deformation_gradient(i, positions));
+    rotations_[i] = polar_rotation(deformation_gradient(i, positions));
   }
 }
 

@@ -104,10 +104,6 @@ struct LameParameters {
 };
 LameParameters lame_parameters(const Material& material);
 
-// Rotation part of F (polar decomposition through the SVD). When det(F) <= 0 the singular
-// vector of the smallest singular value is flipped, so the result is always a proper rotation.
-Eigen::Matrix3d rotation_of(const Eigen::Matrix3d& deformation_gradient);
-
 class CorotationalSolver {
  public:
   // Precomputes the per-tet rest data and analyses the sparsity pattern once.

@@ -2,6 +2,7 @@
 
 #include "compute_shaders/fem.h"
 #include "embedded_shaders.h"
+#include "geometry/rigid_fit.h"
 #include "runtime/batch.h"
 #include "runtime/context.h"
 
@@ -297,7 +298,7 @@ void GpuCorotationalSolver::set_coarse(std::span<const Vec3> positions) {
       dm.col(k) = mesh_.vertices[tet[k + 1]] - mesh_.vertices[tet[0]];
       ds.col(k) = positions[tet[k + 1]] - positions[tet[0]];
     }
-    const Eigen::Matrix3d inverse = dm.inverse(), rot = rotation_of(ds * inverse);
+    const Eigen::Matrix3d inverse = dm.inverse(), rot = polar_rotation(ds * inverse);
     const double volume = dm.determinant() / 6.0;
     std::array<Vec3, 4> g;
     for (int k = 0; k < 3; ++k) g[k + 1] = inverse.row(k).transpose();

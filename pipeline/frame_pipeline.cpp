@@ -82,8 +82,22 @@ FramePipeline::~FramePipeline() = default;
 
 std::string FramePipeline::bend_solver_name() const { return stages_->bend->name(); }
 
+void Track::good(std::vector<Vec3> positions, const RigidPose& frame_motion) {
+  shape = std::move(positions);
+  motion = frame_motion;
+}
+
+void Track::advance(const FrameResult& r) {
+  if (r.ok)
+    good(r.positions, r.motion);
+  else
+    lost();
+}
+
+void Track::lost() { motion = RigidPose{}; }
+
 FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const cv::Mat& neighbour_left,
-                               const std::vector<Vec3>& previous_shape, const RigidPose& motion_guess) {
+                               const Track& track) {
   Stages& s = *stages_;
   const auto frame_start = Clock::now();
   FrameResult r;
@@ -97,8 +111,8 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   const auto gpu_time = [&](const std::string& stage, const std::optional<double>& ms) {
     if (ms) r.gpu_ms[stage] += *ms;
   };
-  if (!previous_shape.empty() && previous_shape.size() != stick_.surface.vertices.size())
-    throw std::invalid_argument("previous shape has " + std::to_string(previous_shape.size()) +
+  if (!track.shape.empty() && track.shape.size() != stick_.surface.vertices.size())
+    throw std::invalid_argument("the track's shape has " + std::to_string(track.shape.size()) +
                                 " vertices, the template " + std::to_string(stick_.surface.vertices.size()));
 
   // Stereo cloud, then the points on moving pixels.
@@ -114,10 +128,11 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   r.ms["motion_mask"] += moving.wall_ms;
   r.moving_points = moving.cloud.size();
 
-  // The shape this frame starts from: the template aligned from scratch, or the previous shape
-  // moved rigidly onto this frame's cloud.
+  // The shape this frame starts from: the template aligned from scratch, or the last shape
+  // moved rigidly onto this frame's cloud, then bent more or less where the cloud covers that
+  // better.
   std::vector<Vec3> predicted;
-  if (previous_shape.empty()) {
+  if (track.shape.empty()) {
     const GlobalAlignmentResult g = align_global(stick_.surface, s.axis, moving.cloud, options_.global);
     r.ms["global_alignment"] = g.wall_ms;
     if (!g.ok) return fail("global alignment", g.failure);
@@ -127,8 +142,8 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     predicted.reserve(stick_.surface.vertices.size());
     for (const Vec3& x : stick_.surface.vertices) predicted.push_back(g.pose.apply(x));
   } else {
-    s.icp->set_surface(with_positions(stick_.surface, previous_shape));
-    const IcpResult icp = s.icp->run(moving.cloud.points, motion_guess);
+    s.icp->set_surface(with_positions(stick_.surface, track.shape));
+    const IcpResult icp = s.icp->run(moving.cloud.points, track.motion);
     r.ms["icp"] = icp.wall_ms;
     gpu_time("icp", icp.gpu_ms);
     r.icp_fitness = icp.fitness;
@@ -136,8 +151,13 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.icp_iterations = icp.iterations;
     if (!icp.ok) return fail("icp", icp.failure);
     r.motion = icp.pose;
-    predicted.reserve(previous_shape.size());
-    for (const Vec3& x : previous_shape) predicted.push_back(icp.pose.apply(x));
+    predicted.reserve(track.shape.size());
+    for (const Vec3& x : track.shape) predicted.push_back(icp.pose.apply(x));
+    BendSearchResult searched = search_bend(stick_, predicted, moving.cloud.points, options_.bend_search);
+    r.ms["bend_search"] = searched.wall_ms;
+    r.bend_scale = searched.scale;
+    r.shaft_covered = searched.covered;
+    predicted = std::move(searched.shape);
   }
 
   for (int pass = 0; pass < std::max(1, options_.passes); ++pass) {

@@ -18,6 +18,7 @@
 #include "capture/stereo_calibration.h"
 #include "fem_gpu/corotational.h"
 #include "fem_gpu/stick_constraints.h"
+#include "pipeline/bend_search.h"
 #include "geometry/types.h"
 #include "pipeline/shaft_curve.h"
 #include "reconstruction/curve_ransac.h"
@@ -46,6 +47,7 @@ struct PipelineOptions {
   // Frame to frame on the moving cloud, which holds the player too: the true pose leaves
   // 75 to 85% of it unmatched on a slap shot, so only a very low fitness means lost.
   IcpOptions icp{.min_fitness = 0.08};
+  BendSearchOptions bend_search;  // after ICP, on frames that follow the track
   SurfacePruneOptions prune;
   MedialAxisOptions medial;
   CurveRansacOptions curve;
@@ -69,8 +71,8 @@ struct PipelineOptions {
 };
 
 // The order stages run in; FrameResult::ms uses these names.
-inline const std::vector<std::string> kStageNames = {"stereo", "motion_mask", "global_alignment", "icp", "prune",
-                                                     "medial_axis", "curve", "fem", "final_alignment", "total"};
+inline const std::vector<std::string> kStageNames = {"stereo", "motion_mask", "global_alignment", "icp", "bend_search",
+                                                     "prune", "medial_axis", "curve", "fem", "final_alignment", "total"};
 
 struct FrameResult {
   bool ok = false;
@@ -85,6 +87,8 @@ struct FrameResult {
   RigidPose motion;             // ICP's rigid move of the previous shape onto this frame
   double icp_fitness = 0, icp_rmse = 0;
   int icp_iterations = 0;
+  double bend_scale = 1;          // the bend search's choice, of the track's bend
+  std::size_t shaft_covered = 0;  // shaft vertices the cloud covers there (0: no search)
   std::size_t medial_slices = 0;
   std::uint32_t ransac_inliers = 0;
   double curve_rmse = 0;
@@ -97,6 +101,17 @@ struct FrameResult {
   std::map<std::string, double> gpu_ms;  // GPU time per stage, where timestamps exist
 };
 
+// What the next frame starts from: the last good frame's shape, and its rigid move, where ICP
+// starts (a blade at 30 m/s moves 11 cm a frame, more than ICP's reach from a standing start).
+struct Track {
+  std::vector<Vec3> shape;  // the last good frame's positions; empty: align from scratch
+  RigidPose motion;         // the last frame's ICP move; identity after a lost frame
+
+  void good(std::vector<Vec3> positions, const RigidPose& frame_motion);
+  void advance(const FrameResult& r);  // good(...) or lost(), from the frame's result
+  void lost();  // a failed or skipped frame: the next restarts from the last good shape, at rest
+};
+
 class FramePipeline {
  public:
   // `context` is required for Backend::gpu and unused for cpu. Throws std::invalid_argument
@@ -106,12 +121,8 @@ class FramePipeline {
   ~FramePipeline();
 
   // left/right: the frame's images; neighbour_left: camera 0 one frame before (or after, for
-  // the first frame) for the motion mask. previous_shape: the last good frame's positions, or
-  // empty to align the template from scratch. motion_guess: where ICP starts, as a rigid move
-  // of previous_shape (the last frame's `motion`: a blade at 30 m/s moves 11 cm a frame, more
-  // than ICP's reach from a standing start).
-  FrameResult run(const cv::Mat& left, const cv::Mat& right, const cv::Mat& neighbour_left,
-                  const std::vector<Vec3>& previous_shape, const RigidPose& motion_guess = {});
+  // the first frame) for the motion mask.
+  FrameResult run(const cv::Mat& left, const cv::Mat& right, const cv::Mat& neighbour_left, const Track& track);
 
   Backend backend() const { return backend_; }
   std::string bend_solver_name() const;

@@ -152,6 +152,8 @@ json frame_json(int frame, double time_s, const FrameResult& r) {
             {"icp_fitness", r.icp_fitness},
             {"icp_rmse_mm", 1000 * r.icp_rmse},
             {"icp_iterations", r.icp_iterations},
+            {"bend_scale", r.bend_scale},
+            {"shaft_covered", r.shaft_covered},
             {"medial_slices", r.medial_slices},
             {"ransac_inliers", r.ransac_inliers},
             {"curve_rmse_mm", 1000 * r.curve_rmse},
@@ -233,8 +235,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
   // The result directory: a new one, or the one an interrupted run left (--resume).
   const fs::path report_path = out / "report.json";
   std::vector<json> frames;
-  std::vector<Vec3> previous_shape;
-  RigidPose motion;  // of the last frame, if it was good
+  Track track;
   int resume_from = first;
   if (fs::exists(report_path)) {
     if (!options.resume)
@@ -257,10 +258,9 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
         const TriangleMesh mesh = read_triangle_mesh(out / "meshes" / frame_file_name(k, ".ply"));
         if (mesh.vertices.size() != stick.surface.vertices.size())
           throw FileError(out / "meshes" / frame_file_name(k, ".ply"), "does not match the template (cannot resume)");
-        previous_shape = mesh.vertices;
-        motion = pose_from_json(f.at("motion"));
+        track.good(mesh.vertices, pose_from_json(f.at("motion")));
       } else {
-        motion = RigidPose{};
+        track.lost();
       }
     }
     summary.resumed_frames = static_cast<int>(frames.size());
@@ -324,7 +324,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
       skipped.failure = skip;
       frames.push_back(frame_json(k, time_of(k), skipped));
       previous_left = cv::Mat();
-      motion = RigidPose{};
+      track.lost();
     } else {
       const cv::Mat left = mono(pair.left);
       const cv::Mat neighbour = !previous_left.empty() ? previous_left : left_of(k + 1);
@@ -332,7 +332,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
       if (neighbour.empty()) {
         r.failure = "motion mask: no neighbouring frame to compare with";
       } else {
-        r = pipeline.run(left, pair.right, neighbour, previous_shape, motion);
+        r = pipeline.run(left, pair.right, neighbour, track);
       }
       json f = frame_json(k, time_of(k), r);
       if (r.ok) {
@@ -355,9 +355,8 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
         f["curve"] = {{"s_min", r.curve.s_min}, {"s_max", r.curve.s_max}, {"c0", vec_json(r.curve.c[0])},
                       {"c1", vec_json(r.curve.c[1])}, {"c2", vec_json(r.curve.c[2])}, {"c3", vec_json(r.curve.c[3])},
                       {"knot", r.curve.knot},         {"jump", vec_json(r.curve.jump)}};
-        previous_shape = r.positions;
       }
-      motion = r.ok ? r.motion : RigidPose{};
+      track.advance(r);
       frames.push_back(f);
       previous_left = left;
     }

@@ -1,6 +1,6 @@
 #include "pipeline/shaft_offsets.h"
 
-#include "fem_gpu/corotational.h"
+#include "geometry/rigid_fit.h"
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -35,23 +35,13 @@ std::vector<Eigen::Matrix3d> vertex_rotations(const TetMesh& rest, const std::ve
   }
   std::vector<Eigen::Matrix3d> rotations;
   rotations.reserve(sum.size());
-  for (const Eigen::Matrix3d& f : sum) rotations.push_back(fem::rotation_of(f));
+  for (const Eigen::Matrix3d& f : sum) rotations.push_back(polar_rotation(f));
   return rotations;
-}
-
-Eigen::Matrix3d rigid_rotation(const std::vector<Vec3>& rest, const std::vector<Vec3>& positions) {
-  Vec3 mean_rest = Vec3::Zero(), mean_now = Vec3::Zero();
-  for (std::size_t v = 0; v < rest.size(); ++v) mean_rest += rest[v], mean_now += positions[v];
-  mean_rest /= static_cast<double>(rest.size());
-  mean_now /= static_cast<double>(rest.size());
-  Eigen::Matrix3d cross = Eigen::Matrix3d::Zero();
-  for (std::size_t v = 0; v < rest.size(); ++v) cross += (positions[v] - mean_now) * (rest[v] - mean_rest).transpose();
-  return fem::rotation_of(cross);
 }
 
 std::vector<Eigen::Matrix3d> swing_rotations(const TetMesh& rest, const std::vector<Vec3>& positions,
                                              const Vec3& axis_direction) {
-  const Eigen::Matrix3d rigid = rigid_rotation(rest.vertices, positions);
+  const Eigen::Matrix3d rigid = fit_rigid(rest.vertices, positions).rotation;
   const Vec3 rigid_axis = rigid * axis_direction.normalized();
   std::vector<Eigen::Matrix3d> out = vertex_rotations(rest, positions);
   for (Eigen::Matrix3d& local : out) {

@@ -24,9 +24,6 @@ AxialFrame axial_frame(const StickTemplate& stick);
 // sum of its tets' deformation gradients (rest -> `positions`).
 std::vector<Eigen::Matrix3d> vertex_rotations(const TetMesh& rest, const std::vector<Vec3>& positions);
 
-// The rigid rotation that best maps `rest` onto `positions` (Kabsch, equal weights).
-Eigen::Matrix3d rigid_rotation(const std::vector<Vec3>& rest, const std::vector<Vec3>& positions);
-
 // Per vertex, the shaft's local rotation without twist: the rigid rotation, then the smallest
 // turn that takes its axis direction onto the local axis direction of `positions`. Offsets
 // turned by the full local rotation let a twist of the shaft feed on itself from frame to

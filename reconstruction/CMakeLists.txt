@@ -20,7 +20,8 @@ add_library(stickbend_reconstruction STATIC
   global_alignment.cpp
   medial_axis.cpp
   curve_ransac.cpp
-  curve_ransac_gpu.cpp)
+  curve_ransac_gpu.cpp
+  coverage.cpp)
 target_include_directories(stickbend_reconstruction PUBLIC ${PROJECT_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(stickbend_reconstruction
   PUBLIC stickbend_gpu_runtime stickbend_geometry Eigen3::Eigen opencv_core

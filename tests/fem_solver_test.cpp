@@ -120,18 +120,6 @@ TEST(FemValidate, ReportsBadConstraintValues) {
   EXPECT_THROW(solver.solve(test::clamp(mesh, {0, 1, 2, 3}, 1e6), too_short), FemError);
 }
 
-TEST(FemRotation, PolarPartIsAProperRotation) {
-  const Eigen::Matrix3d q = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
-  const Eigen::Matrix3d stretch = Vec3(1.2, 0.9, 1.05).asDiagonal();
-  EXPECT_TRUE(rotation_of(q * stretch).isApprox(q, 1e-12));
-  // An inverted element (a reflection) still gives det = +1, flipping the weakest direction.
-  const Eigen::Matrix3d reflected = q * Vec3(1.2, 0.9, -0.1).asDiagonal();
-  const Eigen::Matrix3d r = rotation_of(reflected);
-  EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
-  EXPECT_TRUE((r.transpose() * r).isIdentity(1e-12));
-  EXPECT_TRUE(r.isApprox(q, 1e-12));
-}
-
 TEST(FemSolver, RigidRotationOfTheTargetsGivesNoStrain) {
   const TetMesh mesh = make_box_tet_mesh(Vec3(0.3, 0.03, 0.02), {10, 3, 2});
   CorotationalSolver solver(mesh, Material{});

@@ -8,3 +8,11 @@ stickbend_add_test(pipeline_shaft_curve_tests
   SOURCES pipeline_shaft_curve_test.cpp
   LIBS stickbend_pipeline
   LABELS cpu pipeline)
+stickbend_add_test(pipeline_track_tests
+  SOURCES pipeline_track_test.cpp
+  LIBS stickbend_pipeline
+  LABELS cpu pipeline)
+stickbend_add_test(pipeline_bend_search_tests
+  SOURCES pipeline_bend_search_test.cpp
+  LIBS stickbend_pipeline stickbend_synth stickbend_analysis
+  LABELS cpu pipeline)

@@ -2,12 +2,13 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+
+#include "geometry/rigid_fit.h"
 
 namespace sb::viewer {
 namespace {
@@ -69,26 +70,20 @@ std::vector<Vec3> rest_fitted_to(const TriangleMesh& mesh, const TriangleMesh& r
                                  const std::vector<std::int32_t>& anchor) {
   const std::size_t n = std::min(mesh.vertices.size(), rest.vertices.size());
   if (n == 0) return {};
-  std::vector<std::size_t> fit;
+  std::vector<Vec3> from, to;
   for (const std::int32_t i : anchor) {
-    if (i >= 0 && static_cast<std::size_t>(i) < n) fit.push_back(static_cast<std::size_t>(i));
+    if (i >= 0 && static_cast<std::size_t>(i) < n) {
+      from.push_back(rest.vertices[static_cast<std::size_t>(i)]);
+      to.push_back(mesh.vertices[static_cast<std::size_t>(i)]);
+    }
   }
-  if (fit.size() < 3) {
-    fit.resize(n);
-    for (std::size_t i = 0; i < n; ++i) fit[i] = i;
+  if (from.size() < 3) {
+    from.assign(rest.vertices.begin(), rest.vertices.begin() + static_cast<std::ptrdiff_t>(n));
+    to.assign(mesh.vertices.begin(), mesh.vertices.begin() + static_cast<std::ptrdiff_t>(n));
   }
-  Vec3 mean_mesh = Vec3::Zero(), mean_rest = Vec3::Zero();
-  for (const std::size_t i : fit) mean_mesh += mesh.vertices[i], mean_rest += rest.vertices[i];
-  mean_mesh /= static_cast<double>(fit.size());
-  mean_rest /= static_cast<double>(fit.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const std::size_t i : fit) cov += (mesh.vertices[i] - mean_mesh) * (rest.vertices[i] - mean_rest).transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  d(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;  // no reflection
-  const Eigen::Matrix3d rotation = svd.matrixU() * d * svd.matrixV().transpose();
+  const RigidPose pose = fit_rigid(from, to);
   std::vector<Vec3> out(n);
-  for (std::size_t i = 0; i < n; ++i) out[i] = rotation * (rest.vertices[i] - mean_rest) + mean_mesh;
+  for (std::size_t i = 0; i < n; ++i) out[i] = pose.apply(rest.vertices[i]);
   return out;
 }
 

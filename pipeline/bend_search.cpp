@@ -1,0 +1,60 @@
+#include "pipeline/bend_search.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "geometry/rigid_fit.h"
+#include "reconstruction/coverage.h"
+#include "stick_template/surface.h"
+
+namespace sb {
+
+BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>& shape, const std::vector<Vec3>& cloud,
+                             const BendSearchOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  BendSearchResult out;
+  out.shape = shape;
+  if (options.scales.empty() || options.reaches.empty() || shape.size() != stick.surface.vertices.size()) return out;
+
+  // The straight template posed as the shape is, in the least-squares sense (as ICP posed the
+  // shape on the cloud): the shape's bend is what is left, scaled about that pose.
+  const RigidPose straight_pose = fit_rigid(stick.surface.vertices, shape);
+  std::vector<Vec3> unbent(shape.size());
+  for (std::size_t i = 0; i < shape.size(); ++i) unbent[i] = straight_pose.apply(stick.surface.vertices[i]);
+
+  const CloudCoverage coverage(cloud);
+  // Only the side the cameras see can be covered (camera 0 at the origin, camera 1 beside it):
+  // with the far side in the fit its vertices pair with the near side's points and pull the
+  // shape toward the camera.
+  std::vector<std::int32_t> seen;
+  const std::vector<Vec3> normals = vertex_normals({shape, stick.surface.triangles});
+  for (const std::int32_t v : stick.labels.shaft_vertices) {
+    const auto i = static_cast<std::size_t>(v);
+    if (normals[i].dot(shape[i]) < 0) seen.push_back(v);
+  }
+  out.seen_vertices = seen.size();
+  // The shape as it is keeps ICP's pose (which uses the blade and every point); a candidate
+  // that covers more takes the coverage fit's.
+  const auto bent_by = [&](double scale) {
+    std::vector<Vec3> candidate(shape.size());
+    for (std::size_t i = 0; i < shape.size(); ++i) candidate[i] = unbent[i] + scale * (shape[i] - unbent[i]);
+    return candidate;
+  };
+  const CloudCoverage::Fit reference = coverage.fit(shape, seen, options.reaches);
+  out.covered = reference.covered;
+  out.score = reference.score;
+  for (const double scale : options.scales) {
+    if (scale == 1) continue;
+    const std::vector<Vec3> candidate = bent_by(scale);
+    const CloudCoverage::Fit fit = coverage.fit(candidate, seen, options.reaches);
+    if (fit.score <= out.score) continue;  // on a tie the shape as it is
+    out.scale = scale;
+    out.covered = fit.covered;
+    out.score = fit.score;
+    for (std::size_t i = 0; i < shape.size(); ++i) out.shape[i] = fit.pose.apply(candidate[i]);
+  }
+  out.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace sb

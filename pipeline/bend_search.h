@@ -1,0 +1,44 @@
+// Which bend of the track's shape this frame's cloud covers best. ICP moves the last frame's
+// shape rigidly: it follows the stick's move, not a change of its bend. When the stick springs
+// back after the puck leaves (4 to 5 degrees a frame) the butt ends 30 to 45 mm off, the second
+// pruning keeps the gloves there instead of the shaft, and the frame reads too little bend.
+// Each candidate scales the shape's bend (about the straight template posed as the shape is)
+// and is moved rigidly to where the cloud covers its shaft best; the one covering the most
+// shaft vertices starts the frame. Coverage (the shape's vertices near the cloud), not ICP's fitness (the cloud's
+// points near the shape): the player's points do not raise it. CPU on both backends, so both
+// choose alike: a few thousand queries of one k-d tree per candidate.
+#pragma once
+
+#include <vector>
+
+#include "geometry/types.h"
+#include "stick_template/stick_template.h"
+
+namespace sb {
+
+struct BendSearchOptions {
+  // Scales of the shape's bend tried against the shape as it is (1), which a candidate must
+  // cover better. Empty: no search. Down to 0.45, the largest one-frame change on synthetic
+  // slap shots (7.3 to 3.3 degrees), up to 1.2 (loading: 1.5 deg a frame at 10 deg); steps
+  // of 0.05, which the prune and bend passes refine.
+  std::vector<double> scales = {0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.05, 1.1, 1.15, 1.2};
+  // The coverage fit's reach per round (m), shrinking onto the last, within which a vertex
+  // counts as covered: about the stereo noise.
+  std::vector<double> reaches = {0.02, 0.015, 0.01, 0.007, 0.005};
+};
+
+struct BendSearchResult {
+  std::vector<Vec3> shape;  // the chosen candidate, posed
+  double scale = 1;         // its scale of the input shape's bend
+  std::size_t covered = 0;  // its shaft vertices within the last reach of a cloud point
+  double score = 0;         // CloudCoverage::Fit::score, what chose it
+  std::size_t seen_vertices = 0;  // of the shaft vertices facing the cameras, which can be
+  double wall_ms = 0;
+};
+
+// `shape`: the track's shape as ICP posed it on this frame; `cloud`: the frame's moving points;
+// both in camera 0's frame (the camera at the origin).
+BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>& shape, const std::vector<Vec3>& cloud,
+                             const BendSearchOptions& options = {});
+
+}  // namespace sb

@@ -1,0 +1,48 @@
+// How much of a shape the cloud covers: the share of the shape's vertices with a cloud point
+// near them. Unlike ICP's fitness (the cloud's points near the shape), points off the stick
+// (the player, the puck) do not raise it, so it can choose between shapes a cloud holding the
+// player is fitted to. CPU on both backends: a few thousand queries of one k-d tree.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "geometry/types.h"
+
+namespace sb {
+
+class CloudCoverage {
+ public:
+  explicit CloudCoverage(std::vector<Vec3> cloud);  // the tree is built once per cloud
+  ~CloudCoverage();
+  CloudCoverage(const CloudCoverage&) = delete;
+  CloudCoverage& operator=(const CloudCoverage&) = delete;
+
+  // How many of `vertices` (indices into `shape`) have a cloud point within `radius` m.
+  std::size_t covered(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices, double radius) const;
+
+  // The rigid move of `shape` that the cloud covers best, from where it is: each of `vertices`
+  // paired with its nearest cloud point within a reach that shrinks from the first of `reaches`
+  // to the last, a least-squares fit of the pairs per reach. Returns the move, how many of
+  // `vertices` are then covered within the last reach r, and a score that grows smoothly as
+  // they come nearer: the sum of 1 - (d/r)^2 over those within r, so that two shapes a little
+  // apart are told apart by more than the few vertices crossing r.
+  struct Fit {
+    RigidPose pose;
+    std::size_t covered = 0;
+    double score = 0;
+  };
+  Fit fit(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices,
+          const std::vector<double>& reaches) const;
+
+ private:
+  // The nearest cloud point, if within reach; its squared distance, within reach or not.
+  const Vec3* nearest(const Vec3& p, double reach, double* distance2 = nullptr) const;
+
+  struct Tree;
+  std::vector<Vec3> cloud_;
+  std::unique_ptr<Tree> tree_;
+};
+
+}  // namespace sb

@@ -98,9 +98,11 @@ void add_compare_command(CLI::App& app, const std::string& device) {
 
     // Tolerances, each with its reason.
     StageDifference mask{"motion_mask", "pixels", "same integer function on both: bit for bit", 0};
-    StageDifference prune{"prune_distance", "m", "float on the GPU against double: 1e-4 m is 1% of the 1 cm cut", 1e-4};
-    StageDifference icp_t{"icp_translation", "mm", "float sums; 0.5 mm is a tenth of the stereo noise", 0.5};
-    StageDifference icp_r{"icp_rotation", "deg", "0.05 deg moves the blade end 1 mm", 0.05};
+    // The GPU's float search picks each point's triangle; both finish it in double, near ties
+    // searched again in double: the same output wherever both find the same nearest vertices.
+    StageDifference prune{"prune_distance", "m", "same triangles finished in double: equal up to double rounding", 1e-12};
+    StageDifference icp_t{"icp_translation", "mm", "same correspondences, double sums: equal up to rounding", 1e-6};
+    StageDifference icp_r{"icp_rotation", "deg", "same; 1e-4 deg is above acos's floor near 0 (1e-6)", 1e-4};
     StageDifference curve{"curve_inliers", "points", "the same drawn hypotheses and integer scores: same inliers", 0};
     StageDifference angles{"bend_angles", "deg", "end to end; a tenth of a degree, the accuracy asked for", 0.1};
     StageDifference shape{"shape", "mm", "end to end: twice ICP's 0.5 mm", 1.0};

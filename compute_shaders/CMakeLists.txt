@@ -4,7 +4,6 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
   SHADERS
     reduce_sum.comp
     nearest_vertex.comp
-    reduce_columns.comp
     motion_mask.comp
     surface_correspondence.comp
     curve_score.comp

@@ -2,6 +2,7 @@
 // so that bindings and push-constant blocks are declared once for both sides.
 //
 //   SB_CONSTANT(NAME, value)        a uint constant (binding numbers, limits)
+//   SB_CONSTANT_FLOAT(NAME, value)  a float constant
 //   SB_PUSH_CONSTANTS_BEGIN(Type)   push-constant block; fields use uint, int, float only
 //   SB_PUSH_CONSTANTS_END(Type)     (scalars only, so std430 and C++ layouts agree)
 #ifndef SB_SHADER_INTERFACE_H
@@ -13,6 +14,7 @@ namespace sb::shader_types {
 using uint = std::uint32_t;
 }
 #define SB_CONSTANT(NAME, VALUE) inline constexpr std::uint32_t NAME = VALUE;
+#define SB_CONSTANT_FLOAT(NAME, VALUE) inline constexpr float NAME = VALUE;
 #define SB_PUSH_CONSTANTS_BEGIN(TYPE) \
   struct TYPE {                       \
     using uint = ::sb::shader_types::uint;
@@ -22,6 +24,7 @@ using uint = std::uint32_t;
   static_assert(sizeof(TYPE) % 4 == 0 && sizeof(TYPE) <= 128, "push constants: scalars, <= 128 B");
 #else
 #define SB_CONSTANT(NAME, VALUE) const uint NAME = VALUE;
+#define SB_CONSTANT_FLOAT(NAME, VALUE) const float NAME = VALUE;
 #define SB_PUSH_CONSTANTS_BEGIN(TYPE) layout(push_constant) uniform TYPE {
 #define SB_PUSH_CONSTANTS_END(TYPE) \
   }                                 \

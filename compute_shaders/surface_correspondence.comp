@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // See surface_correspondence.h. Each invocation handles one cloud point and writes only its
-// own result and contribution entries; no atomics. sb::CpuSurfaceCorrespondence is the
+// own entry; no atomics. sb::CpuSurfaceCorrespondence is the
 // reference (the same algorithm in double).
 #include "grid.glsl"
 #include "surface_correspondence.h"
@@ -11,12 +11,8 @@ layout(std430, binding = CORRESPONDENCE_BINDING_VERTICES) readonly buffer Vertic
 layout(std430, binding = CORRESPONDENCE_BINDING_TRIANGLES) readonly buffer Triangles { uvec4 triangles[]; };
 layout(std430, binding = CORRESPONDENCE_BINDING_RING_OFFSETS) readonly buffer RingOffsets { uint ring_offsets[]; };
 layout(std430, binding = CORRESPONDENCE_BINDING_RING_TRIANGLES) readonly buffer RingTriangles { uint ring_triangles[]; };
-struct Correspondence {
-  vec4 closest_distance;
-  vec4 normal_triangle;  // w: the triangle index, as uint bits
-};
-layout(std430, binding = CORRESPONDENCE_BINDING_RESULT) writeonly buffer Result { Correspondence result[]; };
-layout(std430, binding = CORRESPONDENCE_BINDING_CONTRIBUTIONS) writeonly buffer Contributions { float contributions[]; };
+layout(std430, binding = CORRESPONDENCE_BINDING_TRIANGLE) writeonly buffer Picked { uint picked[]; };
+layout(std430, binding = CORRESPONDENCE_BINDING_NEAREST) writeonly buffer Nearest { uvec4 nearest_vertices[]; };
 
 shared vec3 tile[gl_WorkGroupSize.x];
 
@@ -86,54 +82,29 @@ void main() {
   if (i >= pc.point_count) return;
 
   // Closest point on the rings of those vertices, in order; ties to the first triangle seen.
+  // The runner-up's distance (another triangle) says whether float can tell them apart.
   const uint nearest[CORRESPONDENCE_NEAREST] = uint[CORRESPONDENCE_NEAREST](n0, n1, n2, n3);
-  vec3 q = vertices[n0].xyz;
-  float q_d2 = e0;
-  uint q_triangle = 0xffffffffu;
-  vec3 normal = vec3(0.0);
+  float q_d2 = 1.0 / 0.0, runner_up_d2 = 1.0 / 0.0;
+  uint q_triangle = CORRESPONDENCE_NO_TRIANGLE;
   for (uint m = 0u; m < CORRESPONDENCE_NEAREST; ++m) {
     const uint vertex = nearest[m];
     if (vertex == 0xffffffffu) break;
     for (uint k = ring_offsets[vertex]; k < ring_offsets[vertex + 1u]; ++k) {
       const uint tri = ring_triangles[k];
+      if (tri == q_triangle) continue;  // rings overlap: a triangle seen again is no runner-up
       const uvec4 f = triangles[tri];
-      const vec3 a = vertices[f.x].xyz, b = vertices[f.y].xyz, c = vertices[f.z].xyz;
-      const vec3 x = closest_on_triangle(p, a, b, c);
-      const vec3 d = p - x;
+      const vec3 d = p - closest_on_triangle(p, vertices[f.x].xyz, vertices[f.y].xyz, vertices[f.z].xyz);
       const float d2 = dot(d, d);
-      if (q_triangle == 0xffffffffu || d2 < q_d2) {
-        q = x;
+      if (d2 < q_d2) {
+        runner_up_d2 = q_d2;
         q_d2 = d2;
         q_triangle = tri;
-        normal = normalize(cross(b - a, c - a));
+      } else if (d2 < runner_up_d2) {
+        runner_up_d2 = d2;
       }
     }
   }
-  const float distance = sqrt(q_d2);
-  result[i] = Correspondence(vec4(q, distance), vec4(normal, uintBitsToFloat(q_triangle)));
-
-  if (pc.write_contributions == 0u) return;
-  const float cutoff = pc.max_distance;
-  const float u = distance / cutoff;
-  const float w = distance < cutoff ? (1.0 - u * u) * (1.0 - u * u) : 0.0;
-  const vec3 c = vec3(pc.c0, pc.c1, pc.c2);
-  // The distance-to-surface gradient: along p - q (the face normal where q is inside a face,
-  // the right direction where q is on an edge or a vertex), so r = distance.
-  const vec3 g = distance > 1e-7 ? (p - q) / distance : normal;
-  const float r = dot(g, p - q);
-  const vec3 pxg = cross(p - c, g);
-  const float j[6] = float[6](pxg.x, pxg.y, pxg.z, g.x, g.y, g.z);
-  const uint N = pc.point_count;
-  uint column = 0u;
-  for (uint a = 0u; a < 6u; ++a) {
-    for (uint b = a; b < 6u; ++b) {
-      contributions[column * N + i] = w * j[a] * j[b];
-      ++column;
-    }
-  }
-  for (uint a = 0u; a < 6u; ++a) contributions[(21u + a) * N + i] = w * j[a] * r;
-  const bool inlier = distance < cutoff;
-  contributions[27u * N + i] = w;
-  contributions[28u * N + i] = inlier ? 1.0 : 0.0;
-  contributions[29u * N + i] = inlier ? q_d2 : 0.0;
+  const bool near_tie = sqrt(runner_up_d2) - sqrt(q_d2) < CORRESPONDENCE_TIE_M;
+  picked[i] = q_triangle | (near_tie ? CORRESPONDENCE_NEAR_TIE : 0u);
+  nearest_vertices[i] = uvec4(n0, n1, n2, n3);
 }

@@ -51,7 +51,7 @@ IcpResult IcpStage::run(const std::vector<Vec3>& input, const RigidPose& initial
   double gpu_ms = 0;
   IcpSums sums;
   for (int it = 0; it < options_.max_iterations; ++it) {
-    sums = accumulate(pose, centre, gpu_ms);
+    sums = accumulate(cloud, pose, centre, gpu_ms);
     result.iterations = it + 1;
     if (sums.inliers < 6) return fail("no correspondences within " + std::to_string(options_.max_distance) + " m");
     const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(sums.JtJ);
@@ -72,7 +72,7 @@ IcpResult IcpStage::run(const std::vector<Vec3>& input, const RigidPose& initial
       break;
     }
   }
-  sums = accumulate(pose, centre, gpu_ms);
+  sums = accumulate(cloud, pose, centre, gpu_ms);
   result.pose = pose;
   result.inliers = static_cast<std::size_t>(std::llround(sums.inliers));
   result.fitness = sums.inliers / static_cast<double>(cloud.size());
@@ -90,16 +90,18 @@ IcpResult IcpStage::run(const std::vector<Vec3>& input, const RigidPose& initial
   return result;
 }
 
-IcpSums CpuIcp::accumulate(const RigidPose& pose, const Vec3& centre, double&) {
+IcpSums IcpStage::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre,
+                             double& gpu_ms) {
+  correspond(pose, correspondences_, gpu_ms);
   IcpSums s;
   const RigidPose to_template = pose.inverse();
-  const double cutoff = options().max_distance;
-  for (const Vec3& x : *cloud_) {
-    const Vec3 p = to_template.apply(x);
-    const SurfacePoint q = closest_.closest(p);
+  const double cutoff = options_.max_distance;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const SurfacePoint& q = correspondences_[i];
     if (q.triangle < 0) continue;
     const double d = q.distance;
     if (!(d < cutoff)) continue;
+    const Vec3 p = to_template.apply(cloud[i]);
     const double u = d / cutoff;
     const double w = (1 - u * u) * (1 - u * u);
     // The distance-to-surface gradient: along p - q (the face normal where q is inside a
@@ -116,6 +118,12 @@ IcpSums CpuIcp::accumulate(const RigidPose& pose, const Vec3& centre, double&) {
     s.inlier_squared += d * d;
   }
   return s;
+}
+
+void CpuIcp::correspond(const RigidPose& pose, std::vector<SurfacePoint>& out, double&) {
+  const RigidPose to_template = pose.inverse();
+  out.resize(cloud_->size());
+  for (std::size_t i = 0; i < cloud_->size(); ++i) out[i] = closest_.closest(to_template.apply((*cloud_)[i]));
 }
 
 }  // namespace sb

@@ -1,9 +1,12 @@
 // Rigid point-to-plane ICP of the template surface to a cloud that covers only the visible side
 // of the stick. Correspondences go from cloud points to the template surface (nearest vertex,
 // then its one-ring; see surface.h), with Tukey weights on the point-to-surface distance; the
-// 6x6 normal equations are summed over points (on the GPU by the fixed-order column reduction,
-// never float atomics) and solved on the CPU in double. CpuIcp and GpuIcp share the loop and
-// differ only in how one iteration's sums are formed.
+// 6x6 normal equations are summed over points in double, in point order, and solved in double.
+// CpuIcp and GpuIcp share the loop and the sums and differ only in how the correspondences are
+// found: the GPU's search picks each point's triangle, the point on it is finished in double,
+// so the two follow the same iterates wherever they pick the same triangles. (The sums on the
+// GPU in float, by a fixed-order reduction, parted the two backends' poses by 0.05 mm, and the
+// frames' thresholds downstream turned that into bend angles up to degrees apart.)
 #pragma once
 
 #include <Eigen/Core>
@@ -16,8 +19,6 @@
 
 #include "geometry/types.h"
 #include "reconstruction/surface.h"
-#include "runtime/buffer.h"
-#include "runtime/pipeline.h"
 
 namespace sb {
 
@@ -30,7 +31,7 @@ struct IcpOptions {
   double min_fitness = 0.3;              // inlier share at the end below this: fail
 };
 
-// One iteration's sums (columns of compute_shaders/surface_correspondence.h).
+// One iteration's sums.
 struct IcpSums {
   Eigen::Matrix<double, 6, 6> JtJ = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> Jtr = Eigen::Matrix<double, 6, 1>::Zero();
@@ -62,10 +63,13 @@ class IcpStage {
 
  protected:
   virtual void begin(const std::vector<Vec3>& cloud) = 0;
-  virtual IcpSums accumulate(const RigidPose& pose, const Vec3& centre, double& gpu_ms) = 0;
+  // Each cloud point's closest surface point (template frame) at `pose`.
+  virtual void correspond(const RigidPose& pose, std::vector<SurfacePoint>& out, double& gpu_ms) = 0;
 
  private:
+  IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre, double& gpu_ms);
   IcpOptions options_;
+  std::vector<SurfacePoint> correspondences_;
 };
 
 class CpuIcp final : public IcpStage {
@@ -75,7 +79,7 @@ class CpuIcp final : public IcpStage {
 
  protected:
   void begin(const std::vector<Vec3>& cloud) override { cloud_ = &cloud; }
-  IcpSums accumulate(const RigidPose& pose, const Vec3& centre, double& gpu_ms) override;
+  void correspond(const RigidPose& pose, std::vector<SurfacePoint>& out, double& gpu_ms) override;
 
  private:
   CpuSurfaceCorrespondence closest_;
@@ -88,14 +92,13 @@ class GpuIcp final : public IcpStage {
   void set_surface(const TriangleMesh& surface) override;
 
  protected:
-  void begin(const std::vector<Vec3>& cloud) override;
-  IcpSums accumulate(const RigidPose& pose, const Vec3& centre, double& gpu_ms) override;
+  void begin(const std::vector<Vec3>& cloud) override { correspondence_.upload_points(cloud); }
+  void correspond(const RigidPose& pose, std::vector<SurfacePoint>& out, double& gpu_ms) override {
+    correspondence_.correspond_uploaded(pose, out, gpu_ms);
+  }
 
  private:
   GpuSurfaceCorrespondence correspondence_;
-  gpu::ComputePipeline reduce_;
-  std::optional<gpu::Buffer> partials_[2];
-  std::size_t points_ = 0;
 };
 
 }  // namespace sb

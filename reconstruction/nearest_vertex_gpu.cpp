@@ -4,20 +4,12 @@
 
 #include "embedded_shaders.h"
 #include "compute_shaders/nearest_vertex.h"
+#include "reconstruction/internal.h"
 #include "reconstruction/nearest_vertex.h"
 #include "runtime/batch.h"
 
 namespace sb {
 namespace {
-
-// std430 vec4 per position (xyz, w unused): vec3 arrays would have the same 16-byte stride.
-std::vector<float> to_vec4s(const std::vector<Vec3>& positions) {
-  std::vector<float> out(positions.size() * 4, 0.0f);
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    for (int k = 0; k < 3; ++k) out[4 * i + k] = static_cast<float>(positions[i][k]);
-  }
-  return out;
-}
 
 std::uint32_t checked_count(std::size_t n) {
   if (n >= std::numeric_limits<std::int32_t>::max()) throw std::invalid_argument("nearest vertex: too many elements");
@@ -38,8 +30,8 @@ NearestVertexResult GpuNearestVertex::run(const std::vector<Vec3>& points, const
   if (points.empty()) return result;
   static_assert(sizeof(NearestVertex) == 8, "matches the shader's {uint index; float squared_distance;}");
 
-  const std::vector<float> point_data = to_vec4s(points);
-  const std::vector<float> vertex_data = to_vec4s(template_vertices);
+  const std::vector<float> point_data = detail::to_vec4s(points);
+  const std::vector<float> vertex_data = detail::to_vec4s(template_vertices);
   gpu::Buffer& point_buffer = gpu::ensure_capacity(context_, points_, point_data.size() * sizeof(float));
   gpu::Buffer& vertex_buffer = gpu::ensure_capacity(context_, vertices_, vertex_data.size() * sizeof(float));
   gpu::Buffer& result_buffer = gpu::ensure_capacity(context_, result_, points.size() * sizeof(NearestVertex));

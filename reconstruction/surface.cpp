@@ -1,5 +1,7 @@
 #include "reconstruction/surface.h"
 
+#include <array>
+
 #include "reconstruction/vertex_kdtree.h"
 
 #include <embree3/rtcore.h>
@@ -8,6 +10,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "compute_shaders/surface_correspondence.h"
 #include "reconstruction/internal.h"
 
 namespace sb {
@@ -73,6 +76,71 @@ struct CpuSurfaceCorrespondence::Tree {
   explicit Tree(const std::vector<Vec3>& v) : cloud{&v}, tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
 };
 
+namespace {
+
+SurfacePoint on_one_triangle(const SurfaceModel& m, std::int32_t t, const Vec3& p) {
+  const Triangle& f = m.triangles[static_cast<std::size_t>(t)];
+  SurfacePoint out;
+  out.point = closest_point_on_triangle(p, m.vertices[static_cast<std::size_t>(f[0])],
+                                        m.vertices[static_cast<std::size_t>(f[1])], m.vertices[static_cast<std::size_t>(f[2])]);
+  out.normal = triangle_normal(m, static_cast<std::size_t>(t));
+  out.distance = (p - out.point).norm();
+  out.triangle = t;
+  return out;
+}
+
+// Whether q, on triangle f, lies on its boundary: a barycentric coordinate (by sub-areas) near 0.
+bool on_boundary(const SurfaceModel& m, const Triangle& f, const Vec3& q) {
+  const Vec3& a = m.vertices[static_cast<std::size_t>(f[0])];
+  const Vec3& b = m.vertices[static_cast<std::size_t>(f[1])];
+  const Vec3& c = m.vertices[static_cast<std::size_t>(f[2])];
+  const double area = (b - a).cross(c - a).norm();
+  constexpr double tolerance = 1e-9;
+  return (b - q).cross(c - q).norm() <= tolerance * area || (c - q).cross(a - q).norm() <= tolerance * area ||
+         (a - q).cross(b - q).norm() <= tolerance * area;
+}
+
+}  // namespace
+
+SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3& p) {
+  SurfacePoint best = on_one_triangle(m, t, p);
+  const Triangle& f = m.triangles[static_cast<std::size_t>(t)];
+  if (!on_boundary(m, f, best.point)) return best;
+  constexpr double tie = 1e-12;  // m: far below float rounding, far above double's
+  for (const std::int32_t v : f) {
+    for (std::uint32_t k = m.ring_offsets[static_cast<std::size_t>(v)]; k < m.ring_offsets[static_cast<std::size_t>(v) + 1];
+         ++k) {
+      const auto other = static_cast<std::int32_t>(m.ring_triangles[k]);
+      if (other == best.triangle) continue;
+      const SurfacePoint q = on_one_triangle(m, other, p);
+      if (q.distance < best.distance - tie || (q.distance <= best.distance + tie && other < best.triangle)) best = q;
+    }
+  }
+  return best;
+}
+
+SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32_t> vertices, const Vec3& p) {
+  SurfacePoint out;
+  out.distance = std::numeric_limits<double>::infinity();
+  double best = 0;
+  for (const std::uint32_t v : vertices) {
+    if (v >= m.vertices.size()) break;
+    for (std::uint32_t k = m.ring_offsets[v]; k < m.ring_offsets[v + 1]; ++k) {
+      const std::uint32_t t = m.ring_triangles[k];
+      const Triangle& f = m.triangles[t];
+      const Vec3 x = closest_point_on_triangle(p, m.vertices[static_cast<std::size_t>(f[0])],
+                                               m.vertices[static_cast<std::size_t>(f[1])],
+                                               m.vertices[static_cast<std::size_t>(f[2])]);
+      const double e = (p - x).squaredNorm();
+      if (out.triangle < 0 || e < best) {
+        best = e;
+        out.triangle = static_cast<std::int32_t>(t);
+      }
+    }
+  }
+  return out.triangle < 0 ? out : point_on_triangle(m, out.triangle, p);
+}
+
 CpuSurfaceCorrespondence::CpuSurfaceCorrespondence() = default;
 CpuSurfaceCorrespondence::~CpuSurfaceCorrespondence() = default;
 
@@ -89,30 +157,11 @@ SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p) const {
     return out;
   }
   // The same search as the shader: the rings of the CORRESPONDENCE_NEAREST nearest vertices.
-  constexpr std::size_t k_nearest = 4;
-  std::uint32_t nearest[k_nearest] = {};
-  double d2[k_nearest] = {};
-  const std::size_t found = tree_->tree.knnSearch(p.data(), k_nearest, nearest, d2);
-  out.point = model_.vertices[nearest[0]];
-  double best = d2[0];
-  for (std::size_t m = 0; m < found; ++m) {
-    for (std::uint32_t k = model_.ring_offsets[nearest[m]]; k < model_.ring_offsets[nearest[m] + 1]; ++k) {
-      const std::uint32_t t = model_.ring_triangles[k];
-      const Triangle& f = model_.triangles[t];
-      const Vec3 x = closest_point_on_triangle(p, model_.vertices[static_cast<std::size_t>(f[0])],
-                                               model_.vertices[static_cast<std::size_t>(f[1])],
-                                               model_.vertices[static_cast<std::size_t>(f[2])]);
-      const double e = (p - x).squaredNorm();
-      if (out.triangle < 0 || e < best) {
-        best = e;
-        out.point = x;
-        out.triangle = static_cast<std::int32_t>(t);
-      }
-    }
-  }
-  if (out.triangle >= 0) out.normal = triangle_normal(model_, static_cast<std::size_t>(out.triangle));
-  out.distance = std::sqrt(best);
-  return out;
+  std::array<std::uint32_t, CORRESPONDENCE_NEAREST> nearest;
+  nearest.fill(0xffffffffu);
+  std::array<double, CORRESPONDENCE_NEAREST> d2{};
+  tree_->tree.knnSearch(p.data(), nearest.size(), nearest.data(), d2.data());
+  return closest_on_rings(model_, nearest, p);
 }
 
 CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose) {

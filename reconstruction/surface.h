@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <span>
 #include <vector>
 
 #include "geometry/types.h"
@@ -38,6 +39,20 @@ struct SurfacePoint {
   double distance = 0.0;       // from the (template-frame) cloud point
   std::int32_t triangle = -1;
 };
+
+// The closest point to p (template frame) on triangle t of m, with the triangle's normal and
+// the distance, in double. Where that point lies on an edge or a vertex of t, the triangles
+// around t's vertices are tried too and the nearest wins, ties to the smallest index: points
+// on an edge are as near to both its triangles, and which one a search saw first (or float
+// rounding) would otherwise decide the normal. Both correspondence stages finish with this,
+// the GPU on the triangle its float search picked, so their outputs are the same wherever the
+// two searches pick a triangle of the same neighbourhood.
+SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3& p);
+
+// The closest point to p on the triangles around the given vertices (their one-rings, in this
+// order, ties to the first seen), finished by point_on_triangle. Indices of 0xffffffff end the
+// list. The search both correspondence stages run (the GPU's in float, the host's in double).
+SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32_t> vertices, const Vec3& p);
 
 struct CorrespondenceResult {
   std::vector<SurfacePoint> closest;  // one per cloud point
@@ -80,24 +95,29 @@ class EmbreeClosestPoint final : public SurfaceCorrespondenceStage {
   std::unique_ptr<Scene> scene_;
 };
 
+// The search (nearest vertices by brute force, then their one-rings) on the GPU in float; the
+// point on the triangle it picks, its normal and distance then in double on the host
+// (point_on_triangle, O(1) a point), and where float could not tell two triangles apart the
+// rings searched again in double (closest_on_rings, under 1% of the points): the output is
+// the CPU reference's wherever the two find the same nearest vertices, so the decisions
+// downstream (pruning's cut, ICP's weights) are the same.
 class GpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
  public:
   explicit GpuSurfaceCorrespondence(gpu::Context& context, std::uint32_t workgroup_size = 64);
   void set_surface(const TriangleMesh& surface) override;
   CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose) override;
 
-  // For GpuIcp: the buffers and pipeline it dispatches into.
-  struct Buffers;
-  gpu::Context& context() { return context_; }
+  // For GpuIcp, whose cloud stays on the GPU across iterations: upload once, then correspond
+  // per pose (adds the dispatch's GPU time to gpu_ms).
+  void upload_points(const std::vector<Vec3>& points);
+  void correspond_uploaded(const RigidPose& pose, std::vector<SurfacePoint>& out, double& gpu_ms);
 
  private:
-  friend class GpuIcp;
-  void upload_points(const std::vector<Vec3>& points);
   gpu::Context& context_;
   gpu::ComputePipeline pipeline_;
-  std::size_t vertex_count_ = 0;
-  std::size_t point_count_ = 0;
-  std::optional<gpu::Buffer> points_, vertices_, triangles_, ring_offsets_, ring_triangles_, result_, contributions_;
+  SurfaceModel model_;  // host copy, for the double finish
+  std::vector<Vec3> points_host_;
+  std::optional<gpu::Buffer> points_, vertices_, triangles_, ring_offsets_, ring_triangles_, picked_, nearest_;
 };
 
 struct SurfacePruneOptions {

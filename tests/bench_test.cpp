@@ -111,7 +111,9 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
     EXPECT_EQ(row.at("ok").get<bool>(), ok) << name;
     const auto within = row.at("within").get<std::size_t>(), count = row["count"].get<std::size_t>();
     EXPECT_LE(within, count) << name;
-    if (ok) EXPECT_EQ(within, count) << name << ": every difference is within a tolerance its maximum is";
+    if (ok) {
+      EXPECT_EQ(within, count) << name << ": every difference is within a tolerance its maximum is";
+    }
     all_ok = all_ok && ok;
   }
   EXPECT_EQ(names, (std::set<std::string>{"motion_mask", "prune_distance", "icp_translation", "icp_rotation",
@@ -148,6 +150,10 @@ TEST(Demo, BothBackendsAreEvaluatedAndCompared) {
   const json a = read_json(out / "backends.json");
   const auto compared = a.at("angles_compared").get<std::size_t>();
   EXPECT_EQ(compared, 72u) << "no frame failed: " << a.dump() << "\n" << demo.output;
-  EXPECT_LE(a.at("angles_within").get<std::size_t>(), compared);
+  // Issue 7: the same angles within 0.1 degree, every frame and the shot's maxima.
+  EXPECT_EQ(a.at("angles_within").get<std::size_t>(), compared) << a.dump();
+  EXPECT_LE(a.at("worst_difference_deg").get<double>(), 0.1) << a.dump();
+  EXPECT_LE(a.at("max_angle_ab_difference_deg").get<double>(), 0.1);
+  EXPECT_LE(a.at("max_angle_ac_difference_deg").get<double>(), 0.1);
   EXPECT_GE(a.at("worst_difference_deg").get<double>(), a.at("median_difference_deg").get<double>());
 }

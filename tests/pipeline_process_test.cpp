@@ -124,11 +124,10 @@ TEST_F(ProcessGpu, SameAnglesAsTheCpuBackend) {
       worst = std::max(worst, std::abs(gpu[k].at(angle).get<double>() - cpu[k].at(angle).get<double>()));
   }
   std::cout << "largest per-frame angle difference gpu - cpu: " << worst << " deg\n";
-  // Issue 7 asks for 0.1 degree; not met. Float correspondences and sums change ICP's pose a
-  // little, the bend step follows, and the tracks part where the stick bends fastest: measured
-  // 0.27 deg since the CPU backend prunes with the GPU stage's own algorithm (0.99 with Embree's
-  // closest points on the CPU). This guards against worse, not the target.
-  EXPECT_LE(worst, 0.5);
+  // Issue 7's 0.1 degree. The GPU's searches pick the triangles, both backends finish them and
+  // sum in double, so the two follow the same track: measured 0 (with the GPU's float output,
+  // 0.27; the tracks parted where the stick bends fastest).
+  EXPECT_LE(worst, 0.1);
 }
 
 TEST(Process, ResumeContinuesWhereTheRunStopped) {

@@ -71,19 +71,23 @@ TEST_F(ReconstructionGpu, SurfaceCorrespondencesMatchCpu) {
   gpu_corr.set_surface(stick.surface);
   const CorrespondenceResult c = cpu.run(points, pose), g = gpu_corr.run(points, pose);
   ASSERT_EQ(g.closest.size(), points.size());
+  // The GPU's float search picks the triangle; the point on it is finished in double on both
+  // sides, ties settled alike: where the two pick the same triangle the outputs are the same
+  // to double rounding.
   std::size_t differing = 0;
+  double worst = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
-    ASSERT_NEAR(g.closest[i].distance, c.closest[i].distance, 2e-6) << "point " << i;
     if (g.closest[i].triangle != c.closest[i].triangle) {
       ++differing;
       continue;
     }
-    EXPECT_LT((g.closest[i].point - c.closest[i].point).norm(), 1e-5) << "point " << i;
-    EXPECT_LT((g.closest[i].normal - c.closest[i].normal).norm(), 1e-4) << "point " << i;
+    worst = std::max({worst, std::abs(g.closest[i].distance - c.closest[i].distance),
+                      (g.closest[i].point - c.closest[i].point).norm(), (g.closest[i].normal - c.closest[i].normal).norm()});
   }
-  EXPECT_LT(differing, points.size() / 100);
+  EXPECT_LE(differing, points.size() / 1000) << "a float search may pick another triangle only at a near-tie";
+  EXPECT_LT(worst, 1e-12);
   std::cout << "correspondences " << points.size() << " pts: cpu " << c.wall_ms << " ms, gpu " << g.wall_ms
-            << " ms wall, " << differing << " different (tied) triangles\n";
+            << " ms wall, " << differing << " different triangles, largest difference elsewhere " << worst << "\n";
 }
 
 // Second pruning: GPU (nearest vertex + one-ring, float) against the exact closest point from
@@ -154,16 +158,20 @@ TEST_F(ReconstructionGpu, IcpMatchesCpuAndRepeatsExactly) {
   const auto& v = stick.surface.vertices;
   EXPECT_LT(sb::testing::vertex_rms(v, c.pose, truth), 1e-3);
   EXPECT_LT(sb::testing::vertex_rms(v, g.pose, truth), 1e-3);
-  EXPECT_LT(sb::testing::vertex_rms(v, g.pose, c.pose), 5e-5);
-  EXPECT_LT(sb::testing::rotation_error_deg(g.pose.rotation, c.pose.rotation), 0.01);
-  EXPECT_NEAR(g.fitness, c.fitness, 0.002);
-  EXPECT_NEAR(g.rmse, c.rmse, 2e-5);
+  // The same double sums over correspondences finished alike: the same iterates but where a
+  // float search picks another triangle at a near-tie (measured 1.6e-9 m apart; with the sums
+  // in float on the GPU the bound was 5e-5 m).
+  EXPECT_EQ(g.iterations, c.iterations);
+  EXPECT_LT(sb::testing::vertex_rms(v, g.pose, c.pose), 1e-8);
+  EXPECT_EQ(g.inliers, c.inliers);
+  EXPECT_NEAR(g.rmse, c.rmse, 1e-9);
   EXPECT_EQ(g.pose.matrix(), g2.pose.matrix());
   std::cout << "icp 3000 pts: cpu " << c.wall_ms << " ms (" << c.iterations << " it), gpu " << g.wall_ms << " ms ("
             << g.iterations << " it, " << g.gpu_ms.value_or(-1) << " ms dispatch); start error "
             << 1000 * sb::testing::vertex_rms(v, start, truth) << " mm, final cpu "
             << 1000 * sb::testing::vertex_rms(v, c.pose, truth) << " gpu " << 1000 * sb::testing::vertex_rms(v, g.pose, truth)
-            << " mm, rmse " << c.rmse * 1000 << " / " << g.rmse * 1000 << " mm\n";
+            << " mm, rmse " << c.rmse * 1000 << " / " << g.rmse * 1000 << " mm, poses "
+            << sb::testing::vertex_rms(v, g.pose, c.pose) << " m apart\n";
   // A tiny cloud fails with the reason and hands back the initial pose.
   const IcpResult tiny = gpu_icp.run({cloud.begin(), cloud.begin() + 20}, start);
   EXPECT_FALSE(tiny.ok);

@@ -166,7 +166,7 @@ BackendAgreement compare_backends(const ShotEvaluation& reference, const ShotEva
     for (const double d : {std::abs(r.angle_ab_deg - it->second->angle_ab_deg), std::abs(r.angle_ac_deg - it->second->angle_ac_deg)}) {
       differences.push_back(d);
       if (d <= tolerance_deg) ++a.within;
-      if (d > a.worst_deg) {
+      if (a.worst_frame < 0 || d > a.worst_deg) {
         a.worst_deg = d;
         a.worst_frame = r.frame;
       }

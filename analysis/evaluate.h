@@ -46,7 +46,7 @@ struct BackendAgreement {
   double max_angle_ab_deg = 0, max_angle_ac_deg = 0;  // |difference| of the shot's maxima
   std::size_t angles = 0, within = 0;  // per-frame angles (A-B and A-C) compared; at or under the tolerance
   double median_deg = 0, worst_deg = 0;
-  int worst_frame = -1;
+  int worst_frame = -1;  // the first with the largest difference; -1: none compared
   int unmatched_frames = 0;  // failed in one, not the other
 };
 

@@ -105,7 +105,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     StageDifference icp_r{"icp_rotation", "deg", "same; 1e-4 deg is above acos's floor near 0 (1e-6)", 1e-4};
     StageDifference curve{"curve_inliers", "points", "the same drawn hypotheses and integer scores: same inliers", 0};
     StageDifference angles{"bend_angles", "deg", "end to end; a tenth of a degree, the accuracy asked for", 0.1};
-    StageDifference shape{"shape", "mm", "end to end: twice ICP's 0.5 mm", 1.0};
+    StageDifference shape{"shape", "mm", "end to end: a third of the shaft RMS error against the truth", 1.0};
 
     FramePipeline cpu(stick, frames.shot.calibration, Backend::cpu, nullptr, options);
     FramePipeline gpu_pipeline(stick, frames.shot.calibration, Backend::gpu, context.get(), options);

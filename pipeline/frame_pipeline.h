@@ -1,10 +1,11 @@
 // One frame of the reconstruction, stage by stage: stereo cloud, motion mask and pruning,
-// global alignment (first frame, or after a lost track) or ICP from the previous frame's shape,
-// second pruning against that shape, medial axis, RANSAC curve, the FEM bend step and a final
-// rigid alignment. The same sequence runs on either backend: `cpu` uses the CPU references,
-// `gpu` the compute-shader stages (motion mask, ICP correspondences and sums, second pruning,
-// curve scoring; the bend solve where PipelineOptions::gpu_bend_solver asks); stereo (OpenCV SGBM) and the global alignment (Open3D) are
-// CPU on both.
+// global alignment (first frame, or after a lost track) or ICP from the previous frame's shape
+// and a bend search, second pruning against that shape, medial axis, RANSAC curve, the FEM
+// bend step and a final rigid alignment. The same sequence runs on either backend: `cpu` uses
+// the CPU references, `gpu` the compute-shader stages (motion mask, the correspondence
+// searches of ICP and the second pruning, curve scoring; the bend solve where
+// PipelineOptions::gpu_bend_solver asks); stereo (OpenCV SGBM), the global alignment (Open3D)
+// and the bend search are CPU on both.
 #pragma once
 
 #include <opencv2/core/mat.hpp>
@@ -18,8 +19,8 @@
 #include "capture/stereo_calibration.h"
 #include "fem_gpu/corotational.h"
 #include "fem_gpu/stick_constraints.h"
-#include "pipeline/bend_search.h"
 #include "geometry/types.h"
+#include "pipeline/bend_search.h"
 #include "pipeline/shaft_curve.h"
 #include "reconstruction/curve_ransac.h"
 #include "reconstruction/global_alignment.h"

@@ -98,9 +98,9 @@ class EmbreeClosestPoint final : public SurfaceCorrespondenceStage {
 // The search (nearest vertices by brute force, then their one-rings) on the GPU in float; the
 // point on the triangle it picks, its normal and distance then in double on the host
 // (point_on_triangle, O(1) a point), and where float could not tell two triangles apart the
-// rings searched again in double (closest_on_rings, under 1% of the points): the output is
-// the CPU reference's wherever the two find the same nearest vertices, so the decisions
-// downstream (pruning's cut, ICP's weights) are the same.
+// rings searched again in double (closest_on_rings): the output is the CPU reference's
+// wherever the two find the same nearest vertices, so the decisions downstream (pruning's
+// cut, ICP's weights) are the same.
 class GpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
  public:
   explicit GpuSurfaceCorrespondence(gpu::Context& context, std::uint32_t workgroup_size = 64);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <iostream>
 #include <random>
 
 #include "analysis/bend_angles.h"
@@ -89,6 +90,8 @@ TEST(BendSearch, FindsTheStickSpringingBack) {
   const double before = shaft_rms_mm(last, truth), after = shaft_rms_mm(r.shape, truth);
   EXPECT_LT(after, 0.5 * before) << "shaft RMS " << before << " mm as ICP left it, " << after << " mm chosen";
   const double ac = sb::bend_angles(procedural_template(), r.shape).ac_deg;
+  std::cout << "bend search: scale " << r.scale << ", A-C " << ac << " deg (truth 19.3), shaft RMS " << before
+            << " mm as ICP left it, " << after << " mm chosen\n";
   EXPECT_NEAR(ac, 19.3, 3.0) << "a candidate of the search's grid, the passes refine it";
 }
 

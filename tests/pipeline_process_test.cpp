@@ -81,15 +81,14 @@ TEST(Process, CpuBackendMatchesTheTruth) {
             << ", error " << e.max_angle_ac_error_deg << ") deg; mean shaft RMS " << e.mean_shaft_rms_mm
             << " mm, blade " << e.mean_blade_rms_mm << " mm, failed " << e.failed_frames << "\n";
   EXPECT_EQ(e.failed_frames, 0);
-  // Issue 7 asks for 1.0 degree and 5 mm on 60-frame shots. This one is 36 frames from the start
-  // of the bend, half of them the release, where the stick springs back up to 7 degrees a frame
-  // and tracking is worst (12 to 20 mm shaft RMS on frames 18 to 23): measured -0.73 (A-B) and
-  // -0.51 (A-C) degrees, 5.69 mm (second pruning by Embree's closest points: -1.05, -0.63,
-  // 5.31 mm; with one cubic at 1e4 N/m: -1.50, -0.88, 4.33 mm). The bounds guard what is
-  // reached, with a margin.
-  EXPECT_LE(std::abs(e.max_angle_ab_error_deg), 1.2);
-  EXPECT_LE(std::abs(e.max_angle_ac_error_deg), 1.2);
-  EXPECT_LE(e.mean_shaft_rms_mm, 6.0);
+  // Issue 7's 1.0 degree and 5 mm (asked of 60-frame shots; this one is 36 frames from the
+  // start of the bend, half of them the release, where the stick springs back up to 7 degrees
+  // a frame). Measured -0.88 (A-B) and -0.47 (A-C) degrees, 3.34 mm with the bend search
+  // (without it -0.73, -0.51 and 5.69 mm: 12 to 20 mm shaft RMS on release frames 18 to 23,
+  // so the bounds were 1.2 degrees and 6 mm).
+  EXPECT_LE(std::abs(e.max_angle_ab_error_deg), 1.0);
+  EXPECT_LE(std::abs(e.max_angle_ac_error_deg), 1.0);
+  EXPECT_LE(e.mean_shaft_rms_mm, 5.0);
 
   // The result directory is complete and consistent.
   const nlohmann::json report = read_json(cpu_result() / "report.json");

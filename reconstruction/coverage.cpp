@@ -16,14 +16,6 @@ CloudCoverage::CloudCoverage(std::vector<Vec3> cloud) : cloud_(std::move(cloud))
 
 CloudCoverage::~CloudCoverage() = default;
 
-std::size_t CloudCoverage::covered(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices,
-                                   double radius) const {
-  std::size_t count = 0;
-  for (const std::int32_t v : vertices)
-    if (nearest(shape[static_cast<std::size_t>(v)], radius)) ++count;
-  return count;
-}
-
 const Vec3* CloudCoverage::nearest(const Vec3& p, double reach, double* distance2) const {
   if (cloud_.empty()) return nullptr;
   std::uint32_t index = 0;

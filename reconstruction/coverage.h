@@ -19,9 +19,6 @@ class CloudCoverage {
   CloudCoverage(const CloudCoverage&) = delete;
   CloudCoverage& operator=(const CloudCoverage&) = delete;
 
-  // How many of `vertices` (indices into `shape`) have a cloud point within `radius` m.
-  std::size_t covered(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices, double radius) const;
-
   // The rigid move of `shape` that the cloud covers best, from where it is: each of `vertices`
   // paired with its nearest cloud point within a reach that shrinks from the first of `reaches`
   // to the last, a least-squares fit of the pairs per reach. Returns the move, how many of

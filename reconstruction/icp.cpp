@@ -92,7 +92,7 @@ IcpResult IcpStage::run(const std::vector<Vec3>& input, const RigidPose& initial
 
 IcpSums IcpStage::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre,
                              double& gpu_ms) {
-  correspond(pose, correspondences_, gpu_ms);
+  correspond(cloud, pose, correspondences_, gpu_ms);
   IcpSums s;
   const RigidPose to_template = pose.inverse();
   const double cutoff = options_.max_distance;
@@ -118,12 +118,6 @@ IcpSums IcpStage::accumulate(const std::vector<Vec3>& cloud, const RigidPose& po
     s.inlier_squared += d * d;
   }
   return s;
-}
-
-void CpuIcp::correspond(const RigidPose& pose, std::vector<SurfacePoint>& out, double&) {
-  const RigidPose to_template = pose.inverse();
-  out.resize(cloud_->size());
-  for (std::size_t i = 0; i < cloud_->size(); ++i) out[i] = closest_.closest(to_template.apply((*cloud_)[i]));
 }
 
 }  // namespace sb

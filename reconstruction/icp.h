@@ -63,8 +63,10 @@ class IcpStage {
 
  protected:
   virtual void begin(const std::vector<Vec3>& cloud) = 0;
-  // Each cloud point's closest surface point (template frame) at `pose`.
-  virtual void correspond(const RigidPose& pose, std::vector<SurfacePoint>& out, double& gpu_ms) = 0;
+  // Each cloud point's closest surface point (template frame) at `pose`; `cloud` is the one
+  // begin() was given.
+  virtual void correspond(const std::vector<Vec3>& cloud, const RigidPose& pose, std::vector<SurfacePoint>& out,
+                          double& gpu_ms) = 0;
 
  private:
   IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre, double& gpu_ms);
@@ -78,12 +80,14 @@ class CpuIcp final : public IcpStage {
   void set_surface(const TriangleMesh& surface) override { closest_.set_surface(surface); }
 
  protected:
-  void begin(const std::vector<Vec3>& cloud) override { cloud_ = &cloud; }
-  void correspond(const RigidPose& pose, std::vector<SurfacePoint>& out, double& gpu_ms) override;
+  void begin(const std::vector<Vec3>&) override {}
+  void correspond(const std::vector<Vec3>& cloud, const RigidPose& pose, std::vector<SurfacePoint>& out,
+                  double&) override {
+    out = closest_.run(cloud, pose).closest;
+  }
 
  private:
   CpuSurfaceCorrespondence closest_;
-  const std::vector<Vec3>* cloud_ = nullptr;
 };
 
 class GpuIcp final : public IcpStage {
@@ -93,8 +97,9 @@ class GpuIcp final : public IcpStage {
 
  protected:
   void begin(const std::vector<Vec3>& cloud) override { correspondence_.upload_points(cloud); }
-  void correspond(const RigidPose& pose, std::vector<SurfacePoint>& out, double& gpu_ms) override {
-    correspondence_.correspond_uploaded(pose, out, gpu_ms);
+  void correspond(const std::vector<Vec3>&, const RigidPose& pose, std::vector<SurfacePoint>& out,
+                  double& gpu_ms) override {
+    correspondence_.correspond_uploaded(pose, out, gpu_ms);  // the cloud begin() uploaded
   }
 
  private:

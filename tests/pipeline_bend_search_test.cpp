@@ -127,8 +127,11 @@ TEST(CloudCoverage, FitMovesAShapeOntoTheCloudThatCoversIt) {
   const sb::CloudCoverage coverage(posed(shape, move));
   std::vector<std::int32_t> all(shape.size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<std::int32_t>(i);
-  EXPECT_EQ(coverage.covered(shape, all, 0.005), 0u) << "every point at least 6 mm off";
-  EXPECT_EQ(coverage.covered(shape, all, 0.02), all.size());
+  // Within one 5 mm reach nothing pairs (every point at least 6 mm off), so nothing moves.
+  const sb::CloudCoverage::Fit short_reach = coverage.fit(shape, all, {0.005});
+  EXPECT_EQ(short_reach.covered, 0u) << "every point at least 6 mm off";
+  EXPECT_TRUE(short_reach.pose.translation.isZero());
+  EXPECT_EQ(coverage.fit(shape, all, {0.02}).covered, all.size());
   const sb::CloudCoverage::Fit fit = coverage.fit(shape, all, {0.02, 0.01, 0.005});
   EXPECT_EQ(fit.covered, all.size());
   EXPECT_LT((fit.pose.translation - move.translation).norm(), 1e-12);

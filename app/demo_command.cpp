@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -29,6 +30,7 @@ void add_demo_command(CLI::App& app, const std::string& device) {
     bool full = false;
     std::string out = "out/demo", preset = "slapshot", backend = "cpu";
     std::uint64_t seed = 2026;  // no test uses it
+    std::optional<int> peak_frame;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("demo", "Synthesize a shot, reconstruct it and compare with the truth");
@@ -37,6 +39,10 @@ void add_demo_command(CLI::App& app, const std::string& device) {
   cmd->add_option("--preset", args->preset, "slapshot or wristshot")
       ->check(CLI::IsMember({"slapshot", "wristshot"}))
       ->capture_default_str();
+  cmd->add_option("--peak-frame", args->peak_frame,
+                  "frame where the bend peaks (default: 45% into the shot); past the last frame: the rise alone, "
+                  "the first frames of a longer shot (a quick check)")
+      ->check(CLI::Range(0, 200000));
   cmd->add_option("--seed", args->seed, "seed of the synthetic sensor noise")->capture_default_str();
   cmd->add_option("--backend", args->backend,
                   "cpu, gpu, or both: the gpu backend's result goes to OUT/result_gpu and the two are compared")
@@ -58,14 +64,23 @@ void add_demo_command(CLI::App& app, const std::string& device) {
     synth_options.preset = args->preset;
     synth_options.frames = args->full ? 275 : args->frames;
     synth_options.seed = args->seed;
+    synth_options.peak_frame = args->peak_frame;
     const synth::ShotPreset preset = synth::shot_preset(args->preset);
-    const int fewest = synth::frames_to_start_straight(preset, synth_options.rig.fps);
-    if (synth_options.frames < fewest)
-      throw std::invalid_argument("a " + std::to_string(synth_options.frames) + "-frame " + args->preset +
-                                  " starts already bent (its bend peaks at " +
-                                  std::to_string(std::lround(100 * preset.peak_at)) +
-                                  "% of the shot), and the first frame's alignment needs a straight stick: use "
-                                  "--frames " + std::to_string(fewest) + " or more");
+    const double fps = synth_options.rig.fps;
+    if (!synth::starts_straight(preset, synth::peak_frame(synth_options), fps)) {
+      const int rise = static_cast<int>(std::ceil(preset.rise_s * fps));
+      throw std::invalid_argument(
+          args->peak_frame
+              ? "a bend peaking at frame " + std::to_string(*args->peak_frame) + " starts before the shot (the " +
+                    args->preset + " rises over " + std::to_string(rise) +
+                    " frames), and the first frame's alignment needs a straight stick: use --peak-frame " +
+                    std::to_string(rise) + " or more"
+              : "a " + std::to_string(synth_options.frames) + "-frame " + args->preset +
+                    " starts already bent (its bend peaks at " + std::to_string(std::lround(100 * preset.peak_at)) +
+                    "% of the shot), and the first frame's alignment needs a straight stick: use --frames " +
+                    std::to_string(synth::frames_to_start_straight(preset, fps)) +
+                    " or more, or --peak-frame " + std::to_string(rise) + " for the rise alone");
+    }
     fs::remove_all(shot);
     for (const auto& run : runs) fs::remove_all(run.second);
     fs::remove(agreement_json);

@@ -19,6 +19,10 @@ void add_synth_command(CLI::App& app) {
       ->check(CLI::IsMember({"slapshot", "wristshot"}))
       ->capture_default_str();
   cmd->add_option("--frames", options->frames, "frame pairs to render")->check(CLI::Range(1, 100000))->capture_default_str();
+  cmd->add_option("--peak-frame", options->peak_frame,
+                  "frame where the bend peaks (default: 45% into a slap shot); past the last frame: the rise alone, "
+                  "the first frames of a longer shot")
+      ->check(CLI::Range(-200000, 200000));
   cmd->add_option("--seed", options->seed, "seed of the sensor noise")->capture_default_str();
   cmd->add_option("--noise", options->noise_sigma, "sensor noise sigma, grey levels")->check(CLI::NonNegativeNumber)->capture_default_str();
   cmd->add_option("--samples", options->samples_per_pixel, "rays per pixel")->check(CLI::Range(1, 64))->capture_default_str();

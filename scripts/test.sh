@@ -5,4 +5,4 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$root/scripts/build.sh"
 build_dir="${STICKBEND_BUILD_DIR:-$root/build}"
-ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)" --timeout 600
+ctest --test-dir "$build_dir" --output-on-failure -j "$(nproc)" --timeout 120

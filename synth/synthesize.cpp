@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 
@@ -39,9 +40,15 @@ int peak_frame(const ShotPreset& preset, int frames) {
   return static_cast<int>(std::lround(preset.peak_at * (frames - 1)));
 }
 
+int peak_frame(const SynthOptions& options) {
+  return options.peak_frame.value_or(peak_frame(shot_preset(options.preset), options.frames));
+}
+
+bool starts_straight(const ShotPreset& preset, int peak, double fps) { return peak >= preset.rise_s * fps; }
+
 int frames_to_start_straight(const ShotPreset& preset, double fps) {
   int frames = 2;
-  while (peak_frame(preset, frames) < preset.rise_s * fps) ++frames;
+  while (!starts_straight(preset, peak_frame(preset, frames), fps)) ++frames;
   return frames;
 }
 
@@ -52,6 +59,8 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
       options.exposure_s > 1 / options.rig.fps) {
     throw std::invalid_argument("synth: noise must be >= 0, samples per pixel >= 1 and the exposure within one frame period");
   }
+  if (options.peak_frame && std::abs(*options.peak_frame) > 200000)
+    throw std::invalid_argument("synth: the peak frame must be within 200000 frames of the shot's first");
   const ShotPreset preset = shot_preset(options.preset);
   const StickTemplate stick = load_or_build_template(options);
   const RinkScene scene(stick, preset);
@@ -67,6 +76,7 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
   info.extra["synthetic"] = {{"preset", options.preset}, {"seed", options.seed},
                              {"noise_sigma", options.noise_sigma},
                              {"samples_per_pixel", options.samples_per_pixel}, {"exposure_s", options.exposure_s},
+                             {"peak_frame", peak_frame(options)},
                              {"rig", to_json(options.rig)}};
   ShotWriter writer(out, info, rig.calibration);
   const fs::path truth = writer.staging_dir() / "truth";
@@ -76,7 +86,7 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
   SynthReport report;
   report.frames = options.frames;
   report.template_vertices = static_cast<int>(stick.surface.vertices.size());
-  const int peak = peak_frame(preset, options.frames);
+  const int peak = peak_frame(options);
   std::ofstream angles(truth / "angles.csv"), poses(truth / "poses.csv");
   angles << "frame,angle_ab_deg,angle_ac_deg\n";
   poses << "frame,r00,r01,r02,t0,r10,r11,r12,t1,r20,r21,r22,t2\n";

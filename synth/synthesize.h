@@ -16,6 +16,10 @@ namespace sb::synth {
 struct SynthOptions {
   std::string preset = "slapshot";
   int frames = 40;
+  // The frame where the bend peaks; unset: at the preset's peak_at of the shot. One past the last
+  // frame gives a shot of the rise alone: the first frames of a longer shot, image for image
+  // (tests use it for short shots that start straight).
+  std::optional<int> peak_frame;
   std::uint64_t seed = 1;
   double noise_sigma = 2.0;  // grey levels
   int samples_per_pixel = 3;
@@ -44,8 +48,12 @@ struct SynthReport {
 
 // The frame of a `frames`-frame shot where the bend peaks.
 int peak_frame(const ShotPreset& preset, int frames);
-// The fewest frames for a shot whose first frame comes before the bend starts (the first-frame
-// alignment needs a straight stick): the bend rises over rise_s to its peak at peak_at of the shot.
+// The frame where the bend of the shot these options make peaks.
+int peak_frame(const SynthOptions& options);
+// Whether a shot whose bend peaks at `peak` starts before the bend does (the first-frame
+// alignment needs a straight stick): the bend rises over rise_s to its peak.
+bool starts_straight(const ShotPreset& preset, int peak, double fps);
+// The fewest frames for a shot that starts straight with its peak at peak_at of the shot.
 int frames_to_start_straight(const ShotPreset& preset, double fps);
 
 // Writes the shot into `out` (atomically: `out.partial` until it is complete). Throws

@@ -48,7 +48,11 @@ TEST(AppCli, DemoTooShortToStartStraightIsAClearErrorBeforeAnyWork) {
   const CommandRun demo = run("demo --frames 20 --out " + (dir / "demo").string());
   EXPECT_NE(demo.exit_code, 0);
   EXPECT_NE(demo.output.find("starts already bent"), std::string::npos) << demo.output;
-  EXPECT_NE(demo.output.find("--frames 36 or more"), std::string::npos) << demo.output;
+  EXPECT_NE(demo.output.find("--frames 36 or more, or --peak-frame 16"), std::string::npos) << demo.output;
+  EXPECT_FALSE(fs::exists(dir / "demo" / "shot")) << "nothing synthesized";
+  const CommandRun early_peak = run("demo --frames 8 --peak-frame 12 --out " + (dir / "demo").string());
+  EXPECT_NE(early_peak.exit_code, 0);
+  EXPECT_NE(early_peak.output.find("use --peak-frame 16 or more"), std::string::npos) << early_peak.output;
   EXPECT_FALSE(fs::exists(dir / "demo" / "shot")) << "nothing synthesized";
 }
 

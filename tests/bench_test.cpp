@@ -29,13 +29,14 @@ class Cleanup : public ::testing::Environment {
 };
 const auto* cleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
 
-// Six frames of a slap shot (the first three can fail global alignment: ICP fitness near 0.3) at the capture size, 1 sample per pixel, made once.
+// The first six frames of a slap shot's rise (its bend peaks at frame 16, so the stick starts
+// straight and every frame is aligned) at the capture size, 1 sample per pixel, made once.
 const fs::path& shot() {
   static const fs::path dir = [] {
     fs::remove_all(scratch());
     fs::create_directories(scratch());
     const fs::path d = scratch() / "shot";
-    const CommandRun synth = run("synth --frames 6 --samples 1 --out " + d.string());
+    const CommandRun synth = run("synth --frames 6 --peak-frame 16 --samples 1 --out " + d.string());
     EXPECT_EQ(synth.exit_code, 0) << synth.output;
     return d;
   }();
@@ -67,7 +68,7 @@ TEST(Bench, WritesTheDocumentedJsonWithMeasuredTimes) {
   for (const json& b : j.at("backends")) {
     SCOPED_TRACE(b.at("backend").get<std::string>());
     EXPECT_EQ(b.at("measured_frames").get<int>(), 5);
-    EXPECT_LT(b.at("failed_frames").get<int>(), 5) << b.at("failures").dump();
+    EXPECT_EQ(b.at("failed_frames").get<int>(), 0) << b.at("failures").dump();
     for (const char* stage : {"stereo", "motion_mask", "icp", "prune", "curve", "fem", "total"}) {
       ASSERT_TRUE(b.at("stages").contains(stage)) << stage;
       const json& s = b.at("stages").at(stage);
@@ -137,19 +138,20 @@ TEST(Bench, BadInputIsReportedNotCrashed) {
 
 TEST(Demo, BothBackendsAreEvaluatedAndCompared) {
   const fs::path out = scratch() / "demo";
-  // Seed 7 as pipeline_process_test's shot (there at 1 sample a pixel). 36 frames: the synthetic
-  // bend peaks at 45% of the shot and takes 16 frames to rise, so a shorter shot starts already
-  // bent and its first frame cannot be aligned.
-  const CommandRun demo = run("demo --frames 36 --seed 7 --backend both --out " + out.string());  // 2026 stays unseen
+  // Seed 7 as pipeline_process_test's shot (there at 1 sample a pixel). The first 10 frames of the
+  // rise (the bend peaks at frame 16): a shot must start straight for its first frame to be
+  // aligned. The whole 36-frame shot on both backends: benchmarks/full-size-checks.sh.
+  const CommandRun demo =
+      run("demo --frames 10 --peak-frame 16 --seed 7 --backend both --out " + out.string());  // 2026 stays unseen
   ASSERT_EQ(demo.exit_code, 0) << demo.output;
-  for (const char* line : {"slapshot, 36 frames, cpu backend", "slapshot, 36 frames, gpu backend", "gpu backend against cpu",
+  for (const char* line : {"slapshot, 10 frames, cpu backend", "slapshot, 10 frames, gpu backend", "gpu backend against cpu",
                            "angles within 0.1 deg"})
     EXPECT_NE(demo.output.find(line), std::string::npos) << line << " missing from:\n" << demo.output;
   EXPECT_TRUE(fs::exists(out / "result" / "eval.json"));
   EXPECT_TRUE(fs::exists(out / "result_gpu" / "eval.json"));
   const json a = read_json(out / "backends.json");
   const auto compared = a.at("angles_compared").get<std::size_t>();
-  EXPECT_EQ(compared, 72u) << "no frame failed: " << a.dump() << "\n" << demo.output;
+  EXPECT_EQ(compared, 20u) << "no frame failed: " << a.dump() << "\n" << demo.output;
   // Issue 7: the same angles within 0.1 degree, every frame and the shot's maxima.
   EXPECT_EQ(a.at("angles_within").get<std::size_t>(), compared) << a.dump();
   EXPECT_LE(a.at("worst_difference_deg").get<double>(), 0.1) << a.dump();

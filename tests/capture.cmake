@@ -1,1 +1,1 @@
-stickbend_add_test(shot_format_tests SOURCES capture_shot_test.cpp LIBS stickbend_capture opencv_imgcodecs LABELS cpu)
+stickbend_add_test(shot_format_tests SOURCES capture_shot_test.cpp LIBS stickbend_capture opencv_imgcodecs LABELS cpu capture)

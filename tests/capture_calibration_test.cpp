@@ -11,7 +11,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kBoards = fs::path(STICKBEND_SHARED_DATA) / "calibration" / "chessboard-640x512";
+const fs::path kBoards = fs::path(STICKBEND_TEST_DATA) / "calibration" / "chessboard-640x512";
 
 fs::path temp_dir(const std::string& name) {
   const fs::path dir = fs::path(STICKBEND_TEST_TMP) / (name + "-" + std::to_string(::getpid()));
@@ -24,7 +24,7 @@ fs::path temp_dir(const std::string& name) {
 
 // The real pairs: OpenCV finds the board in 24 of 25, and its stereo RMS there is 0.18 px.
 TEST(ChessboardCalibration, RealPairsReachOpenCvsAccuracy) {
-  if (!fs::exists(kBoards)) GTEST_SKIP() << "no calibration data at " << kBoards;
+  ASSERT_TRUE(fs::exists(kBoards)) << "no calibration data at " << kBoards << " (tests/data/README.md)";
   sb::ChessboardOptions o;
   o.square_m = 0.025;
   const auto r = sb::calibrate_chessboard(sb::glob_files((kBoards / "left*.jpg").string()),
@@ -49,7 +49,7 @@ TEST(ChessboardCalibration, RealPairsReachOpenCvsAccuracy) {
 }
 
 TEST(ChessboardCalibration, UnreadableImageIsAnErrorNamingIt) {
-  if (!fs::exists(kBoards)) GTEST_SKIP() << "no calibration data at " << kBoards;
+  ASSERT_TRUE(fs::exists(kBoards)) << "no calibration data at " << kBoards << " (tests/data/README.md)";
   const fs::path dir = temp_dir("calib-unreadable");
   for (int i = 1; i <= 3; ++i) {
     const std::string n = std::string(1, '0') + std::to_string(i) + ".jpg";

@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const fs::path kBoards = fs::path(STICKBEND_SHARED_DATA) / "calibration" / "chessboard-640x512";
+const fs::path kBoards = fs::path(STICKBEND_TEST_DATA) / "calibration" / "chessboard-640x512";
 
 using sb::testing::CommandRun;
 CommandRun run(const std::string& args) { return sb::testing::run_stickbend(args, "timeout 120 "); }
@@ -110,8 +110,8 @@ TEST(CaptureCli, HelpListsTheCommands) {
   }
 }
 
-TEST(CaptureCli, CalibrateTheSharedChessboardPairs) {
-  if (!fs::exists(kBoards)) GTEST_SKIP() << "no calibration data at " << kBoards;
+TEST(CaptureCli, CalibrateTheChessboardPairsInTestData) {
+  ASSERT_TRUE(fs::exists(kBoards)) << "no calibration data at " << kBoards << " (tests/data/README.md)";
   const fs::path dir = temp_dir("cli_calibrate");
   const CommandRun r =
       run("calibrate --left '" + (kBoards / "left*.jpg").string() + "' --right '" + (kBoards / "right*.jpg").string() +

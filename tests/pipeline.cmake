@@ -3,7 +3,12 @@
 stickbend_add_test(pipeline_tests
   SOURCES pipeline_process_test.cpp
   LIBS stickbend_pipeline stickbend_synth stickbend_analysis opencv_imgcodecs
-  LABELS gpu pipeline)
+  LABELS gpu pipeline
+  TIMEOUT 35  # damaged frames 10 s alone
+  # 33, 30 and 22 s alone
+  SLOW Process.CpuBackendMatchesTheTruth 100
+       ProcessGpu.SameAnglesAsTheCpuBackend 90
+       Process.ResumeContinuesWhereTheRunStopped 70)
 stickbend_add_test(pipeline_shaft_curve_tests
   SOURCES pipeline_shaft_curve_test.cpp
   LIBS stickbend_pipeline

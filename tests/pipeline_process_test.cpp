@@ -1,7 +1,7 @@
-// `process` on one small synthetic slap shot (made once per test process): the CPU backend
-// against the truth, the GPU backend against the CPU's angles (bounds at what is reached), an
-// interrupted run resumed to the same result, and frames that cannot be read reported and
-// skipped while the rest is processed.
+// `process` on a small synthetic slap shot: the CPU backend against the truth over the whole
+// shot; on its first 10 frames, the GPU backend against the CPU's angles, an interrupted run
+// resumed to the same result, and frames that cannot be read reported and skipped while the rest
+// is processed.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "analysis/evaluate.h"
 #include "capture/shot.h"
@@ -27,24 +28,36 @@ namespace fs = std::filesystem;
 
 fs::path scratch() { return fs::path(STICKBEND_TEST_TMP) / ("pipeline_" + std::to_string(::getpid())); }
 
-// 36 frames around the peak of a slap shot (the bend starts at frame 0 and peaks at 16).
+// A slap shot of seed 7 at one sample a pixel (the bend starts at frame 0 and peaks at 16).
 struct TestShot {
   fs::path dir;
   StickTemplate stick;
 };
+TestShot make_shot(const std::string& name, int frames, std::optional<int> peak_frame) {
+  static const auto stale = fs::remove_all(scratch());  // what an earlier process of this pid left
+  (void)stale;
+  TestShot s;
+  s.dir = scratch() / name;
+  synth::SynthOptions o;
+  o.frames = frames;
+  o.peak_frame = peak_frame;
+  o.seed = 7;
+  o.samples_per_pixel = 1;
+  synth::synthesize_shot(o, s.dir);
+  s.stick = load_template(s.dir / "truth" / "template");
+  return s;
+}
+// All 36 frames: the rise, the peak and the release, for the accuracy against the truth.
 const TestShot& test_shot() {
-  static const TestShot shot = [] {
-    TestShot s;
-    s.dir = scratch() / "shot";
-    fs::remove_all(scratch());
-    synth::SynthOptions o;
-    o.frames = 36;
-    o.seed = 7;
-    o.samples_per_pixel = 1;
-    synth::synthesize_shot(o, s.dir);
-    s.stick = load_template(s.dir / "truth" / "template");
-    return s;
-  }();
+  static const TestShot shot = make_shot("shot", 36, std::nullopt);
+  return shot;
+}
+// Its first 10 frames, image for image (the rise to about half the peak), for the tests of
+// behaviour: the GPU backend, resume, damaged frames. ctest runs each test in its own process,
+// so each makes what it uses.
+constexpr int kShortFrames = 10;
+const TestShot& short_shot() {
+  static const TestShot shot = make_shot("short_shot", kShortFrames, 16);
   return shot;
 }
 
@@ -61,21 +74,20 @@ nlohmann::json read_json(const fs::path& path) {
   return j;
 }
 
-// The CPU run every other test compares with, made once.
-const fs::path& cpu_result() {
-  static const fs::path out = [] {
-    const fs::path dir = scratch() / "cpu";
-    const ProcessSummary s = process_shot(test_shot().dir, test_shot().stick, dir, {});
-    std::cout << "cpu: " << s.frames << " frames in " << s.seconds << " s, median total "
-              << (s.median_ms.count("total") ? s.median_ms.at("total") : 0.0) << " ms per frame\n";
-    for (const std::string& f : s.failures) std::cout << "  " << f << "\n";
-    return dir;
-  }();
-  return out;
+// A CPU run of the shot, which the other backends and runs are compared with.
+fs::path cpu_result(const TestShot& shot) {
+  const fs::path dir = shot.dir.string() + "_cpu";
+  if (fs::exists(dir / "report.json")) return dir;
+  const ProcessSummary s = process_shot(shot.dir, shot.stick, dir, {});
+  std::cout << "cpu: " << s.frames << " frames in " << s.seconds << " s, median total "
+            << (s.median_ms.count("total") ? s.median_ms.at("total") : 0.0) << " ms per frame\n";
+  for (const std::string& f : s.failures) std::cout << "  " << f << "\n";
+  return dir;
 }
 
 TEST(Process, CpuBackendMatchesTheTruth) {
-  const ShotEvaluation e = evaluate_reconstruction(cpu_result(), test_shot().dir);
+  const fs::path result = cpu_result(test_shot());
+  const ShotEvaluation e = evaluate_reconstruction(result, test_shot().dir);
   std::cout << "max bend A-B " << e.max_angle_ab_deg << " (true " << e.truth_max_angle_ab_deg << ", error "
             << e.max_angle_ab_error_deg << ") deg, A-C " << e.max_angle_ac_deg << " (true " << e.truth_max_angle_ac_deg
             << ", error " << e.max_angle_ac_error_deg << ") deg; mean shaft RMS " << e.mean_shaft_rms_mm
@@ -91,14 +103,14 @@ TEST(Process, CpuBackendMatchesTheTruth) {
   EXPECT_LE(e.mean_shaft_rms_mm, 5.0);
 
   // The result directory is complete and consistent.
-  const nlohmann::json report = read_json(cpu_result() / "report.json");
+  const nlohmann::json report = read_json(result / "report.json");
   EXPECT_TRUE(report.at("complete").get<bool>());
   EXPECT_EQ(report.at("frames").size(), 36u);
   for (const char* stage : {"stereo", "motion_mask", "icp", "prune", "medial_axis", "curve", "fem", "total"})
     EXPECT_GT(report.at("median_ms").at(stage).get<double>(), 0.0) << stage;
   for (const char* file : {"angles.csv", "markers.csv", "curves.csv", "bend.png", "meshes/000035.ply",
                            "clouds/000035.ply", "strain/000035.csv", "template/template.json"})
-    EXPECT_TRUE(fs::exists(cpu_result() / file)) << file;
+    EXPECT_TRUE(fs::exists(result / file)) << file;
 }
 
 class ProcessGpu : public gpu::testing::GpuTest {};
@@ -107,15 +119,14 @@ TEST_F(ProcessGpu, SameAnglesAsTheCpuBackend) {
   ProcessOptions o;
   o.backend = Backend::gpu;
   o.context = &context();
-  o.end_frame = 12;  // lavapipe runs the GPU stages at about 3 s a frame
   const fs::path out = scratch() / "gpu";
-  const ProcessSummary s = process_shot(test_shot().dir, test_shot().stick, out, o);
+  const ProcessSummary s = process_shot(short_shot().dir, short_shot().stick, out, o);
   std::cout << "gpu (" << s.device << ", " << s.bend_solver << "): median total " << s.median_ms.at("total")
             << " ms per frame\n";
   EXPECT_EQ(s.failed_frames, 0);
-  const auto cpu = read_json(cpu_result() / "report.json").at("frames");
+  const auto cpu = read_json(cpu_result(short_shot()) / "report.json").at("frames");
   const auto gpu = read_json(out / "report.json").at("frames");
-  ASSERT_EQ(gpu.size(), 12u);
+  ASSERT_EQ(gpu.size(), static_cast<std::size_t>(kShortFrames));
   double worst = 0;
   for (std::size_t k = 0; k < gpu.size(); ++k) {
     ASSERT_TRUE(gpu[k].at("ok").get<bool>()) << gpu[k].at("failure");
@@ -131,16 +142,21 @@ TEST_F(ProcessGpu, SameAnglesAsTheCpuBackend) {
 
 TEST(Process, ResumeContinuesWhereTheRunStopped) {
   const fs::path out = scratch() / "resumed";
+  // Interrupted after its fourth frame, as a kill would leave it (report.json written each frame).
+  struct Interrupted {};
   ProcessOptions first;
-  first.end_frame = 12;
-  process_shot(test_shot().dir, test_shot().stick, out, first);
-  EXPECT_THROW(process_shot(test_shot().dir, test_shot().stick, out, {}), FileError) << "an existing result needs --resume";
+  first.progress = [](int done, int) {
+    if (done == 4) throw Interrupted{};
+  };
+  EXPECT_THROW(process_shot(short_shot().dir, short_shot().stick, out, first), Interrupted);
+  EXPECT_FALSE(read_json(out / "report.json").at("complete").get<bool>());
+  EXPECT_THROW(process_shot(short_shot().dir, short_shot().stick, out, {}), FileError) << "an existing result needs --resume";
   ProcessOptions rest;
   rest.resume = true;
-  const ProcessSummary s = process_shot(test_shot().dir, test_shot().stick, out, rest);
-  EXPECT_EQ(s.resumed_frames, 12);
-  EXPECT_EQ(s.frames, 36);
-  const auto whole = read_json(cpu_result() / "report.json").at("frames");
+  const ProcessSummary s = process_shot(short_shot().dir, short_shot().stick, out, rest);
+  EXPECT_EQ(s.resumed_frames, 4);
+  EXPECT_EQ(s.frames, kShortFrames);
+  const auto whole = read_json(cpu_result(short_shot()) / "report.json").at("frames");
   const auto resumed = read_json(out / "report.json").at("frames");
   ASSERT_EQ(resumed.size(), whole.size());
   // The resumed frames start from the shape in meshes/ (doubles) and the ICP move in report.json:
@@ -151,24 +167,22 @@ TEST(Process, ResumeContinuesWhereTheRunStopped) {
 
 TEST(Process, UnreadableFramesAreSkippedAndReported) {
   const fs::path shot = scratch() / "damaged";
-  fs::copy(test_shot().dir, shot, fs::copy_options::recursive);
-  fs::remove(shot / "cam1" / "000010.png");
-  { std::ofstream(shot / "cam0" / "000020.png", std::ios::trunc) << "not a png"; }
-  ProcessOptions o;
-  o.end_frame = 24;
-  const ProcessSummary s = process_shot(shot, test_shot().stick, scratch() / "damaged_out", o);
+  fs::copy(short_shot().dir, shot, fs::copy_options::recursive);
+  fs::remove(shot / "cam1" / "000003.png");
+  { std::ofstream(shot / "cam0" / "000007.png", std::ios::trunc) << "not a png"; }
+  const ProcessSummary s = process_shot(shot, short_shot().stick, scratch() / "damaged_out", {});
   ASSERT_EQ(s.failures.size(), 2u);
-  EXPECT_NE(s.failures[0].find("frame 10"), std::string::npos) << s.failures[0];
-  EXPECT_NE(s.failures[1].find("frame 20"), std::string::npos) << s.failures[1];
-  EXPECT_EQ(s.frames, 24);
-  EXPECT_FALSE(fs::exists(scratch() / "damaged_out" / "meshes" / "000010.ply"));
-  EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000011.ply"));
-  EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000023.ply"));
+  EXPECT_NE(s.failures[0].find("frame 3"), std::string::npos) << s.failures[0];
+  EXPECT_NE(s.failures[1].find("frame 7"), std::string::npos) << s.failures[1];
+  EXPECT_EQ(s.frames, kShortFrames);
+  EXPECT_FALSE(fs::exists(scratch() / "damaged_out" / "meshes" / "000003.ply"));
+  EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000004.ply"));
+  EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000009.ply"));
 }
 
 TEST(Process, CalibrationOfAnotherImageSizeIsAnError) {
   const fs::path shot = scratch() / "wrong_calibration";
-  fs::copy(test_shot().dir, shot, fs::copy_options::recursive);
+  fs::copy(short_shot().dir, shot, fs::copy_options::recursive);
   std::ifstream in(shot / "calibration.yml");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   in.close();
@@ -178,7 +192,7 @@ TEST(Process, CalibrationOfAnotherImageSizeIsAnError) {
   text.replace(at, end - at, "image_width: 640");
   std::ofstream(shot / "calibration.yml", std::ios::trunc) << text;
   try {
-    process_shot(shot, test_shot().stick, scratch() / "wrong_calibration_out", {});
+    process_shot(shot, short_shot().stick, scratch() / "wrong_calibration_out", {});
     FAIL() << "expected an error";
   } catch (const FileError& e) {
     EXPECT_NE(std::string(e.what()).find("640"), std::string::npos) << e.what();

@@ -22,9 +22,9 @@ struct BadPixels {
 };
 
 BadPixels middlebury(const std::string& scene) {
-  const fs::path dir = fs::path(STICKBEND_SHARED_DATA) / "stereo" / "middlebury-2003" / scene;
+  const fs::path dir = fs::path(STICKBEND_TEST_DATA) / "stereo" / "middlebury-2003" / scene;
   if (!fs::exists(dir)) {
-    ADD_FAILURE() << "no Middlebury data at " << dir << " (the project's shared/data beside the checkout)";
+    ADD_FAILURE() << "no Middlebury data at " << dir << " (tests/data/ of the checkout: see tests/data/README.md)";
     return {};
   }
   const cv::Mat left = cv::imread((dir / "im2.png").string(), cv::IMREAD_GRAYSCALE);

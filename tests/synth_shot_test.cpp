@@ -138,3 +138,35 @@ TEST(SynthShot, FramesToStartStraightIsTheFewestWithAStraightFirstFrame) {
     EXPECT_LE(fewest, 60) << name << ": the demo's default shot starts straight";
   }
 }
+
+// A shot whose peak lies past its end is the first frames of the longer shot with that peak,
+// image for image and truth for truth: the tests' short shots that start straight rely on it.
+TEST(SynthShot, PeakPastTheEndIsThePrefixOfTheLongerShot) {
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("synth_prefix_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  sb::synth::SynthOptions whole;
+  whole.frames = 10;
+  whole.samples_per_pixel = 1;
+  whole.rig.width = 224;
+  whole.rig.height = 200;
+  whole.rig.focal_px /= 3;
+  sb::synth::SynthOptions prefix = whole;
+  prefix.frames = 3;
+  prefix.peak_frame = sb::synth::peak_frame(whole);
+  EXPECT_EQ(*prefix.peak_frame, 4);
+  sb::synth::synthesize_shot(whole, dir / "whole");
+  sb::synth::synthesize_shot(prefix, dir / "prefix");
+  const sb::Shot a = sb::open_shot(dir / "whole"), b = sb::open_shot(dir / "prefix");
+  ASSERT_EQ(b.frames.size(), 3u);
+  for (int f = 0; f < 3; ++f) {
+    const sb::StereoPair pa = sb::read_stereo_pair(a, f), pb = sb::read_stereo_pair(b, f);
+    EXPECT_EQ(cv::norm(pa.left, pb.left, cv::NORM_INF), 0.0) << f;
+    EXPECT_EQ(cv::norm(pa.right, pb.right, cv::NORM_INF), 0.0) << f;
+    const std::string mesh = "truth/meshes/00000" + std::to_string(f) + ".ply";
+    EXPECT_EQ(sb::read_triangle_mesh(a.dir / mesh).vertices, sb::read_triangle_mesh(b.dir / mesh).vertices) << f;
+  }
+  sb::synth::SynthOptions far = whole;
+  far.peak_frame = 300000;
+  EXPECT_THROW(sb::synth::synthesize_shot(far, dir / "far"), std::invalid_argument);
+  fs::remove_all(dir);
+}

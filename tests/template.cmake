@@ -6,4 +6,4 @@ stickbend_add_test(template_tests
     ${CMAKE_CURRENT_SOURCE_DIR}/template_cli_test.cpp
     ${PROJECT_SOURCE_DIR}/app/template_command.cpp
   LIBS stickbend_template CLI11::CLI11
-  LABELS template)
+  LABELS cpu template)

@@ -121,7 +121,8 @@ void add_capture_command(CLI::App& app) {
   cmd->add_option("--pretrigger", o->shot.acquisition.pretrigger_s,
                   "keep the last S seconds and write them on Enter or SIGUSR1")
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--out", o->out, "shot directory to write")->required();
+  cmd->add_option("--out", o->out, "shot directory to write: new, empty, or a shot (replaced)")->required();
+  cmd->add_flag("--force", o->shot.force, "write into an --out that holds other files, replacing only a shot's files");
   cmd->add_option("--calibration", o->calibration, "the rig's calibration.yml (else a placeholder is written)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--trigger", o->trigger, "line0 or line1 (hardware sync), software, or free (unsynchronized)")
@@ -169,6 +170,7 @@ void add_capture_command(CLI::App& app) {
                        {"fps", c.camera.fps},
                        {"exposure_us", c.camera.exposure_us},
                        {"gain", c.camera.gain}};
+    check_product_directory(c.out, shot_product(), c.shot.force);  // before the cameras start
     const std::unique_ptr<FrameSource> source = open_cameras(c.camera);
     if (c.camera.trigger == Trigger::free) {
       std::fprintf(stderr,

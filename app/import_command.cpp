@@ -31,7 +31,8 @@ void add_import_command(CLI::App& app) {
   cmd->add_option("--pixel-format", o->pixel_format, "auto, mono8 or rgb8")
       ->check(CLI::IsMember({"auto", "mono8", "rgb8"}))
       ->capture_default_str();
-  cmd->add_option("--out", o->out, "shot directory to write")->required();
+  cmd->add_option("--out", o->out, "shot directory to write: new, empty, or a shot (replaced)")->required();
+  cmd->add_flag("--force", o->import.force, "write into an --out that holds other files, replacing only a shot's files");
   cmd->callback([o] {
     if (o->pixel_format != "auto") {
       o->import.pixel_format = o->pixel_format == "mono8" ? PixelFormat::mono8 : PixelFormat::rgb8;

@@ -34,6 +34,10 @@ void add_process_command(CLI::App& app, const std::string& device) {
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("process", "Reconstruct the bending stick in every frame of a shot");
+  cmd->footer(
+      "Exit status: 0 when the run completed with at least one frame reconstructed (frames that failed are listed\n"
+      "in report.json and on the output); 1 on an error in the input or options (a message says which); 3 when\n"
+      "every frame failed (report.json says why, frame by frame); 100 and up for a command line CLI11 rejects.");
   cmd->add_option("SHOT", args->shot, "shot directory (shot.json, calibration.yml, cam0/, cam1/)")
       ->required()
       ->check(CLI::ExistingDirectory);
@@ -78,6 +82,10 @@ void add_process_command(CLI::App& app, const std::string& device) {
     const ProcessSummary s = process_shot(args->shot, stick, args->out, options);
     progress.finish();
     print_process_summary(s, args->out);
+    if (s.frames > 0 && s.failed_frames == s.frames) {
+      std::fprintf(stderr, "stickbend: error: every one of the %d frames failed: no frame reconstructed\n", s.frames);
+      throw CLI::RuntimeError(3);
+    }
   });
 }
 

@@ -33,7 +33,8 @@ void add_synth_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--template", *template_dir, "template bundle to bend (default: the procedural stick)")
       ->check(CLI::ExistingDirectory);
-  cmd->add_option("--out", *out, "shot directory to write")->required();
+  cmd->add_option("--out", *out, "shot directory to write: new, empty, or a shot (replaced)")->required();
+  cmd->add_flag("--force", options->force, "write into an --out that holds other files, replacing only a shot's files");
   cmd->callback([options, out, rig_file, template_dir] {
     if (!rig_file->empty()) options->rig = synth::read_rig_params(*rig_file);
     if (!template_dir->empty()) options->template_dir = *template_dir;

@@ -25,6 +25,7 @@ struct TemplateArgs {
   double scale = 1.0;
   std::vector<double> markers = LabelOptions{}.marker_fractions;
   std::filesystem::path out;
+  bool force = false;
 };
 
 void print(const char* fmt, auto... args) {
@@ -42,6 +43,7 @@ void run_template(const TemplateArgs& args) {
   // Option mistakes should not wait for the sweep or an import.
   validate(options.remesh);
   validate(options.labels);
+  check_product_directory(args.out, template_product(), args.force);
 
   TriangleMesh input;
   if (args.procedural) {
@@ -57,7 +59,7 @@ void run_template(const TemplateArgs& args) {
           input.triangles.size());
   }
   const TemplateBuild build = build_template(input, options);
-  save_template(args.out, build.stick);
+  save_template(args.out, build.stick, args.force);
   print("template %s: %zu vertices, %zu triangles, %zu tets (%.2f s in all)\n", args.out.string().c_str(),
         build.stick.surface.vertices.size(), build.stick.surface.triangles.size(), build.stick.volume.tets.size(),
         elapsed());
@@ -94,7 +96,8 @@ void add_template_command(CLI::App& app) {
   cmd->add_option("--markers", args->markers, "Marker frame positions A, B, C as fractions of the shaft from the butt")
       ->expected(1, 26)
       ->capture_default_str();
-  cmd->add_option("--out", args->out, "Template directory to write")->required();
+  cmd->add_option("--out", args->out, "Template directory to write: new, empty, or a template (replaced)")->required();
+  cmd->add_flag("--force", args->force, "write into an --out that holds other files, replacing only a template's files");
   cmd->callback([args] {
     if (!args->procedural && args->mesh.empty()) throw CLI::RequiredError("template needs --procedural or --mesh FILE");
     run_template(*args);

@@ -179,7 +179,7 @@ ShotCaptureResult capture_shot(FrameSource& source, const ShotCaptureOptions& op
         "no --calibration: calibration.yml is a placeholder; replace it with the output of "
         "stickbend calibrate before processing this shot");
   }
-  ShotWriter writer(out, info, calibration);
+  ShotWriter writer(out, info, calibration, options.force);
   std::optional<Spool> spool;
   if (options.spool) spool.emplace(writer.staging_dir() / "spool", info);
   // Spooling, the reserve also holds the first pair's PNGs (at most raw size).

@@ -24,6 +24,7 @@ struct ShotCaptureOptions {
   // sequential write, which keeps up with 2 x 275 fps where PNG encoding does not); they
   // become the shot's PNGs once the capture ends. false: PNGs are written while capturing.
   bool spool = true;
+  bool force = false;  // write into an OUT that holds no shot, replacing only a shot's entries
   std::function<void(int done, int total)> convert_progress;
 };
 

@@ -20,6 +20,7 @@ struct ImportOptions {
   double fps = 0;  // 0: the left video's own rate; image sequences then need it (else 275)
   // Empty: mono8 when the first left image is grey (one channel, or three equal ones), else rgb8.
   std::optional<PixelFormat> pixel_format;
+  bool force = false;  // write into an OUT that holds no shot, replacing only a shot's entries
   std::function<void(int done)> progress;
 };
 

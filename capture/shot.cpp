@@ -164,11 +164,22 @@ StereoPair read_stereo_pair(const Shot& shot, int index) {
   return pair;
 }
 
-ShotWriter::ShotWriter(fs::path dir, ShotInfo info, StereoCalibration calibration)
-    : dir_(std::move(dir)), info_(std::move(info)), calibration_(std::move(calibration)) {
+const ProductKind& shot_product() {
+  static const ProductKind kind{"shot", "shot.json", {"shot.json", "frames.csv", "calibration.yml", "cam0", "cam1", "truth"},
+                                [](const fs::path& dir) {
+                                  std::ifstream in(dir / "shot.json");
+                                  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+                                  return j.is_object() && j.value("format", "") == "stickbend-shot";
+                                }};
+  return kind;
+}
+
+ShotWriter::ShotWriter(fs::path dir, ShotInfo info, StereoCalibration calibration, bool force)
+    : dir_(std::move(dir)), info_(std::move(info)), calibration_(std::move(calibration)), force_(force) {
   if (calibration_.image_width != info_.width || calibration_.image_height != info_.height) {
     throw std::invalid_argument("ShotWriter: calibration image size differs from the shot's");
   }
+  check_product_directory(dir_, shot_product(), force_);
   staging_ = dir_;
   staging_ += ".partial";
   std::error_code ec;
@@ -232,9 +243,7 @@ void ShotWriter::finish() {
   j["cameras"] = info_.cameras;
   j["calibration"] = info_.calibration;
   write_file_atomically(staging_ / "shot.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; }, false);
-  std::error_code ec;
-  fs::remove_all(dir_, ec);
-  fs::rename(staging_, dir_);
+  install_product_directory(staging_, dir_, shot_product(), force_);
   finished_ = true;
 }
 

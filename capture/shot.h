@@ -3,6 +3,7 @@
 #pragma once
 
 #include "capture/stereo_calibration.h"
+#include "geometry/files.h"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core/mat.hpp>
@@ -83,12 +84,17 @@ Shot open_shot(const std::filesystem::path& dir);
 // Reads one frame pair; throws FrameError for a dropped, missing, corrupt or wrongly sized image.
 StereoPair read_stereo_pair(const Shot& shot, int index);
 
-// Writes a shot into "<dir>.partial" and renames it onto `dir` in finish(): a shot directory
+// The shot directory as a kind of output directory (geometry/files.h): one whose shot.json
+// says "stickbend-shot" is replaced by a new shot; another non-empty one only with force.
+const ProductKind& shot_product();
+
+// Writes a shot into "<dir>.partial" and moves it onto `dir` in finish(): a shot directory
 // that exists under its own name is always complete. Without finish() (an exception, a crash),
-// only the .partial directory is left.
+// only the .partial directory is left. An existing `dir` that holds no shot is refused at
+// construction unless `force`, and then only the shot's own entries in it are replaced.
 class ShotWriter {
  public:
-  ShotWriter(std::filesystem::path dir, ShotInfo info, StereoCalibration calibration);
+  ShotWriter(std::filesystem::path dir, ShotInfo info, StereoCalibration calibration, bool force = false);
   ~ShotWriter();
   ShotWriter(const ShotWriter&) = delete;
   ShotWriter& operator=(const ShotWriter&) = delete;
@@ -107,6 +113,7 @@ class ShotWriter {
   ShotInfo info_;
   StereoCalibration calibration_;
   std::vector<FrameRecord> frames_;
+  bool force_ = false;
   bool finished_ = false;
 };
 

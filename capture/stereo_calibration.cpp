@@ -32,23 +32,28 @@ cv::Mat read_matrix(const cv::FileStorage& fs, const fs::path& path, const char*
 
 std::vector<double> read_distortion(const cv::FileStorage& fs, const fs::path& path, const char* name) {
   const cv::Mat d = read_matrix(fs, path, name, 0, 0);
-  if (d.total() < 4 || (d.rows != 1 && d.cols != 1)) {
-    throw FileError(path, std::string("calibration '") + name + "' needs 4 to 14 coefficients in one row");
+  const std::size_t n = d.total();
+  // The counts OpenCV's distortion models have; any other count is a mistake OpenCV asserts on.
+  if ((d.rows != 1 && d.cols != 1) || (n != 4 && n != 5 && n != 8 && n != 12 && n != 14)) {
+    throw FileError(path, std::string("calibration '") + name + "' has " + std::to_string(n) +
+                              " coefficients; OpenCV's models have 4, 5, 8, 12 or 14, in one row");
   }
   return std::vector<double>(d.begin<double>(), d.end<double>());
 }
 
-}  // namespace
-
-StereoCalibration read_stereo_calibration(const fs::path& path) {
-  if (!fs::exists(path)) throw FileError(path, "no such calibration file");
-  cv::FileStorage storage;
-  try {
-    storage.open(path.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    throw FileError(path, std::string("not a readable OpenCV YAML file: ") + e.what());
+// A pinhole camera matrix: positive focal lengths and the bottom row 0 0 1 (so invertible).
+void check_camera_matrix(const Eigen::Matrix3d& K, const fs::path& path, const char* name) {
+  if (!(K(0, 0) > 0) || !(K(1, 1) > 0)) {
+    throw FileError(path, std::string("calibration '") + name + "' needs positive focal lengths, has fx = " +
+                              std::to_string(K(0, 0)) + ", fy = " + std::to_string(K(1, 1)));
   }
-  if (!storage.isOpened()) throw FileError(path, "not a readable OpenCV YAML file");
+  if (std::abs(K(1, 0)) > 1e-9 || std::abs(K(2, 0)) > 1e-9 || std::abs(K(2, 1)) > 1e-9 || std::abs(K(2, 2) - 1) > 1e-9) {
+    throw FileError(path, std::string("calibration '") + name +
+                              "' is not a camera matrix [fx s cx; 0 fy cy; 0 0 1]");
+  }
+}
+
+StereoCalibration read_fields(const cv::FileStorage& storage, const fs::path& path) {
   StereoCalibration c;
   storage["image_width"] >> c.image_width;
   storage["image_height"] >> c.image_height;
@@ -65,10 +70,31 @@ StereoCalibration read_stereo_calibration(const fs::path& path) {
   c.T = t;
   c.D0 = read_distortion(storage, path, "D0");
   c.D1 = read_distortion(storage, path, "D1");
+  check_camera_matrix(c.K0, path, "K0");
+  check_camera_matrix(c.K1, path, "K1");
   if ((c.R.transpose() * c.R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || c.R.determinant() < 0) {
     throw FileError(path, "calibration 'R' is not a rotation");
   }
+  if (!(c.T.norm() > 1e-6)) throw FileError(path, "calibration 'T' is zero: the cameras need a baseline");
   return c;
+}
+
+}  // namespace
+
+StereoCalibration read_stereo_calibration(const fs::path& path) {
+  if (!fs::exists(path)) throw FileError(path, "no such calibration file");
+  cv::FileStorage storage;
+  try {
+    storage.open(path.string(), cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw FileError(path, std::string("not a readable OpenCV YAML file: ") + e.what());
+  }
+  if (!storage.isOpened()) throw FileError(path, "not a readable OpenCV YAML file");
+  try {
+    return read_fields(storage, path);
+  } catch (const cv::Exception& e) {
+    throw FileError(path, std::string("not a readable OpenCV YAML calibration: ") + e.what());
+  }
 }
 
 void write_stereo_calibration(const fs::path& path, const StereoCalibration& c) {

@@ -1,8 +1,13 @@
 #include "geometry/files.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <system_error>
-#include <unistd.h>
 
 namespace sb {
 
@@ -38,20 +43,65 @@ void write_file_atomically(const fs::path& path, const std::function<void(std::o
   }
 }
 
-void write_directory_atomically(const fs::path& dir,
+void check_product_directory(const fs::path& dir, const ProductKind& kind, bool force) {
+  if (dir.empty() || dir.string().find_first_not_of(" \t\n") == std::string::npos)
+    throw FileError(dir, "an empty path is no " + kind.name + " directory: give --out a directory");
+  std::error_code ec;
+  const fs::file_status status = fs::status(dir, ec);
+  if (!fs::exists(status)) return;
+  if (!fs::is_directory(status)) throw FileError(dir, "exists and is not a directory: choose another --out");
+  if (fs::is_empty(dir, ec) || force || (kind.recognises && kind.recognises(dir))) return;
+  throw FileError(dir, "is not empty and holds no " + kind.name + " (no " + kind.manifest +
+                           "): refusing to replace it. Choose another --out, or pass --force to replace only the " +
+                           kind.name + "'s own files in it");
+}
+
+void install_product_directory(const fs::path& staging, const fs::path& dir, const ProductKind& kind, bool force) {
+  check_product_directory(dir, kind, force);
+  if (!fs::exists(dir)) {
+    if (dir.has_parent_path()) fs::create_directories(dir.parent_path());
+    fs::rename(staging, dir);
+    return;
+  }
+  std::vector<fs::path> written;
+  for (const auto& e : fs::directory_iterator(staging)) written.push_back(e.path().filename());
+  fs::remove(dir / kind.manifest);
+  for (const std::string& name : kind.entries) fs::remove_all(dir / name);
+  for (const fs::path& name : written) fs::remove_all(dir / name);
+  for (const fs::path& name : written)
+    if (name != kind.manifest) fs::rename(staging / name, dir / name);
+  if (fs::exists(staging / kind.manifest)) fs::rename(staging / kind.manifest, dir / kind.manifest);
+  fs::remove_all(staging);
+}
+
+DirectoryLock::DirectoryLock(const fs::path& dir) {
+  fs::create_directories(dir);
+  fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd_ < 0) throw FileError(dir, std::string("cannot be opened to lock it: ") + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int error = errno;
+    ::close(fd_);
+    fd_ = -1;
+    if (error == EWOULDBLOCK)
+      throw FileError(dir, "is being written by another stickbend run right now: wait for it, or choose another --out");
+    throw FileError(dir, std::string("cannot be locked: ") + std::strerror(error));
+  }
+}
+
+DirectoryLock::~DirectoryLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing releases the lock
+}
+
+void write_directory_atomically(const fs::path& dir, const ProductKind& kind, bool force,
                                 const std::function<void(const fs::path&)>& fill) {
+  check_product_directory(dir, kind, force);
   const fs::path tmp = sibling_temp(dir, "partial");
   std::error_code ec;
   fs::remove_all(tmp, ec);
   try {
-    if (dir.has_parent_path()) fs::create_directories(dir.parent_path());
     fs::create_directories(tmp);
     fill(tmp);
-    const fs::path old = sibling_temp(dir, "old");
-    fs::remove_all(old, ec);
-    if (fs::exists(dir)) fs::rename(dir, old);
-    fs::rename(tmp, dir);
-    fs::remove_all(old, ec);
+    install_product_directory(tmp, dir, kind, force);
   } catch (...) {
     fs::remove_all(tmp, ec);
     throw;

@@ -7,6 +7,7 @@
 #include <ostream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace sb {
 
@@ -25,9 +26,45 @@ class FileError : public std::runtime_error {
 void write_file_atomically(const std::filesystem::path& path,
                            const std::function<void(std::ostream&)>& write, bool binary = true);
 
-// Replaces directory `dir` by one that `fill` populates in a sibling temp directory, then
-// renames it into place. On failure nothing is left at `dir` (an existing one is kept).
-void write_directory_atomically(const std::filesystem::path& dir,
+// A kind of directory that a command writes as a whole (a shot, a template bundle), and the rule
+// for writing one where a directory already is: absent, empty, or a product of the same kind
+// (`recognises` it by its manifest) is replaced. Anything else is refused, unless `force`; even
+// then only the entries this kind of product holds are replaced, the rest kept. So `--out ~`
+// never empties a home directory.
+struct ProductKind {
+  std::string name;                 // for messages: "shot", "template"
+  std::string manifest;             // the file that makes a directory this product; installed last
+  std::vector<std::string> entries; // every entry this kind of product may hold, manifest included
+  std::function<bool(const std::filesystem::path& dir)> recognises;
+};
+
+// Throws FileError saying what to do when `dir` may not be written as `kind`. Commands call it
+// before their work starts; installing checks again.
+void check_product_directory(const std::filesystem::path& dir, const ProductKind& kind, bool force);
+
+// Moves the finished directory `staging` onto `dir` under that rule: the old product's entries
+// go first, the manifest last, so an interrupted install leaves no manifest that looks complete.
+void install_product_directory(const std::filesystem::path& staging, const std::filesystem::path& dir,
+                               const ProductKind& kind, bool force);
+
+// An exclusive lock on a directory (flock on the directory itself, so no lock file is left
+// behind), held while the object lives: two runs writing one output directory at once would
+// both report success with mixed files. Creates `dir`; throws FileError when another process
+// (or another lock in this one) holds it.
+class DirectoryLock {
+ public:
+  explicit DirectoryLock(const std::filesystem::path& dir);
+  ~DirectoryLock();
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+// Writes `kind` at `dir`: `fill` populates a sibling temp directory, which is then installed.
+// On failure nothing is changed at `dir`.
+void write_directory_atomically(const std::filesystem::path& dir, const ProductKind& kind, bool force,
                                 const std::function<void(const std::filesystem::path&)>& fill);
 
 }  // namespace sb

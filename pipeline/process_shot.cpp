@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "analysis/bend_angles.h"
@@ -24,6 +25,9 @@ using nlohmann::json;
 namespace {
 
 constexpr int kResultVersion = 1;
+// How far the motion mask looks for a readable frame to compare with (13 ms at 275 fps: the
+// stick still moves against a static background; farther, a bad stretch fails its frames).
+constexpr int kNeighbourReach = 4;
 
 void write_text(const fs::path& path, const std::string& text) {
   write_file_atomically(path, [&](std::ostream& out) { out << text; }, false);
@@ -167,6 +171,59 @@ json frame_json(int frame, double time_s, const FrameResult& r) {
   return f;
 }
 
+// --out must name a directory of its own: not empty, not the shot nor inside it (a result
+// there would mix with the shot's files and be copied or deleted with it).
+void check_result_directory(const fs::path& out, const fs::path& shot_dir) {
+  if (out.empty() || out.string().find_first_not_of(" \t\n") == std::string::npos)
+    throw FileError(out, "an empty path is no result directory: give --out a directory");
+  const fs::path shot = fs::weakly_canonical(fs::absolute(shot_dir));
+  const fs::path result = fs::weakly_canonical(fs::absolute(out));
+  const auto [s, r] = std::mismatch(shot.begin(), shot.end(), result.begin(), result.end());
+  if (s == shot.end())
+    throw FileError(out, "is the shot directory or inside it (" + shot.string() + "): choose an --out outside the shot");
+  // Only a result's own entries may be there already (an earlier or interrupted run of process).
+  if (!fs::is_directory(out)) {
+    if (fs::exists(out)) throw FileError(out, "exists and is not a directory: choose another --out");
+    return;
+  }
+  static const std::set<std::string> own = {"meshes", "clouds", "strain", "template", "report.json", "angles.csv",
+                                            "markers.csv", "curves.csv", "bend.png", "eval.json"};
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    if (!own.count(name) && name.find(".partial-") == std::string::npos)
+      throw FileError(out, "holds " + name + ", which is no part of a result: choose a new or empty --out");
+  }
+}
+
+// A result may only be resumed by the run that made it: the same shot, frame range and template.
+void check_same_run(const json& old, const fs::path& report_path, const fs::path& out, const fs::path& shot_dir,
+                    int first, int end, const StickTemplate& stick) {
+  const auto refuse = [&](const std::string& why) {
+    throw FileError(report_path, "cannot resume: " + why + "; process into another --out to start afresh");
+  };
+  const std::string shot = fs::weakly_canonical(fs::absolute(shot_dir)).string();
+  const std::string old_shot = old.value("shot", "");
+  if (old_shot.empty() || fs::weakly_canonical(fs::path(old_shot)).string() != shot)
+    refuse("the run was of the shot " + old_shot + ", not " + shot);
+  const json range = old.value("frame_range", json::array());
+  const bool has_range = range.is_array() && range.size() == 2 && range[0].is_number_integer() && range[1].is_number_integer();
+  if (!has_range || range[0].get<int>() != first || range[1].get<int>() != end)
+    refuse("the run was of frames " +
+           (has_range ? std::to_string(range[0].get<int>()) + ":" + std::to_string(range[1].get<int>())
+                      : std::string("(unknown)")) +
+           ", this one of " + std::to_string(first) + ":" + std::to_string(end) +
+           " (give the same --frames to resume it)");
+  if (old.value("template_vertices", std::size_t{0}) != stick.surface.vertices.size())
+    refuse("the run was made with another template");
+  if (fs::exists(out / "template")) {
+    const StickTemplate used = load_template(out / "template");
+    bool same = used.surface.triangles == stick.surface.triangles;
+    for (std::size_t i = 0; same && i < stick.surface.vertices.size(); ++i)
+      same = (used.surface.vertices[i] - stick.surface.vertices[i]).norm() < 1e-9;
+    if (!same) refuse("the run was made with another template (" + (out / "template").string() + " differs)");
+  }
+}
+
 }  // namespace
 
 std::vector<MarkerFrame> read_marker_frames(const fs::path& path, std::size_t vertex_count) {
@@ -203,6 +260,7 @@ std::vector<MarkerFrame> read_marker_frames(const fs::path& path, std::size_t ve
 ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& template_in, const fs::path& out,
                             const ProcessOptions& options) {
   const auto start = std::chrono::steady_clock::now();
+  check_result_directory(out, shot_dir);
   const Shot shot = open_shot(shot_dir);
   const int frame_count = static_cast<int>(shot.frames.size());
   const int first = options.first_frame;
@@ -232,7 +290,8 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
   summary.device = context ? context->device_name() : "cpu";
   summary.bend_solver = pipeline.bend_solver_name();
 
-  // The result directory: a new one, or the one an interrupted run left (--resume).
+  // The result directory: a new one, or the one an interrupted run left (--resume); one writer.
+  const DirectoryLock lock(out);
   const fs::path report_path = out / "report.json";
   std::vector<json> frames;
   Track track;
@@ -247,11 +306,11 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
     } catch (const json::exception& e) {
       throw FileError(report_path, std::string("is not valid JSON (cannot resume): ") + e.what());
     }
-    if (old.value("template_vertices", std::size_t{0}) != stick.surface.vertices.size())
-      throw FileError(report_path, "was made with another template (cannot resume)");
+    check_same_run(old, report_path, out, shot_dir, first, end, stick);
     for (const json& f : old.at("frames")) {
       const int k = f.at("frame").get<int>();
-      if (k < first || k >= end) continue;
+      if (k < first || k >= end) throw FileError(report_path, "cannot resume: it lists frame " + std::to_string(k) +
+                                                                  ", outside its own frame range");
       frames.push_back(f);
       resume_from = std::max(resume_from, k + 1);
       if (f.at("ok").get<bool>()) {
@@ -327,7 +386,12 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
       track.lost();
     } else {
       const cv::Mat left = mono(pair.left);
-      const cv::Mat neighbour = !previous_left.empty() ? previous_left : left_of(k + 1);
+      cv::Mat neighbour = previous_left;
+      // After a frame that could not be read: the nearest readable frame on either side.
+      for (int d = 1; neighbour.empty() && d <= kNeighbourReach; ++d) {
+        neighbour = left_of(k + d);
+        if (neighbour.empty()) neighbour = left_of(k - d);
+      }
       FrameResult r;
       if (neighbour.empty()) {
         r.failure = "motion mask: no neighbouring frame to compare with";

@@ -216,10 +216,20 @@ TemplateCheck check_template(const StickTemplate& stick) {
   return check;
 }
 
-void save_template(const fs::path& dir, const StickTemplate& stick) {
+const ProductKind& template_product() {
+  static const ProductKind kind{"template", kManifest, {kManifest, kSurface, kNodes, kTets, kLabels},
+                                [](const fs::path& dir) {
+                                  std::ifstream in(dir / kManifest);
+                                  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+                                  return j.is_object() && j.value("format", "") == kTemplateFormat;
+                                }};
+  return kind;
+}
+
+void save_template(const fs::path& dir, const StickTemplate& stick, bool force) {
   if (const TemplateCheck check = check_template(stick); !check.ok)
     throw TemplateError("refusing to save a template that fails its check: " + check.problems.front());
-  write_directory_atomically(dir, [&](const fs::path& tmp) {
+  write_directory_atomically(dir, template_product(), force, [&](const fs::path& tmp) {
     write_triangle_mesh(tmp / kSurface, stick.surface);
     write_file_atomically(tmp / kNodes, [&](std::ostream& out) { write_tetgen_nodes(out, stick.volume.vertices); }, false);
     write_file_atomically(tmp / kTets, [&](std::ostream& out) { write_tetgen_tets(out, stick.volume.tets); }, false);

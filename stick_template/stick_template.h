@@ -3,6 +3,7 @@
 // as a directory.
 #pragma once
 
+#include "geometry/files.h"
 #include "geometry/types.h"
 #include "stick_template/labels.h"
 #include "stick_template/remesh.h"
@@ -64,8 +65,11 @@ struct TemplateCheck {
 TemplateCheck check_template(const StickTemplate& stick);
 
 // Writes DIR atomically: surface.ply, volume.node + volume.ele (TetGen format, 0-based),
-// labels.json and the manifest template.json. A failed save leaves no DIR behind.
-void save_template(const std::filesystem::path& dir, const StickTemplate& stick);
+// labels.json and the manifest template.json. A failed save leaves no DIR behind. An existing DIR
+// that is no template is refused unless `force` (geometry/files.h: ProductKind).
+void save_template(const std::filesystem::path& dir, const StickTemplate& stick, bool force = false);
+// The template bundle as a kind of output directory, for commands that check --out up front.
+const ProductKind& template_product();
 
 // Throws FileError naming the file that is missing or malformed.
 StickTemplate load_template(const std::filesystem::path& dir);

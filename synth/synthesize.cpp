@@ -78,7 +78,7 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
                              {"samples_per_pixel", options.samples_per_pixel}, {"exposure_s", options.exposure_s},
                              {"peak_frame", peak_frame(options)},
                              {"rig", to_json(options.rig)}};
-  ShotWriter writer(out, info, rig.calibration);
+  ShotWriter writer(out, info, rig.calibration, options.force);
   const fs::path truth = writer.staging_dir() / "truth";
   fs::create_directories(truth / "meshes");
   save_template(truth / "template", stick);

@@ -30,6 +30,7 @@ struct SynthOptions {
   // The template bundle to bend; empty: the procedural stick, built on the fly.
   std::optional<std::filesystem::path> template_dir;
   int threads = 0;  // 0: all cores
+  bool force = false;  // write into an OUT that holds no shot, replacing only a shot's entries
   // Called after each frame with (frames done, frames in all).
   std::function<void(int, int)> progress;
 };

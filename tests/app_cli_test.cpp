@@ -108,3 +108,65 @@ TEST(AppCli, BadInputGivesClearErrorsAndNoOutput) {
   EXPECT_NE(eval.exit_code, 0);
   EXPECT_NE(eval.output.find("shot.json"), std::string::npos) << eval.output;
 }
+
+// Issue 14.1: synth and import refuse an --out that holds something other than a shot, and with
+// --force replace only a shot's own files there; a shot they wrote is replaced without asking.
+TEST(AppCli, OutputThatIsNoShotIsRefusedAndForceKeepsOtherFiles) {
+  const fs::path dir = temp_dir("cli_out_guard");
+  const fs::path v = dir / "v";
+  fs::create_directories(v);
+  write_text(v / "keep", "x");
+  const std::string synth = "synth --frames 1 --samples 1 --rig " + (dir / "rig.json").string() + " --out ";
+  write_text(dir / "rig.json", R"({"width": 96, "height": 80, "focal_px": 150})");
+  const CommandRun refused = run(synth + v.string());
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.output.find("--force"), std::string::npos) << refused.output;
+  EXPECT_TRUE(fs::exists(v / "keep")) << "the user's file is gone";
+  EXPECT_FALSE(fs::exists(v / "shot.json"));
+  EXPECT_FALSE(fs::exists(dir / "v.partial")) << "refused before any work";
+
+  const CommandRun forced = run(synth + v.string() + " --force");
+  ASSERT_EQ(forced.exit_code, 0) << forced.output;
+  EXPECT_TRUE(fs::exists(v / "keep"));
+  EXPECT_NO_THROW(sb::open_shot(v));
+
+  const fs::path shot = dir / "shot";
+  ASSERT_EQ(run(synth + shot.string()).exit_code, 0);
+  const CommandRun again = run(synth + shot.string());  // a shot: replaced
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+
+  // import over the same directory with the user's file: refused, then forced.
+  const fs::path frames = dir / "frames";
+  fs::create_directories(frames);
+  for (int cam = 0; cam < 2; ++cam)
+    fs::copy_file(shot / ("cam" + std::to_string(cam)) / "000000.png", frames / ("c" + std::to_string(cam) + "_0.png"));
+  const std::string import = "import --left '" + (frames / "c0_*.png").string() + "' --right '" +
+                             (frames / "c1_*.png").string() + "' --calibration " + (shot / "calibration.yml").string() +
+                             " --out " + v.string();
+  fs::remove(v / "shot.json");  // no longer a shot
+  const CommandRun import_refused = run(import);
+  EXPECT_NE(import_refused.exit_code, 0) << import_refused.output;
+  EXPECT_TRUE(fs::exists(v / "keep"));
+  const CommandRun import_forced = run(import + " --force");
+  EXPECT_EQ(import_forced.exit_code, 0) << import_forced.output;
+  EXPECT_TRUE(fs::exists(v / "keep"));
+  EXPECT_FALSE(fs::exists(v / "truth")) << "the synthetic truth of the old files is not left beside an imported shot";
+
+  const CommandRun empty = run(std::string("synth --frames 1 --samples 1 --out ''"));
+  EXPECT_NE(empty.exit_code, 0) << empty.output;
+}
+
+// Issue 14.7: a run in which every frame failed is not a success.
+TEST(AppCli, ProcessWhereEveryFrameFailsExitsNonZero) {
+  const fs::path dir = temp_dir("cli_all_failed");
+  write_text(dir / "rig.json", R"({"width": 96, "height": 80, "focal_px": 150})");
+  const fs::path shot = dir / "shot";
+  ASSERT_EQ(run("synth --frames 2 --samples 1 --rig " + (dir / "rig.json").string() + " --out " + shot.string()).exit_code, 0);
+  const CommandRun r = run("process " + shot.string() + " --template " + (shot / "truth" / "template").string() +
+                           " --out " + (dir / "out").string());
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("every one of the 2 frames failed"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "out" / "report.json")) << "the reasons are kept";
+  const CommandRun help = run("process --help");
+  EXPECT_NE(help.output.find("Exit status"), std::string::npos) << help.output;
+}

@@ -1,9 +1,11 @@
 #include "capture/chessboard_calibration.h"
+#include "geometry/files.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include <fstream>
+#include <functional>
 
 #include <unistd.h>
 
@@ -81,4 +83,73 @@ TEST(ChessboardCalibration, BoardNeverFoundIsAnError) {
     EXPECT_NE(std::string(e.what()).find("only 0 of 3"), std::string::npos) << e.what();
   }
   EXPECT_THROW(sb::glob_files((dir / "nothing*.png").string()), sb::CalibrationError);
+}
+
+// Issue 14.2: a calibration that cannot describe two cameras is an error naming the file and
+// the field when it is read, never an OpenCV assert (or an abort in a worker) later.
+TEST(StereoCalibrationFile, ImpossibleValuesAreErrorsNamingTheField) {
+  const fs::path dir = temp_dir("calib-values");
+  sb::StereoCalibration good;
+  good.image_width = 64;
+  good.image_height = 48;
+  good.K0 << 80, 0, 32, 0, 80, 24, 0, 0, 1;
+  good.K1 = good.K0;
+  good.D0 = good.D1 = {0, 0, 0, 0, 0};
+  good.T = sb::Vec3(0.1, 0, 0);
+  const fs::path path = dir / "calibration.yml";
+  sb::write_stereo_calibration(path, good);
+  EXPECT_NO_THROW(sb::read_stereo_calibration(path));
+
+  const auto error_of = [&](const sb::StereoCalibration& c) -> std::string {
+    sb::write_stereo_calibration(path, c);
+    try {
+      sb::read_stereo_calibration(path);
+    } catch (const sb::FileError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  struct Case {
+    const char* what;
+    std::function<void(sb::StereoCalibration&)> spoil;
+    const char* field;
+  };
+  const std::vector<Case> cases = {
+      {"fx = 0", [](sb::StereoCalibration& c) { c.K0(0, 0) = 0; }, "'K0'"},
+      {"all zeros", [](sb::StereoCalibration& c) { c.K1.setZero(); }, "'K1'"},
+      {"negative fy", [](sb::StereoCalibration& c) { c.K1(1, 1) = -80; }, "'K1'"},
+      {"bottom row", [](sb::StereoCalibration& c) { c.K0(2, 2) = 0; }, "'K0'"},
+      {"6 coefficients", [](sb::StereoCalibration& c) { c.D0 = {0, 0, 0, 0, 0, 0}; }, "'D0'"},
+      {"3 coefficients", [](sb::StereoCalibration& c) { c.D1 = {0, 0, 0}; }, "'D1'"},
+      {"no rotation", [](sb::StereoCalibration& c) { c.R(0, 0) = 2; }, "'R'"},
+      {"no baseline", [](sb::StereoCalibration& c) { c.T = sb::Vec3::Zero(); }, "'T'"},
+  };
+  for (const Case& k : cases) {
+    sb::StereoCalibration c = good;
+    k.spoil(c);
+    const std::string e = error_of(c);
+    EXPECT_NE(e.find(k.field), std::string::npos) << k.what << ": " << e;
+    EXPECT_NE(e.find(path.string()), std::string::npos) << k.what << ": " << e;
+  }
+  for (const std::vector<double>& d : {std::vector<double>(4), std::vector<double>(8), std::vector<double>(12),
+                                       std::vector<double>(14)}) {
+    sb::StereoCalibration c = good;
+    c.D0 = d;
+    EXPECT_EQ(error_of(c), "") << d.size() << " coefficients are one of OpenCV's models";
+  }
+
+  // A truncated file: an error naming it, not an exception from OpenCV's parser.
+  sb::write_stereo_calibration(path, good);
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  std::ofstream(path, std::ios::trunc) << text.substr(0, text.size() / 2);
+  try {
+    sb::read_stereo_calibration(path);
+    ADD_FAILURE() << "a truncated calibration was read";
+  } catch (const sb::FileError& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not a FileError: " << e.what();
+  }
 }

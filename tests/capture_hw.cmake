@@ -1,6 +1,6 @@
 # Calibration, import and camera capture (capture/); the lead's shot-format tests are in capture.cmake.
 stickbend_add_test(capture_calibration_tests SOURCES capture_calibration_test.cpp
-  LIBS stickbend_capture opencv_imgcodecs LABELS cpu capture)
+  LIBS stickbend_capture opencv_imgcodecs LABELS cpu capture TIMEOUT 45)  # the real pairs: 6 s alone
 stickbend_add_test(capture_import_tests SOURCES capture_import_test.cpp
   LIBS stickbend_capture opencv_imgcodecs opencv_videoio LABELS cpu capture)
 stickbend_add_test(capture_acquisition_tests SOURCES capture_acquisition_test.cpp
@@ -10,6 +10,6 @@ stickbend_add_test(capture_aravis_tests SOURCES capture_aravis_test.cpp
   SLOW FakeGvCameras.CameraThatStopsMidCaptureKeepsWhatWasCaptured 60)  # 17 s alone
 # The calibrate, import, cameras and capture commands as a user runs them.
 stickbend_add_test(capture_cli_tests SOURCES capture_cli_test.cpp
-  LIBS stickbend_capture opencv_imgcodecs opencv_videoio LABELS cpu capture)
+  LIBS stickbend_capture opencv_imgcodecs opencv_videoio LABELS cpu capture TIMEOUT 45)  # 7 s alone at most
 target_compile_definitions(capture_cli_tests PRIVATE STICKBEND_EXE="$<TARGET_FILE:stickbend>")
 add_dependencies(capture_cli_tests stickbend)

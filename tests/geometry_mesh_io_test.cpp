@@ -162,10 +162,57 @@ TEST(MeshIo, FailedWriteLeavesNothingBehind) {
                }),
                std::runtime_error);
   EXPECT_TRUE(fs::is_empty(dir));
-  EXPECT_THROW(sb::write_directory_atomically(dir / "bundle", [](const fs::path& tmp) {
-                 std::ofstream(tmp / "a.txt") << "half";
-                 throw std::runtime_error("interrupted");
-               }),
+  EXPECT_THROW(sb::write_directory_atomically(dir / "bundle", {"bundle", "m.json", {"m.json", "a.txt"}, {}}, false,
+                                              [](const fs::path& tmp) {
+                                                std::ofstream(tmp / "a.txt") << "half";
+                                                throw std::runtime_error("interrupted");
+                                              }),
                std::runtime_error);
   EXPECT_TRUE(fs::is_empty(dir));
+}
+
+// Issue 14.1: a command's --out replaces only its own kind of product; another directory is
+// refused, and --force replaces only the product's entries in it.
+TEST(ProductDirectory, ForeignDirectoryIsRefusedAndForceKeepsWhatIsNotTheProducts) {
+  const fs::path dir = tmp_dir("product");
+  const sb::ProductKind kind{"bundle", "m.json", {"m.json", "data.txt", "old.txt"},
+                             [](const fs::path& d) { return fs::exists(d / "m.json"); }};
+  const auto write = [&](const fs::path& at, bool force) {
+    sb::write_directory_atomically(at, kind, force, [](const fs::path& tmp) {
+      std::ofstream(tmp / "data.txt") << "new";
+      std::ofstream(tmp / "m.json") << "{}";
+    });
+  };
+  const auto text = [](const fs::path& p) {
+    std::ifstream in(p);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  fs::create_directories(dir / "home");
+  std::ofstream(dir / "home" / "keep") << "x";
+  std::ofstream(dir / "home" / "data.txt") << "mine";
+  try {
+    write(dir / "home", false);
+    ADD_FAILURE() << "a directory that holds no bundle was replaced";
+  } catch (const sb::FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("--force"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(text(dir / "home" / "keep"), "x");
+  EXPECT_EQ(text(dir / "home" / "data.txt"), "mine");
+  EXPECT_FALSE(fs::exists(dir / "home" / "m.json"));
+
+  write(dir / "home", true);  // --force: the bundle's entries replaced, the rest kept
+  EXPECT_EQ(text(dir / "home" / "keep"), "x");
+  EXPECT_EQ(text(dir / "home" / "data.txt"), "new");
+  std::ofstream(dir / "home" / "old.txt") << "an entry of the old bundle";
+  write(dir / "home", false);  // now a bundle: replaced without --force, old entries gone
+  EXPECT_FALSE(fs::exists(dir / "home" / "old.txt"));
+  EXPECT_EQ(text(dir / "home" / "keep"), "x");
+
+  write(dir / "new", false);  // absent, and empty: written
+  fs::create_directories(dir / "empty");
+  write(dir / "empty", false);
+  EXPECT_EQ(text(dir / "empty" / "data.txt"), "new");
+  EXPECT_THROW(write(dir / "home" / "keep", false), sb::FileError) << "a file is no directory";
+  EXPECT_THROW(write("", false), sb::FileError);
+  EXPECT_THROW(write(" ", false), sb::FileError);
 }

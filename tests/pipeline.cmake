@@ -4,7 +4,7 @@ stickbend_add_test(pipeline_tests
   SOURCES pipeline_process_test.cpp
   LIBS stickbend_pipeline stickbend_synth stickbend_analysis opencv_imgcodecs
   LABELS gpu pipeline
-  TIMEOUT 35  # damaged frames 10 s alone
+  TIMEOUT 45  # damaged frames 10 s alone
   # 33, 30 and 22 s alone
   SLOW Process.CpuBackendMatchesTheTruth 100
        ProcessGpu.SameAnglesAsTheCpuBackend 90

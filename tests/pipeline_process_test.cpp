@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <optional>
 
@@ -168,15 +169,21 @@ TEST(Process, ResumeContinuesWhereTheRunStopped) {
 TEST(Process, UnreadableFramesAreSkippedAndReported) {
   const fs::path shot = scratch() / "damaged";
   fs::copy(short_shot().dir, shot, fs::copy_options::recursive);
+  { std::ofstream(shot / "cam1" / "000001.png", std::ios::trunc); }  // zero bytes
   fs::remove(shot / "cam1" / "000003.png");
   { std::ofstream(shot / "cam0" / "000007.png", std::ios::trunc) << "not a png"; }
   const ProcessSummary s = process_shot(shot, short_shot().stick, scratch() / "damaged_out", {});
-  ASSERT_EQ(s.failures.size(), 2u);
-  EXPECT_NE(s.failures[0].find("frame 3"), std::string::npos) << s.failures[0];
-  EXPECT_NE(s.failures[1].find("frame 7"), std::string::npos) << s.failures[1];
+  // Only the damaged frames (issue 14.7): frames 0 and 2, whose next frames cannot be read, compare
+  // with the nearest readable frame instead.
+  ASSERT_EQ(s.failures.size(), 3u) << ::testing::PrintToString(s.failures);
+  EXPECT_NE(s.failures[0].find("frame 1"), std::string::npos) << s.failures[0];
+  EXPECT_NE(s.failures[1].find("frame 3"), std::string::npos) << s.failures[1];
+  EXPECT_NE(s.failures[2].find("frame 7"), std::string::npos) << s.failures[2];
   EXPECT_EQ(s.frames, kShortFrames);
   EXPECT_FALSE(fs::exists(scratch() / "damaged_out" / "meshes" / "000003.ply"));
   EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000004.ply"));
+  EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000000.ply"));
+  EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000002.ply"));
   EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000009.ply"));
 }
 
@@ -198,6 +205,115 @@ TEST(Process, CalibrationOfAnotherImageSizeIsAnError) {
     EXPECT_NE(std::string(e.what()).find("640"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(scratch() / "wrong_calibration_out" / "report.json"));
+}
+
+}  // namespace
+}  // namespace sb
+
+namespace sb {
+namespace {
+
+// A 3-frame shot too small to reconstruct (every frame fails fast): enough for the rules about
+// the result directory, which do not depend on frames succeeding.
+const TestShot& tiny_shot() {
+  static const TestShot shot = [] {
+    static const auto stale = fs::remove_all(scratch());
+    (void)stale;
+    TestShot s;
+    s.dir = scratch() / "tiny_shot";
+    synth::SynthOptions o;
+    o.frames = 3;
+    o.samples_per_pixel = 1;
+    o.rig.width = 96;
+    o.rig.height = 80;
+    o.rig.focal_px = 150;
+    synth::synthesize_shot(o, s.dir);
+    s.stick = load_template(s.dir / "truth" / "template");
+    return s;
+  }();
+  return shot;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Issue 14.3: --resume continues exactly the run it finds, or refuses with the reason.
+TEST(Process, ResumeRefusesAnotherRangeShotOrTemplate) {
+  const TestShot& shot = tiny_shot();
+  const fs::path out = scratch() / "tiny_out";
+  ProcessOptions run;
+  run.first_frame = 1;
+  run.end_frame = 3;
+  process_shot(shot.dir, shot.stick, out, run);
+  const std::string report = [&] {
+    std::ifstream in(out / "report.json");
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }();
+  ProcessOptions resume = run;
+  resume.resume = true;
+  ProcessOptions other_range = resume;
+  other_range.first_frame = 0;
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, out, other_range); }).find("frames 1:3"), std::string::npos);
+  other_range.first_frame = 1;
+  other_range.end_frame = 2;
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, out, other_range); }).find("--frames"), std::string::npos);
+
+  const fs::path copy = scratch() / "tiny_copy";
+  fs::copy(shot.dir, copy, fs::copy_options::recursive);
+  EXPECT_NE(error_of([&] { process_shot(copy, shot.stick, out, resume); }).find("the shot"), std::string::npos);
+
+  StickTemplate moved = shot.stick;
+  moved.surface.vertices[0].x() += 0.001;
+  moved.volume.vertices[0].x() += 0.001;
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, moved, out, resume); }).find("another template"), std::string::npos);
+
+  std::ifstream in(out / "report.json");
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), report)
+      << "a refused resume leaves the result as it was";
+  EXPECT_EQ(error_of([&] { process_shot(shot.dir, shot.stick, out, resume); }), "") << "the same run resumes";
+}
+
+// Issue 14.4: --out must be a directory of its own.
+TEST(Process, OutputMustBeADirectoryOfItsOwn) {
+  const TestShot& shot = tiny_shot();
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, "", {}); }).find("empty path"), std::string::npos);
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, " ", {}); }).find("empty path"), std::string::npos);
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, shot.dir, {}); }).find("inside it"), std::string::npos);
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, shot.dir / "result", {}); }).find("inside it"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(shot.dir / "result"));
+  EXPECT_FALSE(fs::exists(shot.dir / "report.json"));
+  const fs::path foreign = scratch() / "foreign";
+  fs::create_directories(foreign / "meshes");
+  std::ofstream(foreign / "notes.txt") << "mine";
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, foreign, {}); }).find("notes.txt"), std::string::npos);
+  EXPECT_FALSE(fs::exists(foreign / "report.json"));
+}
+
+}  // namespace
+}  // namespace sb
+
+namespace sb {
+namespace {
+
+// Issue 14.11: a second writer of one result directory is refused while the first holds it.
+TEST(Process, SecondWriterOfOneOutputIsRefused) {
+  const TestShot& shot = tiny_shot();
+  const fs::path out = scratch() / "locked_out";
+  {
+    const DirectoryLock first(out);  // as another run would hold it
+    const std::string e = error_of([&] { process_shot(shot.dir, shot.stick, out, {}); });
+    EXPECT_NE(e.find("another stickbend run"), std::string::npos) << e;
+    EXPECT_FALSE(fs::exists(out / "report.json"));
+  }
+  EXPECT_EQ(error_of([&] { process_shot(shot.dir, shot.stick, out, {}); }), "") << "free once the first is done";
+  EXPECT_TRUE(fs::exists(out / "report.json"));
 }
 
 }  // namespace

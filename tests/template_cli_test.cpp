@@ -89,6 +89,21 @@ TEST(TemplateCli, ImportedMeshInMillimetres) {
   EXPECT_TRUE(check_template(t).ok);
 }
 
+// Issue 14.1: an --out holding other files is refused before the build, and --force replaces
+// only the template's own files there.
+TEST(TemplateCli, OutputThatIsNoTemplateIsRefusedAndForceKeepsOtherFiles) {
+  const fs::path out = test::scratch_dir("cli-guard") / "v";
+  fs::create_directories(out);
+  std::ofstream(out / "keep") << "x";
+  const std::string e = run_cli({"template", "--procedural", "--vertices", "800", "--out", out.string()});
+  EXPECT_NE(e.find("--force"), std::string::npos) << e;
+  EXPECT_TRUE(fs::exists(out / "keep"));
+  EXPECT_FALSE(fs::exists(out / "template.json"));
+  ASSERT_EQ(run_cli({"template", "--procedural", "--vertices", "800", "--force", "--out", out.string()}), "");
+  EXPECT_TRUE(fs::exists(out / "keep"));
+  EXPECT_TRUE(check_template(load_template(out)).ok);
+}
+
 TEST(TemplateCli, NeedsASource) {
   const fs::path out = test::scratch_dir("cli-none") / "stick";
   EXPECT_NE(run_cli({"template", "--out", out.string()}).find("--procedural or --mesh"), std::string::npos);

@@ -113,6 +113,9 @@ ShotEvaluation evaluate_reconstruction(const fs::path& out, const fs::path& shot
   if (good > 0) {
     e.mean_shaft_rms_mm /= good;
     e.mean_blade_rms_mm /= good;
+  } else {  // nothing measured: no number that could pass for a measurement (null in JSON)
+    e.mean_shaft_rms_mm = e.mean_blade_rms_mm = e.max_vertex_error_mm = std::nan("");
+    e.max_angle_ab_deg = e.max_angle_ac_deg = std::nan("");
   }
   e.max_angle_ab_error_deg = e.max_angle_ab_deg - e.truth_max_angle_ab_deg;
   e.max_angle_ac_error_deg = e.max_angle_ac_deg - e.truth_max_angle_ac_deg;

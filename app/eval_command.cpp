@@ -32,6 +32,13 @@ void add_eval_command(CLI::App& app) {
                   f.truth_angle_ac_deg);
     }
     std::printf("\nframes: %zu, failed: %d\n", e.frames.size(), e.failed_frames);
+    if (e.failed_frames == static_cast<int>(e.frames.size())) {
+      if (!args->json.empty())
+        write_file_atomically(args->json, [&](std::ostream& out) { out << to_json(e).dump(2) << '\n'; }, false);
+      std::fprintf(stderr, "stickbend: error: no frame of %s was reconstructed: there is no error to measure\n",
+                   args->out.c_str());
+      throw CLI::RuntimeError(3);
+    }
     std::printf("mean RMS vertex error: shaft %.2f mm, blade %.2f mm; largest vertex error %.2f mm\n",
                 e.mean_shaft_rms_mm, e.mean_blade_rms_mm, e.max_vertex_error_mm);
     std::printf("maximum bend A-B: measured %.2f deg, true %.2f deg, error %+.2f deg\n", e.max_angle_ab_deg,

@@ -13,6 +13,8 @@ PACKAGES=(
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libembree-dev libopen3d-dev libnanoflann-dev
   # images, stereo, cameras (Debian's libaravis-dev forgets libusb-1.0-0-dev, which its .pc needs)
   libopencv-dev libaravis-dev aravis-tools libusb-1.0-0-dev
+  # the capture tests' second fake GigE camera needs 127.0.0.2 on lo (ip addr add)
+  iproute2
   # meshing and the independent FEM reference
   tetgen calculix-ccx
   # command line, files, tests, benchmarks

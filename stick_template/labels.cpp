@@ -69,8 +69,10 @@ double max_radius(const AxisCoordinates& c, double from, double to) {
 }  // namespace
 
 void validate(const LabelOptions& o) {
-  if (o.marker_fractions.empty() || o.marker_fractions.size() > 26)
-    throw TemplateError("labels: give 1 to 26 marker fractions");
+  // The bend angles are A-B and A-C: fewer than three frames would fail every processed frame.
+  if (o.marker_fractions.size() < 3 || o.marker_fractions.size() > 26)
+    throw TemplateError("labels: give 3 to 26 marker fractions (A, B, C, ...: the bend angles are A-B and A-C), not " +
+                        std::to_string(o.marker_fractions.size()));
   for (std::size_t i = 0; i < o.marker_fractions.size(); ++i) {
     const double f = o.marker_fractions[i];
     if (!(f > 0 && f < 1)) throw TemplateError("labels: marker fractions must lie strictly between 0 and 1");

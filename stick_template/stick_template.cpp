@@ -52,6 +52,7 @@ TemplateBuild build_template(const TriangleMesh& input, const TemplateOptions& o
 
   TriangleMesh mesh = weld_coincident_vertices(input);
   require_closed(mesh);
+  if (const std::string problem = analyse_surface(mesh).stick_problem(); !problem.empty()) throw TemplateError(problem);
   if (enclosed_volume(mesh) < 0) {
     for (Triangle& t : mesh.triangles) std::swap(t[1], t[2]);
     report.flipped_input = true;
@@ -126,7 +127,7 @@ TemplateCheck check_template(const StickTemplate& stick) {
   const TetMesh& volume = stick.volume;
   const std::size_t nv = surface.vertices.size();
 
-  if (const SurfaceTopology topo = analyse_surface(surface); !topo.closed()) fail("surface: " + topo.problem());
+  if (const std::string problem = analyse_surface(surface).stick_problem(); !problem.empty()) fail("surface: " + problem);
   if (volume.vertices.size() != nv) {
     fail(format("tet mesh has %zu vertices, the surface %zu", volume.vertices.size(), nv));
   } else {
@@ -201,7 +202,7 @@ TemplateCheck check_template(const StickTemplate& stick) {
   }
   if (l.constraint_line_offsets.size() != l.constraint_line.size())
     fail("labels: constraint line and its offsets differ in length");
-  if (l.markers.empty()) fail("labels: no marker frames");
+  if (l.markers.size() < 3) fail("labels: " + std::to_string(l.markers.size()) + " marker frames; the bend angles need A, B and C");
   for (const MarkerFrame& m : l.markers) {
     const std::vector<std::int32_t> v(m.vertices.begin(), m.vertices.end());
     if (out_of_range(v)) {

@@ -22,6 +22,12 @@ std::string SurfaceTopology::problem() const {
   return {};
 }
 
+std::string SurfaceTopology::stick_problem() const {
+  if (!closed()) return problem();
+  if (parts != 1) return "mesh has " + std::to_string(parts) + " separate parts; a stick is one closed surface";
+  return {};
+}
+
 SurfaceTopology analyse_surface(const TriangleMesh& mesh) {
   SurfaceTopology topo;
   const auto n = static_cast<std::int64_t>(mesh.vertices.size());
@@ -55,6 +61,21 @@ SurfaceTopology analyse_surface(const TriangleMesh& mesh) {
     else if (total > 2) ++topo.non_manifold_edges;
     else if (u.forward != 1) ++topo.misoriented_edges;
   }
+  // Parts: vertices joined by edges (union-find with path halving).
+  std::vector<std::int64_t> root(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i) root[static_cast<std::size_t>(i)] = i;
+  const auto find = [&](std::int64_t v) {
+    while (root[static_cast<std::size_t>(v)] != v)
+      v = root[static_cast<std::size_t>(v)] = root[static_cast<std::size_t>(root[static_cast<std::size_t>(v)])];
+    return v;
+  };
+  std::vector<bool> used(static_cast<std::size_t>(n), false);
+  for (const auto& [key, u] : edges) {
+    const auto a = static_cast<std::int64_t>(key >> 32), b = static_cast<std::int64_t>(key & 0xffffffffu);
+    used[static_cast<std::size_t>(a)] = used[static_cast<std::size_t>(b)] = true;
+    root[static_cast<std::size_t>(find(a))] = find(b);
+  }
+  for (std::int64_t i = 0; i < n; ++i) topo.parts += used[static_cast<std::size_t>(i)] && find(i) == i;
   return topo;
 }
 

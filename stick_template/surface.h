@@ -16,6 +16,7 @@ struct SurfaceTopology {
   int misoriented_edges = 0;    // used twice in the same direction: neighbours disagree on "out"
   int degenerate_triangles = 0; // a corner repeated
   int bad_indices = 0;          // a corner outside the vertex list
+  int parts = 0;                // connected pieces: a stick is one (a stray copy is closed too)
 
   bool closed() const {
     return boundary_edges == 0 && non_manifold_edges == 0 && misoriented_edges == 0 &&
@@ -23,6 +24,8 @@ struct SurfaceTopology {
   }
   // Empty when closed, else e.g. "mesh is not closed: 12 boundary edges".
   std::string problem() const;
+  // Empty when closed and in one piece, as a stick is; else what is wrong.
+  std::string stick_problem() const;
 };
 
 SurfaceTopology analyse_surface(const TriangleMesh& mesh);

@@ -167,6 +167,11 @@ TEST(AppCli, ProcessWhereEveryFrameFailsExitsNonZero) {
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_NE(r.output.find("every one of the 2 frames failed"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(dir / "out" / "report.json")) << "the reasons are kept";
+  // Issue 14.12: eval has nothing to measure, and says so instead of "mean RMS 0.00 mm".
+  const CommandRun eval = run("eval " + (dir / "out").string() + " --truth " + shot.string());
+  EXPECT_EQ(eval.exit_code, 3) << eval.output;
+  EXPECT_NE(eval.output.find("no frame"), std::string::npos) << eval.output;
+  EXPECT_EQ(eval.output.find("mean RMS"), std::string::npos) << eval.output;
   const CommandRun help = run("process --help");
   EXPECT_NE(help.output.find("Exit status"), std::string::npos) << help.output;
 }

@@ -3,7 +3,7 @@
 # Seconds alone on the 2-core machine: bench 16, compare 20, demo 30.
 stickbend_add_test(bench_tests SOURCES bench_test.cpp LIBS nlohmann_json::nlohmann_json LABELS gpu
   SLOW Bench.WritesTheDocumentedJsonWithMeasuredTimes 60
-       Compare.ExitStatusAgreesWithItsTable 60
-       Demo.BothBackendsAreEvaluatedAndCompared 90)
+       Compare.ExitStatusAgreesWithItsTable 75
+       Demo.BothBackendsAreEvaluatedAndCompared 120)
 target_compile_definitions(bench_tests PRIVATE STICKBEND_EXE="$<TARGET_FILE:stickbend>")
 add_dependencies(bench_tests stickbend)

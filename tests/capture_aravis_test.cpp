@@ -119,7 +119,8 @@ TEST(AravisFake, BayerIsDemosaicedIntoAColourShot) {
 class FakeGvCameras : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (::access(kFakeCamera, X_OK) != 0) GTEST_SKIP() << kFakeCamera << " missing (install aravis-tools)";
+    // scripts/install-deps.sh installs the simulator and `ip`: missing, they fail the test, not skip it.
+    ASSERT_EQ(::access(kFakeCamera, X_OK), 0) << kFakeCamera << " missing (install aravis-tools)";
     // The cameras' GVCP port and 127.0.0.2 are machine-wide: one such test at a time (ctest -j).
     lock_fd_ = ::open("/tmp/stickbend-fake-gv-cameras.lock", O_CREAT | O_RDWR, 0666);
     bool locked = false;
@@ -130,6 +131,7 @@ class FakeGvCameras : public ::testing::Test {
     ASSERT_TRUE(locked) << "another test held the fake GigE Vision cameras for 60 s";
     if (!has_address("127.0.0.2")) {
       if (std::system("ip addr add 127.0.0.2/8 dev lo 2>/dev/null") != 0) {
+        if (::geteuid() == 0) FAIL() << "cannot add 127.0.0.2 to lo: is iproute2 installed (scripts/install-deps.sh)?";
         GTEST_SKIP() << "cannot add 127.0.0.2 to lo (needs root: ip addr add 127.0.0.2/8 dev lo)";
       }
       added_address_ = true;

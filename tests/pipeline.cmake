@@ -6,9 +6,9 @@ stickbend_add_test(pipeline_tests
   LABELS gpu pipeline
   TIMEOUT 45  # damaged frames 10 s alone
   # 33, 30 and 22 s alone
-  SLOW Process.CpuBackendMatchesTheTruth 100
-       ProcessGpu.SameAnglesAsTheCpuBackend 90
-       Process.ResumeContinuesWhereTheRunStopped 70)
+  SLOW Process.CpuBackendMatchesTheTruth 120
+       ProcessGpu.SameAnglesAsTheCpuBackend 120
+       Process.ResumeContinuesWhereTheRunStopped 90)
 stickbend_add_test(pipeline_shaft_curve_tests
   SOURCES pipeline_shaft_curve_test.cpp
   LIBS stickbend_pipeline

@@ -71,6 +71,24 @@ TEST(TemplateCli, OpenMeshFailsWithoutOutput) {
   expect_no_output(out);
 }
 
+// Issue 14.6: a stick and a shifted copy of it is no template.
+TEST(TemplateCli, MeshOfTwoSeparatePartsFailsWithoutOutput) {
+  const fs::path dir = test::scratch_dir("cli-two");
+  const TriangleMesh one = make_procedural_stick({});
+  TriangleMesh two = one;
+  const auto offset = static_cast<std::int32_t>(one.vertices.size());
+  for (const Vec3& v : one.vertices) two.vertices.push_back(v + Vec3(0, 0.3, 0));
+  for (Triangle t : one.triangles) {
+    for (auto& corner : t) corner += offset;
+    two.triangles.push_back(t);
+  }
+  write_triangle_mesh(dir / "two.ply", two);
+  const fs::path out = dir / "stick";
+  const std::string e = run_cli({"template", "--mesh", (dir / "two.ply").string(), "--out", out.string()});
+  EXPECT_NE(e.find("2 separate parts"), std::string::npos) << e;
+  expect_no_output(out);
+}
+
 TEST(TemplateCli, ImportedMeshInMillimetres) {
   const fs::path dir = test::scratch_dir("cli-mm");
   TriangleMesh mm = make_procedural_stick({});

@@ -32,6 +32,35 @@ TEST(TemplateSurface, ClosedOctahedronPasses) {
   EXPECT_NO_THROW(require_closed(m));
 }
 
+// Issue 14.6: a stick and a shifted copy of it is closed piece by piece, but no stick.
+TEST(TemplateSurface, SeparatePartsAreNamed) {
+  TriangleMesh two = test::octahedron();
+  const TriangleMesh one = two;
+  const auto offset = static_cast<std::int32_t>(one.vertices.size());
+  for (const Vec3& v : one.vertices) two.vertices.push_back(v + Vec3(5, 0, 0));
+  for (Triangle t : one.triangles) {
+    for (auto& corner : t) corner += offset;
+    two.triangles.push_back(t);
+  }
+  const SurfaceTopology topo = analyse_surface(two);
+  EXPECT_EQ(topo.parts, 2);
+  EXPECT_TRUE(topo.closed());
+  EXPECT_NE(topo.stick_problem().find("2 separate parts"), std::string::npos) << topo.stick_problem();
+  EXPECT_EQ(analyse_surface(one).parts, 1);
+  EXPECT_EQ(analyse_surface(one).stick_problem(), "");
+}
+
+// Issue 14.8: the bend angles need marker frames A, B and C.
+TEST(TemplateLabels, FewerThanThreeMarkersAreRefused) {
+  LabelOptions o;
+  o.marker_fractions = {0.5};
+  EXPECT_NE(error_of([&] { validate(o); }).find("3 to 26 marker fractions"), std::string::npos);
+  o.marker_fractions = {0.2, 0.5};
+  EXPECT_NE(error_of([&] { validate(o); }).find("not 2"), std::string::npos);
+  o.marker_fractions = {0.2, 0.5, 0.8};
+  EXPECT_EQ(error_of([&] { validate(o); }), "(no error)");
+}
+
 TEST(TemplateSurface, HoleAndFlipAreNamed) {
   TriangleMesh open = test::octahedron();
   open.triangles.pop_back();

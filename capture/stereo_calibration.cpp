@@ -5,7 +5,9 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include <cctype>
 #include <cmath>
+#include <fstream>
 
 namespace sb {
 
@@ -15,8 +17,21 @@ namespace {
 
 cv::Mat read_matrix(const cv::FileStorage& fs, const fs::path& path, const char* name, int rows,
                     int cols) {
+  // Checked before OpenCV reads it: a damaged header can make OpenCV allocate gigabytes.
+  const cv::FileNode node = fs[name];
+  if (node.empty() || node.isNone()) throw FileError(path, std::string("calibration has no '") + name + "'");
+  const cv::FileNode node_rows = node["rows"], node_cols = node["cols"], data = node["data"];
+  if (!node.isMap() || !node_rows.isInt() || !node_cols.isInt() || !data.isSeq() || !node["dt"].isString())
+    throw FileError(path, std::string("calibration '") + name + "' is not an !!opencv-matrix (rows, cols, dt, data)");
+  const auto declared_rows = static_cast<long long>(static_cast<int>(node_rows));
+  const auto declared_cols = static_cast<long long>(static_cast<int>(node_cols));
+  if (declared_rows < 1 || declared_cols < 1 || declared_rows * declared_cols > 14 ||
+      static_cast<long long>(data.size()) != declared_rows * declared_cols)
+    throw FileError(path, std::string("calibration '") + name + "' is declared " + std::to_string(declared_rows) + "x" +
+                              std::to_string(declared_cols) + " with " + std::to_string(data.size()) +
+                              " values; calibration matrices have 1 to 14 values, as many as declared");
   cv::Mat m;
-  fs[name] >> m;
+  node >> m;
   if (m.empty()) throw FileError(path, std::string("calibration has no '") + name + "'");
   if ((rows > 0 && m.rows != rows) || (cols > 0 && m.cols != cols)) {
     throw FileError(path, std::string("calibration '") + name + "' is " + std::to_string(m.rows) +
@@ -53,6 +68,27 @@ void check_camera_matrix(const Eigen::Matrix3d& K, const fs::path& path, const c
   }
 }
 
+// OpenCV 4.6's YAML parser loops forever on some damaged files (found by fuzzing: a tag or a
+// list item where a field name belongs, at the start of a line). A calibration has its fields
+// at the start of lines, "name: value" or "name: !!opencv-matrix": anything else there is refused.
+void check_yaml_layout(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  bool body = false;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (!body) {
+      body = line.rfind("---", 0) == 0;
+      continue;
+    }
+    if (line.empty() || line[0] == ' ' || line[0] == '\t' || line[0] == '#') continue;
+    std::size_t k = 0;
+    while (k < line.size() && (std::isalnum(static_cast<unsigned char>(line[k])) || line[k] == '_')) ++k;
+    if (k == 0 || k >= line.size() || line[k] != ':')
+      throw FileError(path, "line " + std::to_string(n) + " is not \"name: value\" (a damaged calibration?)");
+  }
+}
+
 StereoCalibration read_fields(const cv::FileStorage& storage, const fs::path& path) {
   StereoCalibration c;
   storage["image_width"] >> c.image_width;
@@ -83,16 +119,21 @@ StereoCalibration read_fields(const cv::FileStorage& storage, const fs::path& pa
 
 StereoCalibration read_stereo_calibration(const fs::path& path) {
   if (!fs::exists(path)) throw FileError(path, "no such calibration file");
+  check_yaml_layout(path);
   cv::FileStorage storage;
+  // OpenCV's parser throws cv::Exception, and on some damaged files std::length_error or
+  // std::bad_alloc: each becomes an error naming the file.
   try {
     storage.open(path.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {
     throw FileError(path, std::string("not a readable OpenCV YAML file: ") + e.what());
   }
   if (!storage.isOpened()) throw FileError(path, "not a readable OpenCV YAML file");
   try {
     return read_fields(storage, path);
-  } catch (const cv::Exception& e) {
+  } catch (const FileError&) {
+    throw;
+  } catch (const std::exception& e) {
     throw FileError(path, std::string("not a readable OpenCV YAML calibration: ") + e.what());
   }
 }

@@ -266,6 +266,21 @@ struct PlyContents {
 PlyContents read_ply(const fs::path& path) {
   std::ifstream in = open_for_reading(path);
   const PlyHeader header = read_ply_header(path, in);
+  // The counts the header declares must fit in the bytes after it (a binary item takes at least
+  // its scalars and list counts, an ASCII one two characters a property), before anything is
+  // allocated for them: a damaged count would otherwise ask for gigabytes.
+  const auto body_bytes = static_cast<long double>(fs::file_size(path)) - static_cast<long double>(in.tellg());
+  long double needed = 0;
+  for (const PlyElement& element : header.elements) {
+    std::size_t item = 0;
+    for (const PlyProperty& p : element.properties)
+      item += header.format == PlyFormat::ascii ? 2 : ply_type_size(p.is_list ? p.count_type : p.type);
+    needed += static_cast<long double>(element.count) * static_cast<long double>(item);
+  }
+  if (needed > body_bytes)
+    throw FileError(path, "ends early: its header declares more elements than the " +
+                              std::to_string(static_cast<long long>(body_bytes)) +
+                              " bytes after it can hold (truncated, or a wrong count)");
   PlyBodyReader reader(path, in, header.format);
   PlyContents out;
   bool have_vertices = false;

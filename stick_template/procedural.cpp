@@ -151,7 +151,9 @@ nlohmann::json to_json(const StickParams& params) {
 StickParams stick_params_from_json(const nlohmann::json& json) {
   if (!json.is_object()) bad_param("expected a JSON object of named numbers");
   StickParams p;
-  for (const auto& [key, value] : json.items()) {
+  for (const auto& item : json.items()) {
+    const std::string& key = item.key();  // not a structured binding: clang 14 cannot capture one
+    const nlohmann::json& value = item.value();
     if (key == kSectionPoints) {
       if (!value.is_number_integer()) bad_param(std::string(kSectionPoints) + " must be an integer");
       p.section_points = value.get<int>();

@@ -113,11 +113,11 @@ TEST(TemplateCli, OutputThatIsNoTemplateIsRefusedAndForceKeepsOtherFiles) {
   const fs::path out = test::scratch_dir("cli-guard") / "v";
   fs::create_directories(out);
   std::ofstream(out / "keep") << "x";
-  const std::string e = run_cli({"template", "--procedural", "--vertices", "800", "--out", out.string()});
+  const std::string e = run_cli({"template", "--procedural", "--out", out.string()});
   EXPECT_NE(e.find("--force"), std::string::npos) << e;
   EXPECT_TRUE(fs::exists(out / "keep"));
   EXPECT_FALSE(fs::exists(out / "template.json"));
-  ASSERT_EQ(run_cli({"template", "--procedural", "--vertices", "800", "--force", "--out", out.string()}), "");
+  ASSERT_EQ(run_cli({"template", "--procedural", "--force", "--out", out.string()}), "");
   EXPECT_TRUE(fs::exists(out / "keep"));
   EXPECT_TRUE(check_template(load_template(out)).ok);
 }

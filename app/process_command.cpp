@@ -4,8 +4,11 @@
 #include "pipeline/process_shot.h"
 #include "stick_template/procedural.h"
 
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <memory>
+#include <system_error>
 
 namespace sb::app {
 
@@ -15,14 +18,29 @@ namespace {
 void parse_range(const std::string& text, int& first, int& end) {
   const auto colon = text.find(':');
   if (colon == std::string::npos) throw CLI::ValidationError("--frames", "expected A:B, e.g. 0:60 or 10:");
-  try {
-    const std::string a = text.substr(0, colon), b = text.substr(colon + 1);
-    first = a.empty() ? 0 : std::stoi(a);
-    end = b.empty() ? -1 : std::stoi(b);
-  } catch (const std::exception&) {
-    throw CLI::ValidationError("--frames", "'" + text + "' is not A:B with whole numbers");
-  }
+  // Digits only, all of each side: stoi would take "1e1" as 1 and "1abc" as 1.
+  const auto whole = [&](const std::string& side, int empty_value) {
+    if (side.empty()) return empty_value;
+    int value = 0;
+    const auto [rest, error] = std::from_chars(side.data(), side.data() + side.size(), value);
+    if (side.size() > 9 || error != std::errc() || rest != side.data() + side.size() || side[0] == '-')
+      throw CLI::ValidationError("--frames", "'" + text + "' is not A:B with frame numbers from 0 (at most 9 digits)");
+    return value;
+  };
+  first = whole(text.substr(0, colon), 0);
+  end = whole(text.substr(colon + 1), -1);
 }
+
+// A stiffness: finite and positive (CLI11's PositiveNumber lets NaN through).
+const CLI::Validator kFinitePositive(
+    [](const std::string& text) {
+      double value = 0;
+      const auto [rest, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+      if (error != std::errc() || rest != text.data() + text.size() || !std::isfinite(value) || !(value > 0))
+        return std::string("must be a finite positive number, not '") + text + "'";
+      return std::string();
+    },
+    "POSITIVE");
 
 }  // namespace
 
@@ -57,10 +75,10 @@ void add_process_command(CLI::App& app, const std::string& device) {
                 "gpu backend: bend step on the GPU solver too (on lavapipe about twice the CPU bend step's time)");
   cmd->add_option("--line-weight", args->weights.line,
                   "bend step: stiffness pulling each constraint-strip vertex onto the fitted curve (N/m)")
-      ->check(CLI::PositiveNumber)
+      ->check(kFinitePositive)
       ->capture_default_str();
   cmd->add_option("--blade-weight", args->weights.blade, "bend step: stiffness holding the blade against roll (N/m)")
-      ->check(CLI::PositiveNumber)
+      ->check(kFinitePositive)
       ->capture_default_str();
   cmd->add_flag("--no-final-alignment", args->no_final_alignment, "skip the last rigid fit of the bent shape");
   cmd->callback([args, &device] {

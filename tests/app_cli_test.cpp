@@ -175,3 +175,20 @@ TEST(AppCli, ProcessWhereEveryFrameFailsExitsNonZero) {
   const CommandRun help = run("process --help");
   EXPECT_NE(help.output.find("Exit status"), std::string::npos) << help.output;
 }
+
+// Issue 14.10: numbers on the command line mean what they say, or are errors.
+TEST(AppCli, ProcessRefusesLenientNumbers) {
+  const fs::path dir = temp_dir("cli_lenient");
+  const std::string base = "process " + dir.string() + " --procedural --out " + (dir / "out").string();
+  for (const char* frames : {"1e1:3", "0:1abc", "-1:3", "0x2:3", "12345678901:"}) {
+    const CommandRun r = run(base + " --frames " + frames);
+    EXPECT_NE(r.exit_code, 0) << frames << ": " << r.output;
+    EXPECT_NE(r.output.find("--frames"), std::string::npos) << frames << ": " << r.output;
+  }
+  for (const char* weight : {"nan", "inf", "-1", "0", "1e4x"}) {
+    const CommandRun r = run(base + " --line-weight " + weight);
+    EXPECT_NE(r.exit_code, 0) << weight << ": " << r.output;
+    EXPECT_NE(r.output.find("finite positive"), std::string::npos) << weight << ": " << r.output;
+  }
+  EXPECT_FALSE(fs::exists(dir / "out")) << "nothing written";
+}

@@ -81,6 +81,7 @@ struct BackendRun {
   int measured = 0, failed = 0;
   std::vector<std::string> failures;
   std::map<std::string, std::vector<double>> ms, gpu_ms;  // per stage, measured frames only
+  std::map<std::string, std::vector<double>> counters;    // kCounterNames, tracked measured frames
   FrameResult last;                                        // the last good measured frame
 };
 
@@ -107,6 +108,9 @@ BackendRun run_backend(const LoadedFrames& frames, const StickTemplate& stick, B
       } else {
         for (const auto& [stage, value] : r.ms) run.ms[stage].push_back(value);
         for (const auto& [stage, value] : r.gpu_ms) run.gpu_ms[stage].push_back(value);
+        // Tracked frames only: a global alignment (first frame, lost track) is another workload.
+        if (!r.global_alignment)
+          for (const auto& [name, value] : r.gpu_counters) run.counters[name].push_back(value);
       }
     }
     track.advance(r);
@@ -126,9 +130,12 @@ json stage_json(const BackendRun& run) {
       s["gpu"] = {{"median_ms", median(g->second)}, {"p90_ms", percentile(g->second, 0.9)}};
     stages[stage] = s;
   }
+  json counters = json::object();
+  for (const auto& [name, values] : run.counters)
+    counters[name] = {{"median", median(values)}, {"p90", percentile(values, 0.9)}, {"frames", values.size()}};
   return {{"backend", to_string(run.backend)}, {"device", run.device},     {"bend_solver", run.bend_solver},
           {"measured_frames", run.measured},   {"failed_frames", run.failed}, {"failures", run.failures},
-          {"stages", stages}};
+          {"stages", stages},                  {"counters", counters}};
 }
 
 void print_runs(const std::vector<BackendRun>& runs) {
@@ -160,6 +167,20 @@ void print_runs(const std::vector<BackendRun>& runs) {
         std::printf(" %8.2f", med / median(c->second));
       else
         std::printf(" %8s", "-");
+    }
+    std::printf("\n");
+  }
+  std::printf("%-17s", "per tracked frame");
+  for (const BackendRun& r : runs) std::printf(" %9s med %9s p90", to_string(r.backend), to_string(r.backend));
+  std::printf("\n");
+  for (const std::string& name : kCounterNames) {
+    std::printf("%-17s", name.c_str());
+    for (const BackendRun& r : runs) {
+      const auto it = r.counters.find(name);
+      if (it == r.counters.end())
+        std::printf(" %13s %13s", "-", "-");
+      else
+        std::printf(" %13.2f %13.2f", median(it->second), percentile(it->second, 0.9));
     }
     std::printf("\n");
   }

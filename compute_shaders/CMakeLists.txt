@@ -6,6 +6,8 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
     nearest_vertex.comp
     motion_mask.comp
     surface_correspondence.comp
+    icp.comp
+    icp_update.comp
     curve_score.comp
     fem_rotations.comp
     fem_preconditioner.comp

@@ -7,6 +7,7 @@
 #include "fem_gpu/bend_solver.h"
 #include "fem_gpu/corotational_gpu.h"
 #include "pipeline/shaft_offsets.h"
+#include "runtime/context.h"
 
 namespace sb {
 
@@ -45,7 +46,8 @@ struct FramePipeline::Stages {
 
 FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration& calibration, Backend backend,
                              gpu::Context* context, PipelineOptions options)
-    : stick_(stick), calibration_(calibration), backend_(backend), options_(std::move(options)),
+    : stick_(stick), calibration_(calibration), backend_(backend), context_(backend == Backend::gpu ? context : nullptr),
+      options_(std::move(options)),
       stages_(std::make_unique<Stages>()) {
   if (backend == Backend::gpu && context == nullptr) throw std::invalid_argument("the gpu backend needs a Vulkan device");
   if (stick.labels.constraint_line.empty()) throw std::invalid_argument("the template has no constraint line");
@@ -102,10 +104,22 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   const auto frame_start = Clock::now();
   FrameResult r;
   for (const std::string& name : kStageNames) r.ms[name] = 0;
+  const gpu::GpuCounters device_before = context_ ? context_->counters() : gpu::GpuCounters{};
+  const auto count = [&] {
+    r.ms["total"] = ms_since(frame_start);
+    const gpu::GpuCounters c = context_ ? context_->counters() - device_before : gpu::GpuCounters{};
+    r.gpu_counters = {{"submissions", static_cast<double>(c.submissions)},
+                      {"waits", static_cast<double>(c.waits)},
+                      {"dispatches", static_cast<double>(c.dispatches)},
+                      {"bytes_up", static_cast<double>(c.bytes_up)},
+                      {"bytes_down", static_cast<double>(c.bytes_down)},
+                      {"host_ms", r.ms["total"] - r.ms["stereo"] - c.wait_ms},
+                      {"gpu_ms", c.gpu_ms}};
+  };
   const auto fail = [&](const std::string& stage, const std::string& why) {
     r.ok = false;
     r.failure = stage + ": " + why;
-    r.ms["total"] = ms_since(frame_start);
+    count();
     return r;
   };
   const auto gpu_time = [&](const std::string& stage, const std::optional<double>& ms) {
@@ -239,7 +253,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   }
   r.tet_strain = equivalent_strain(stick_.volume, r.positions);
   r.ok = true;
-  r.ms["total"] = ms_since(frame_start);
+  count();
   return r;
 }
 

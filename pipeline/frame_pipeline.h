@@ -75,6 +75,13 @@ struct PipelineOptions {
 inline const std::vector<std::string> kStageNames = {"stereo", "motion_mask", "global_alignment", "icp", "bend_search",
                                                      "prune", "medial_axis", "curve", "fem", "final_alignment", "total"};
 
+// What a frame asked of the device (FrameResult::gpu_counters), from gpu::GpuCounters: queue
+// submissions, fence waits, dispatches, bytes up and down, GPU milliseconds from timestamps,
+// and host_ms, the frame's wall time outside those waits and outside stereo (on the CPU on
+// both backends for now). On the cpu backend everything but host_ms is 0.
+inline const std::vector<std::string> kCounterNames = {"submissions", "waits",  "dispatches", "bytes_up",
+                                                       "bytes_down",  "host_ms", "gpu_ms"};
+
 struct FrameResult {
   bool ok = false;
   std::string failure;       // "<stage>: <why>" when the frame failed
@@ -100,6 +107,7 @@ struct FrameResult {
   double final_fitness = 0;
   std::map<std::string, double> ms;      // wall time per stage (kStageNames)
   std::map<std::string, double> gpu_ms;  // GPU time per stage, where timestamps exist
+  std::map<std::string, double> gpu_counters;  // kCounterNames
 };
 
 // What the next frame starts from: the last good frame's shape, and its rigid move, where ICP
@@ -133,6 +141,7 @@ class FramePipeline {
   const StickTemplate& stick_;
   const StereoCalibration& calibration_;
   Backend backend_;
+  gpu::Context* context_;  // null on the cpu backend
   PipelineOptions options_;
   std::unique_ptr<Stages> stages_;
 };

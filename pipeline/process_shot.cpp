@@ -167,7 +167,8 @@ json frame_json(int frame, double time_s, const FrameResult& r) {
             {"fem_converged", r.fem_converged},
             {"final_alignment_fitness", r.final_fitness},
             {"ms", r.ms},
-            {"gpu_ms", r.gpu_ms}};
+            {"gpu_ms", r.gpu_ms},
+            {"gpu_counters", r.gpu_counters}};
   return f;
 }
 

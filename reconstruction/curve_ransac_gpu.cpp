@@ -16,14 +16,17 @@ std::vector<std::uint32_t> GpuCurveRansac::score(const CurveProblem& problem, st
   gpu::Buffer& pb = gpu::ensure_capacity(context_, points_, problem.data.size() * sizeof(float));
   gpu::Buffer& sb_ = gpu::ensure_capacity(context_, samples_, problem.samples.size() * sizeof(std::uint32_t));
   gpu::Buffer& out = gpu::ensure_capacity(context_, scores_, hypotheses * sizeof(std::uint32_t));
-  pb.upload<float>(problem.data);
-  sb_.upload<std::uint32_t>(problem.samples);
   const CurveScorePush push{static_cast<std::uint32_t>(problem.data.size() / 4), static_cast<std::uint32_t>(hypotheses),
                             problem.tolerance_squared, problem.min_determinant};
-  const gpu::BatchTimings timings =
-      gpu::Batch(context_).dispatch_1d(pipeline_, {pb, sb_, out}, push, push.hypotheses, "curve_score").submit();
+  std::vector<std::uint32_t> scores(hypotheses);
+  const gpu::BatchTimings timings = gpu::Batch(context_)
+                                        .upload<float>(pb, problem.data)
+                                        .upload<std::uint32_t>(sb_, problem.samples)
+                                        .dispatch_1d(pipeline_, {pb, sb_, out}, push, push.hypotheses, "curve_score")
+                                        .download(out, scores)
+                                        .submit();
   if (timings.gpu_timestamps) gpu_ms = timings.total_gpu_ms();
-  return out.download<std::uint32_t>(hypotheses);
+  return scores;
 }
 
 }  // namespace sb

@@ -12,52 +12,72 @@ namespace sb {
 using detail::Clock;
 using detail::ms_since;
 
-namespace {
+namespace detail {
 
-std::vector<Vec3> finite_points(const std::vector<Vec3>& cloud) {
-  std::vector<Vec3> out;
-  out.reserve(cloud.size());
-  for (const Vec3& p : cloud)
-    if (p.allFinite()) out.push_back(p);
-  return out;
+IcpStart icp_start(const std::vector<Vec3>& input, const RigidPose& initial, const IcpOptions& options,
+                   Clock::time_point start) {
+  IcpStart s;
+  s.cloud.reserve(input.size());
+  for (const Vec3& p : input)
+    if (p.allFinite()) s.cloud.push_back(p);
+  s.result.pose = initial;
+  s.result.points = s.cloud.size();
+  if (s.cloud.size() < options.min_points)
+    s.result = icp_failed(s.result, initial,
+                          std::to_string(s.cloud.size()) + " finite cloud points, fewer than " +
+                              std::to_string(options.min_points) + " (the stick out of view?)",
+                          start);
+  return s;
 }
 
-}  // namespace
-
-IcpResult IcpStage::run(const std::vector<Vec3>& input, const RigidPose& initial) {
-  const auto start = Clock::now();
-  IcpResult result;
+IcpResult icp_failed(IcpResult result, const RigidPose& initial, const std::string& why, Clock::time_point start) {
+  result.ok = false;
+  result.failure = "icp: " + why;
   result.pose = initial;
-  const std::vector<Vec3> cloud = finite_points(input);
-  result.points = cloud.size();
-  const auto fail = [&](std::string why) {
-    result.ok = false;
-    result.failure = "icp: " + std::move(why);
-    result.pose = initial;
-    result.wall_ms = ms_since(start);
-    return result;
-  };
-  if (cloud.size() < options_.min_points) {
-    return fail(std::to_string(cloud.size()) + " finite cloud points, fewer than " + std::to_string(options_.min_points) +
-                " (the stick out of view?)");
-  }
-  begin(cloud);
+  result.wall_ms = ms_since(start);
+  return result;
+}
+
+IcpResult icp_finished(IcpResult result, const IcpSums& sums, const IcpOptions& options, const RigidPose& initial,
+                       Clock::time_point start) {
+  result.inliers = static_cast<std::size_t>(std::llround(sums.inliers));
+  result.fitness = result.points > 0 ? sums.inliers / static_cast<double>(result.points) : 0.0;
+  result.rmse = sums.inliers > 0 ? std::sqrt(sums.inlier_squared / sums.inliers) : 0.0;
+  if (result.fitness < options.min_fitness)
+    return icp_failed(result, initial,
+                      "fitness " + std::to_string(result.fitness) + " below " + std::to_string(options.min_fitness),
+                      start);
+  result.ok = true;
+  result.wall_ms = ms_since(start);
+  return result;
+}
+
+}  // namespace detail
+
+IcpResult CpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial) {
+  const auto start = Clock::now();
+  const IcpOptions& o = options();
+  detail::IcpStart started = detail::icp_start(input, initial, o, start);
+  if (!started.result.failure.empty()) return started.result;
+  const std::vector<Vec3>& cloud = started.cloud;
+  IcpResult& result = started.result;
   const RigidPose to_template = initial.inverse();
   Vec3 centre = Vec3::Zero();
   for (const Vec3& p : cloud) centre += to_template.apply(p);
   centre /= static_cast<double>(cloud.size());
 
   RigidPose pose = initial;
-  double gpu_ms = 0;
-  IcpSums sums;
-  for (int it = 0; it < options_.max_iterations; ++it) {
-    sums = accumulate(cloud, pose, centre, gpu_ms);
+  for (int it = 0; it < o.max_iterations; ++it) {
+    const IcpSums sums = accumulate(cloud, pose, centre);
     result.iterations = it + 1;
-    if (sums.inliers < 6) return fail("no correspondences within " + std::to_string(options_.max_distance) + " m");
+    if (sums.inliers < 6)
+      return detail::icp_failed(result, initial, "no correspondences within " + std::to_string(o.max_distance) + " m",
+                                start);
     const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(sums.JtJ);
-    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return fail("degenerate normal equations");
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
+      return detail::icp_failed(result, initial, "degenerate normal equations", start);
     const Eigen::Matrix<double, 6, 1> x = ldlt.solve(-sums.Jtr);
-    if (!x.allFinite()) return fail("degenerate normal equations (non-finite update)");
+    if (!x.allFinite()) return detail::icp_failed(result, initial, "degenerate normal equations", start);
     const Vec3 omega = x.head<3>(), v = x.tail<3>();
     const double angle = omega.norm();
     const Eigen::Matrix3d dR =
@@ -67,37 +87,22 @@ IcpResult IcpStage::run(const std::vector<Vec3>& input, const RigidPose& initial
     delta.rotation = dR;
     delta.translation = centre - dR * centre + v;
     pose = pose * delta.inverse();
-    if (angle < options_.rotation_tolerance && v.norm() < options_.translation_tolerance) {
+    if (angle < o.rotation_tolerance && v.norm() < o.translation_tolerance) {
       result.converged = true;
       break;
     }
   }
-  sums = accumulate(cloud, pose, centre, gpu_ms);
   result.pose = pose;
-  result.inliers = static_cast<std::size_t>(std::llround(sums.inliers));
-  result.fitness = sums.inliers / static_cast<double>(cloud.size());
-  result.rmse = sums.inliers > 0 ? std::sqrt(sums.inlier_squared / sums.inliers) : 0.0;
-  if (gpu_ms > 0) result.gpu_ms = gpu_ms;
-  if (result.fitness < options_.min_fitness) {
-    IcpResult failed = fail("fitness " + std::to_string(result.fitness) + " below " + std::to_string(options_.min_fitness));
-    failed.fitness = result.fitness;
-    failed.rmse = result.rmse;
-    failed.inliers = result.inliers;
-    return failed;
-  }
-  result.ok = true;
-  result.wall_ms = ms_since(start);
-  return result;
+  return detail::icp_finished(result, accumulate(cloud, pose, centre), o, initial, start);
 }
 
-IcpSums IcpStage::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre,
-                             double& gpu_ms) {
-  correspond(cloud, pose, correspondences_, gpu_ms);
+IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre) {
+  const std::vector<SurfacePoint> correspondences = closest_.run(cloud, pose).closest;
   IcpSums s;
   const RigidPose to_template = pose.inverse();
-  const double cutoff = options_.max_distance;
+  const double cutoff = options().max_distance;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const SurfacePoint& q = correspondences_[i];
+    const SurfacePoint& q = correspondences[i];
     if (q.triangle < 0) continue;
     const double d = q.distance;
     if (!(d < cutoff)) continue;

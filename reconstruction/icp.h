@@ -1,12 +1,10 @@
 // Rigid point-to-plane ICP of the template surface to a cloud that covers only the visible side
-// of the stick. Correspondences go from cloud points to the template surface (nearest vertex,
-// then its one-ring; see surface.h), with Tukey weights on the point-to-surface distance; the
-// 6x6 normal equations are summed over points in double, in point order, and solved in double.
-// CpuIcp and GpuIcp share the loop and the sums and differ only in how the correspondences are
-// found: the GPU's search picks each point's triangle, the point on it is finished in double,
-// so the two follow the same iterates wherever they pick the same triangles. (The sums on the
-// GPU in float, by a fixed-order reduction, parted the two backends' poses by 0.05 mm, and the
-// frames' thresholds downstream turned that into bend angles up to degrees apart.)
+// of the stick. Correspondences go from cloud points to the template surface (the nearest
+// vertices, then their one-rings; see surface.h), with Tukey weights on the point-to-surface
+// distance; the 6x6 normal equations are summed over points and solved in double. CpuIcp is the
+// reference; GpuIcp runs every iteration on the device in one submission (compute_shaders/icp.h):
+// the same algorithm in double, its sums in another fixed order, so the two agree to rounding
+// wherever their searches pick the same triangles.
 #pragma once
 
 #include <Eigen/Core>
@@ -57,53 +55,37 @@ class IcpStage {
   explicit IcpStage(IcpOptions options) : options_(options) {}
   virtual ~IcpStage() = default;
   virtual void set_surface(const TriangleMesh& surface) = 0;
-  // cloud: camera frame; initial: template -> camera (the previous frame's pose).
-  IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial);
+  // cloud: camera frame (non-finite points are left out); initial: template -> camera (the
+  // previous frame's pose).
+  virtual IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial) = 0;
   const IcpOptions& options() const { return options_; }
 
- protected:
-  virtual void begin(const std::vector<Vec3>& cloud) = 0;
-  // Each cloud point's closest surface point (template frame) at `pose`; `cloud` is the one
-  // begin() was given.
-  virtual void correspond(const std::vector<Vec3>& cloud, const RigidPose& pose, std::vector<SurfacePoint>& out,
-                          double& gpu_ms) = 0;
-
  private:
-  IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre, double& gpu_ms);
   IcpOptions options_;
-  std::vector<SurfacePoint> correspondences_;
 };
 
 class CpuIcp final : public IcpStage {
  public:
   explicit CpuIcp(IcpOptions options = {}) : IcpStage(options) {}
   void set_surface(const TriangleMesh& surface) override { closest_.set_surface(surface); }
-
- protected:
-  void begin(const std::vector<Vec3>&) override {}
-  void correspond(const std::vector<Vec3>& cloud, const RigidPose& pose, std::vector<SurfacePoint>& out,
-                  double&) override {
-    out = closest_.run(cloud, pose).closest;
-  }
+  IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial) override;
 
  private:
+  IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre);
   CpuSurfaceCorrespondence closest_;
 };
 
 class GpuIcp final : public IcpStage {
  public:
-  explicit GpuIcp(gpu::Context& context, IcpOptions options = {}, std::uint32_t workgroup_size = 64);
-  void set_surface(const TriangleMesh& surface) override;
-
- protected:
-  void begin(const std::vector<Vec3>& cloud) override { correspondence_.upload_points(cloud); }
-  void correspond(const std::vector<Vec3>&, const RigidPose& pose, std::vector<SurfacePoint>& out,
-                  double& gpu_ms) override {
-    correspondence_.correspond_uploaded(pose, out, gpu_ms);  // the cloud begin() uploaded
-  }
+  explicit GpuIcp(gpu::Context& context, IcpOptions options = {});
+  void set_surface(const TriangleMesh& surface) override { surface_.set(surface); }
+  IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial) override;
 
  private:
-  GpuSurfaceCorrespondence correspondence_;
+  gpu::Context& context_;
+  gpu::ComputePipeline terms_, update_;
+  GpuSurface surface_;
+  std::optional<gpu::Buffer> points_, state_, partials_;
 };
 
 }  // namespace sb

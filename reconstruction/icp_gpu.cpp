@@ -1,10 +1,83 @@
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "compute_shaders/icp.h"
+#include "embedded_shaders.h"
 #include "reconstruction/icp.h"
+#include "reconstruction/internal.h"
+#include "runtime/batch.h"
 
 namespace sb {
 
-GpuIcp::GpuIcp(gpu::Context& context, IcpOptions options, std::uint32_t workgroup_size)
-    : IcpStage(options), correspondence_(context, workgroup_size) {}
+using detail::Clock;
 
-void GpuIcp::set_surface(const TriangleMesh& surface) { correspondence_.set_surface(surface); }
+GpuIcp::GpuIcp(gpu::Context& context, IcpOptions options)
+    : IcpStage(options),
+      context_(context),
+      terms_(context, {shaders::icp(), 7, sizeof(IcpPush), ICP_WORKGROUP}),
+      update_(context, {shaders::icp_update(), 2, sizeof(IcpPush), ICP_WORKGROUP}),
+      surface_(context) {}
+
+IcpResult GpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial) {
+  const auto start = Clock::now();
+  detail::IcpStart started = detail::icp_start(input, initial, options(), start);
+  if (!started.result.failure.empty()) return started.result;
+  const std::vector<Vec3>& cloud = started.cloud;
+  IcpResult& result = started.result;
+  if (surface_.vertex_count() == 0) throw std::logic_error("GpuIcp: set_surface first");
+  const IcpOptions& o = options();
+  if (cloud.size() >= std::numeric_limits<std::int32_t>::max() / 2) throw std::invalid_argument("gpu icp: too many points");
+
+  const std::vector<double> points = detail::to_dvec4s(cloud);
+  std::vector<double> state(ICP_STATE_DOUBLES, 0.0);
+  const std::vector<double> pose = detail::pose_doubles(initial);
+  std::copy(pose.begin(), pose.end(), state.begin() + ICP_STATE_POSE);
+  state[ICP_STATE_STATUS] = ICP_RUNNING;
+  state[ICP_STATE_MAX_DISTANCE] = o.max_distance;
+  state[ICP_STATE_TRANSLATION_TOLERANCE] = o.translation_tolerance;
+  state[ICP_STATE_ROTATION_TOLERANCE] = o.rotation_tolerance;
+  const auto groups = static_cast<std::uint32_t>((cloud.size() + ICP_WORKGROUP - 1) / ICP_WORKGROUP);
+  gpu::Buffer& point_buffer = gpu::ensure_capacity(context_, points_, points.size() * sizeof(double));
+  gpu::Buffer& state_buffer = gpu::ensure_capacity(context_, state_, state.size() * sizeof(double));
+  gpu::Buffer& partial_buffer = gpu::ensure_capacity(context_, partials_, std::size_t{groups} * ICP_TERMS * sizeof(double));
+
+  // Every iteration recorded; those after convergence (or a failure) leave the state as it is.
+  gpu::Batch batch(context_);
+  surface_.upload_positions(batch);
+  batch.upload<double>(point_buffer, points).upload<double>(state_buffer, state);
+  const auto step = [&](std::uint32_t mode, const char* label) {
+    const IcpPush push{static_cast<std::uint32_t>(cloud.size()), static_cast<std::uint32_t>(surface_.vertex_count()),
+                       groups, mode};
+    batch
+        .dispatch_1d(terms_,
+                     {point_buffer, surface_.vertices(), surface_.triangles(), surface_.ring_offsets(),
+                      surface_.ring_triangles(), state_buffer, partial_buffer},
+                     push, push.point_count, label)
+        .dispatch_1d(update_, {state_buffer, partial_buffer}, push, ICP_WORKGROUP, label);
+  };
+  step(ICP_MODE_CENTRE, "icp_centre");
+  for (int it = 0; it < o.max_iterations; ++it) step(ICP_MODE_ITERATE, "icp_iteration");
+  step(ICP_MODE_FINAL, "icp_final");
+  const gpu::BatchTimings timings = batch.download(state_buffer, state).submit();
+  if (timings.gpu_timestamps) result.gpu_ms = timings.total_gpu_ms();
+
+  result.iterations = static_cast<int>(state[ICP_STATE_ITERATIONS]);
+  const auto status = static_cast<std::uint32_t>(state[ICP_STATE_STATUS]);
+  if (status == ICP_FAILED_FEW_INLIERS)
+    return detail::icp_failed(result, initial, "no correspondences within " + std::to_string(o.max_distance) + " m",
+                              start);
+  if (status == ICP_FAILED_DEGENERATE) return detail::icp_failed(result, initial, "degenerate normal equations", start);
+  result.converged = status == ICP_CONVERGED;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) result.pose.rotation(r, c) = state[ICP_STATE_POSE + static_cast<std::size_t>(3 * r + c)];
+  for (int k = 0; k < 3; ++k) result.pose.translation[k] = state[ICP_STATE_POSE + 9 + static_cast<std::size_t>(k)];
+  IcpSums sums;
+  sums.weight = state[ICP_STATE_SUMS + ICP_TERM_WEIGHT];
+  sums.inliers = state[ICP_STATE_SUMS + ICP_TERM_INLIERS];
+  sums.inlier_squared = state[ICP_STATE_SUMS + ICP_TERM_INLIER_SQUARED];
+  return detail::icp_finished(result, sums, o, initial, start);
+}
 
 }  // namespace sb
+

@@ -8,7 +8,12 @@
 #include <opencv2/core/mat.hpp>
 
 #include "geometry/types.h"
+#include "reconstruction/icp.h"
 #include "reconstruction/motion_mask.h"
+
+namespace sb::gpu {
+class Context;
+}
 
 namespace sb::detail {
 
@@ -19,10 +24,31 @@ inline double ms_since(Clock::time_point t) {
 
 // std430 vec4 per position (xyz, w unused): vec3 arrays would have the same 16-byte stride.
 std::vector<float> to_vec4s(const std::vector<Vec3>& positions);
+// The same in double (dvec4).
+std::vector<double> to_dvec4s(const std::vector<Vec3>& positions);
+// A pose as compute_shaders/surface_search.h's POSE_DOUBLES: R row-major, then t.
+std::vector<double> pose_doubles(const RigidPose& pose);
+// Throws std::runtime_error naming `stage` where the device lacks shaderFloat64.
+void require_float64(const gpu::Context& context, const char* stage);
 
 // Empty when the pair is usable, else the reason.
 std::string check_motion_inputs(const cv::Mat& previous, const cv::Mat& current);
 // Counts moving pixels and sets ok/failure.
 void finish_motion_result(MotionMaskResult& result, const MotionMaskOptions& options);
+
+// Around the iterations of CpuIcp and GpuIcp. What they start from: the cloud's finite
+// points, and the result so far (at the initial pose; failed where the points are too few).
+struct IcpStart {
+  std::vector<Vec3> cloud;
+  IcpResult result;
+};
+IcpStart icp_start(const std::vector<Vec3>& input, const RigidPose& initial, const IcpOptions& options,
+                   Clock::time_point start);
+// `result` failed for `why` ("icp: " added), back at the initial pose.
+IcpResult icp_failed(IcpResult result, const RigidPose& initial, const std::string& why, Clock::time_point start);
+// `result` (pose, iterations, points set) finished from the sums at its final pose: fitness,
+// RMSE, and the failure where the fitness is below the options' minimum.
+IcpResult icp_finished(IcpResult result, const IcpSums& final_sums, const IcpOptions& options,
+                       const RigidPose& initial, Clock::time_point start);
 
 }  // namespace sb::detail

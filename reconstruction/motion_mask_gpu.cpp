@@ -37,13 +37,15 @@ MotionMaskResult GpuMotionMask::run(const cv::Mat& previous, const cv::Mat& curr
   gpu::Buffer& pb = gpu::ensure_capacity(context_, previous_, bytes);
   gpu::Buffer& cb = gpu::ensure_capacity(context_, current_, bytes);
   gpu::Buffer& mb = gpu::ensure_capacity(context_, mask_, bytes);
-  pb.upload<std::uint32_t>(a);
-  cb.upload<std::uint32_t>(b);
   const MotionMaskPush push{static_cast<std::uint32_t>(previous.cols), static_cast<std::uint32_t>(previous.rows),
                             options_.radius, options_.threshold, static_cast<std::uint32_t>(a.size())};
-  const gpu::BatchTimings timings =
-      gpu::Batch(context_).dispatch_1d(pipeline_, {pb, cb, mb}, push, push.word_count, "motion_mask").submit();
-  const std::vector<std::uint32_t> words = mb.download<std::uint32_t>(a.size());
+  std::vector<std::uint32_t> words(a.size());
+  const gpu::BatchTimings timings = gpu::Batch(context_)
+                                        .upload<std::uint32_t>(pb, a)
+                                        .upload<std::uint32_t>(cb, b)
+                                        .dispatch_1d(pipeline_, {pb, cb, mb}, push, push.word_count, "motion_mask")
+                                        .download(mb, words)
+                                        .submit();
   result.mask = cv::Mat(previous.rows, previous.cols, CV_8UC1);
   std::memcpy(result.mask.data, words.data(), previous.total());
   detail::finish_motion_result(result, options_);

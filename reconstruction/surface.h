@@ -1,9 +1,10 @@
 // Closest points on the template surface, and the second pruning that keeps cloud points near
 // the aligned template (removing gloves and arms that move with the stick).
 //
-//   CpuSurfaceCorrespondence / GpuSurfaceCorrespondence: nearest template vertex, then the
-//     closest point on that vertex's one-ring of triangles (the ICP correspondence; the same
-//     algorithm, double on the CPU, float in compute_shaders/surface_correspondence.comp).
+//   CpuSurfaceCorrespondence / GpuSurfaceCorrespondence: the CORRESPONDENCE_NEAREST nearest
+//     template vertices, then the closest point on their one-rings of triangles (the ICP
+//     correspondence; in double on the CPU; on the GPU the search in float and the point on
+//     the triangle in double, compute_shaders/surface_search.glsl).
 //   EmbreeClosestPoint: the exact closest point on the whole surface (rtcPointQuery), an
 //     independent reference.
 #pragma once
@@ -20,6 +21,10 @@
 #include "runtime/pipeline.h"
 
 namespace sb {
+
+namespace gpu {
+class Batch;
+}
 
 // A triangle mesh with its vertex-to-triangle adjacency (CSR).
 struct SurfaceModel {
@@ -95,29 +100,43 @@ class EmbreeClosestPoint final : public SurfaceCorrespondenceStage {
   std::unique_ptr<Scene> scene_;
 };
 
-// The search (nearest vertices by brute force, then their one-rings) on the GPU in float; the
-// point on the triangle it picks, its normal and distance then in double on the host
-// (point_on_triangle, O(1) a point), and where float could not tell two triangles apart the
-// rings searched again in double (closest_on_rings): the output is the CPU reference's
-// wherever the two find the same nearest vertices, so the decisions downstream (pruning's
-// cut, ICP's weights) are the same.
+// A surface on the device for the GPU correspondence and ICP kernels: its topology (triangles
+// and one-rings) uploaded when it changes, once per template; its positions (dvec4) uploaded
+// with the next batch that uses them. Needs the device's shaderFloat64.
+class GpuSurface {
+ public:
+  explicit GpuSurface(gpu::Context& context);
+  void set(const TriangleMesh& surface);
+  // Adds the positions of the last set() to `batch`, where they changed since the last upload.
+  void upload_positions(gpu::Batch& batch);
+  std::size_t vertex_count() const { return vertex_count_; }
+  gpu::Buffer& vertices() { return *vertices_; }
+  gpu::Buffer& triangles() { return *triangles_; }
+  gpu::Buffer& ring_offsets() { return *ring_offsets_; }
+  gpu::Buffer& ring_triangles() { return *ring_triangles_; }
+
+ private:
+  gpu::Context& context_;
+  std::vector<Triangle> topology_;  // of the uploaded rings, to see a new template
+  std::vector<double> positions_;   // dvec4 per vertex
+  bool positions_pending_ = false;
+  std::size_t vertex_count_ = 0;
+  std::optional<gpu::Buffer> vertices_, triangles_, ring_offsets_, ring_triangles_;
+};
+
+// The whole search on the device, one submission a call: the cloud and the surface's positions
+// up, each point's closest surface point (64 bytes) down.
 class GpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
  public:
   explicit GpuSurfaceCorrespondence(gpu::Context& context, std::uint32_t workgroup_size = 64);
-  void set_surface(const TriangleMesh& surface) override;
+  void set_surface(const TriangleMesh& surface) override { surface_.set(surface); }
   CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose) override;
-
-  // For GpuIcp, whose cloud stays on the GPU across iterations: upload once, then correspond
-  // per pose (adds the dispatch's GPU time to gpu_ms).
-  void upload_points(const std::vector<Vec3>& points);
-  void correspond_uploaded(const RigidPose& pose, std::vector<SurfacePoint>& out, double& gpu_ms);
 
  private:
   gpu::Context& context_;
   gpu::ComputePipeline pipeline_;
-  SurfaceModel model_;  // host copy, for the double finish
-  std::vector<Vec3> points_host_;
-  std::optional<gpu::Buffer> points_, vertices_, triangles_, ring_offsets_, ring_triangles_, picked_, nearest_;
+  GpuSurface surface_;
+  std::optional<gpu::Buffer> points_, pose_, closest_;
 };
 
 struct SurfacePruneOptions {

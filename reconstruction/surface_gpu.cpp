@@ -6,28 +6,12 @@
 #include "reconstruction/internal.h"
 #include "reconstruction/surface.h"
 #include "runtime/batch.h"
+#include "runtime/context.h"
 
 namespace sb {
 
 using detail::Clock;
 using detail::ms_since;
-
-namespace {
-
-CorrespondencePush correspondence_push(const RigidPose& pose, std::size_t points, std::size_t vertices) {
-  const RigidPose inv = pose.inverse();
-  const auto f = [](double x) { return static_cast<float>(x); };
-  CorrespondencePush p{};
-  p.r00 = f(inv.rotation(0, 0)); p.r01 = f(inv.rotation(0, 1)); p.r02 = f(inv.rotation(0, 2));
-  p.r10 = f(inv.rotation(1, 0)); p.r11 = f(inv.rotation(1, 1)); p.r12 = f(inv.rotation(1, 2));
-  p.r20 = f(inv.rotation(2, 0)); p.r21 = f(inv.rotation(2, 1)); p.r22 = f(inv.rotation(2, 2));
-  p.t0 = f(inv.translation.x()); p.t1 = f(inv.translation.y()); p.t2 = f(inv.translation.z());
-  p.point_count = static_cast<std::uint32_t>(points);
-  p.vertex_count = static_cast<std::uint32_t>(vertices);
-  return p;
-}
-
-}  // namespace
 
 namespace detail {
 
@@ -38,73 +22,101 @@ std::vector<float> to_vec4s(const std::vector<Vec3>& positions) {
   return out;
 }
 
+std::vector<double> to_dvec4s(const std::vector<Vec3>& positions) {
+  std::vector<double> out(positions.size() * 4, 0.0);
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    for (int k = 0; k < 3; ++k) out[4 * i + static_cast<std::size_t>(k)] = positions[i][k];
+  return out;
+}
+
+std::vector<double> pose_doubles(const RigidPose& pose) {
+  std::vector<double> out(POSE_DOUBLES);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out[static_cast<std::size_t>(3 * r + c)] = pose.rotation(r, c);
+  for (int k = 0; k < 3; ++k) out[9 + static_cast<std::size_t>(k)] = pose.translation[k];
+  return out;
+}
+
+void require_float64(const gpu::Context& context, const char* stage) {
+  if (!context.device().shader_float64)
+    throw std::runtime_error(std::string(stage) + " on the GPU needs doubles in shaders (shaderFloat64), which '" +
+                             context.device_name() + "' lacks: run with --backend cpu");
+}
+
 }  // namespace detail
+
+GpuSurface::GpuSurface(gpu::Context& context) : context_(context) {
+  detail::require_float64(context, "the surface correspondence");
+}
+
+void GpuSurface::set(const TriangleMesh& surface) {
+  if (surface.vertices.empty() || surface.triangles.empty()) throw std::invalid_argument("gpu surface: empty surface");
+  if (surface.vertices.size() >= std::numeric_limits<std::int32_t>::max())
+    throw std::invalid_argument("gpu surface: too many vertices");
+  if (surface.triangles != topology_ || surface.vertices.size() != vertex_count_) {
+    const SurfaceModel m = SurfaceModel::from_mesh(surface);
+    std::vector<std::uint32_t> t(m.triangles.size() * 4, 0u);
+    for (std::size_t i = 0; i < m.triangles.size(); ++i)
+      for (std::size_t k = 0; k < 3; ++k) t[4 * i + k] = static_cast<std::uint32_t>(m.triangles[i][k]);
+    gpu::ensure_capacity(context_, triangles_, t.size() * sizeof(std::uint32_t)).upload<std::uint32_t>(t);
+    gpu::ensure_capacity(context_, ring_offsets_, m.ring_offsets.size() * 4).upload<std::uint32_t>(m.ring_offsets);
+    gpu::ensure_capacity(context_, ring_triangles_, m.ring_triangles.size() * 4).upload<std::uint32_t>(m.ring_triangles);
+    gpu::ensure_capacity(context_, vertices_, m.vertices.size() * 4 * sizeof(double));
+    topology_ = surface.triangles;
+    vertex_count_ = surface.vertices.size();
+  }
+  positions_ = detail::to_dvec4s(surface.vertices);
+  positions_pending_ = true;
+}
+
+void GpuSurface::upload_positions(gpu::Batch& batch) {
+  if (vertex_count_ == 0) throw std::logic_error("GpuSurface: set a surface first");
+  if (!positions_pending_) return;
+  batch.upload<double>(*vertices_, positions_);
+  positions_pending_ = false;
+}
 
 GpuSurfaceCorrespondence::GpuSurfaceCorrespondence(gpu::Context& context, std::uint32_t workgroup_size)
     : context_(context),
-      pipeline_(context, {shaders::surface_correspondence(), 7, sizeof(CorrespondencePush), workgroup_size}) {}
-
-void GpuSurfaceCorrespondence::set_surface(const TriangleMesh& surface) {
-  SurfaceModel m = SurfaceModel::from_mesh(surface);
-  if (m.vertices.empty() || m.triangles.empty()) throw std::invalid_argument("gpu correspondence: empty surface");
-  const std::vector<float> v = detail::to_vec4s(m.vertices);
-  std::vector<std::uint32_t> t(m.triangles.size() * 4, 0u);
-  for (std::size_t i = 0; i < m.triangles.size(); ++i)
-    for (std::size_t k = 0; k < 3; ++k) t[4 * i + k] = static_cast<std::uint32_t>(m.triangles[i][k]);
-  gpu::ensure_capacity(context_, vertices_, v.size() * sizeof(float)).upload<float>(v);
-  gpu::ensure_capacity(context_, triangles_, t.size() * sizeof(std::uint32_t)).upload<std::uint32_t>(t);
-  gpu::ensure_capacity(context_, ring_offsets_, m.ring_offsets.size() * 4).upload<std::uint32_t>(m.ring_offsets);
-  gpu::ensure_capacity(context_, ring_triangles_, m.ring_triangles.size() * 4).upload<std::uint32_t>(m.ring_triangles);
-  model_ = std::move(m);
-}
-
-void GpuSurfaceCorrespondence::upload_points(const std::vector<Vec3>& points) {
-  if (points.size() >= std::numeric_limits<std::int32_t>::max())
-    throw std::invalid_argument("gpu correspondence: too many points");
-  const std::vector<float> p = detail::to_vec4s(points);
-  gpu::ensure_capacity(context_, points_, std::max<std::size_t>(p.size(), 4) * sizeof(float)).upload<float>(p);
-  gpu::ensure_capacity(context_, picked_, std::max<std::size_t>(points.size(), 1) * sizeof(std::uint32_t));
-  gpu::ensure_capacity(context_, nearest_, std::max<std::size_t>(points.size(), 1) * 4 * sizeof(std::uint32_t));
-  points_host_ = points;
-}
-
-void GpuSurfaceCorrespondence::correspond_uploaded(const RigidPose& pose, std::vector<SurfacePoint>& out,
-                                                   double& gpu_ms) {
-  if (model_.vertices.empty()) throw std::logic_error("GpuSurfaceCorrespondence: set_surface first");
-  out.assign(points_host_.size(), SurfacePoint{});
-  if (points_host_.empty()) return;
-  const CorrespondencePush push = correspondence_push(pose, points_host_.size(), model_.vertices.size());
-  const gpu::BatchTimings timings =
-      gpu::Batch(context_)
-          .dispatch_1d(pipeline_,
-                       {*points_, *vertices_, *triangles_, *ring_offsets_, *ring_triangles_, *picked_, *nearest_}, push,
-                       push.point_count, "surface_correspondence")
-          .submit();
-  if (timings.gpu_timestamps) gpu_ms += timings.total_gpu_ms();
-  const std::vector<std::uint32_t> picked = picked_->download<std::uint32_t>(points_host_.size());
-  const std::vector<std::uint32_t> nearest = nearest_->download<std::uint32_t>(4 * points_host_.size());
-  const RigidPose to_template = pose.inverse();
-  for (std::size_t i = 0; i < points_host_.size(); ++i) {
-    const Vec3 p = to_template.apply(points_host_[i]);
-    const std::uint32_t triangle = picked[i] & ~CORRESPONDENCE_NEAR_TIE;
-    if (picked[i] & CORRESPONDENCE_NEAR_TIE)
-      out[i] = closest_on_rings(model_, std::span(nearest).subspan(4 * i, CORRESPONDENCE_NEAREST), p);
-    else if (triangle < model_.triangles.size())
-      out[i] = point_on_triangle(model_, static_cast<std::int32_t>(triangle), p);
-    else
-      out[i].distance = std::numeric_limits<double>::infinity();  // no triangle (a degenerate surface)
-  }
-}
+      pipeline_(context, {shaders::surface_correspondence(), 7, sizeof(CorrespondencePush), workgroup_size}),
+      surface_(context) {}
 
 CorrespondenceResult GpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose) {
   const auto start = Clock::now();
-  if (model_.vertices.empty()) throw std::logic_error("GpuSurfaceCorrespondence: set_surface first");
+  if (surface_.vertex_count() == 0) throw std::logic_error("GpuSurfaceCorrespondence: set_surface first");
   CorrespondenceResult result;
   if (points.empty()) return result;
-  upload_points(points);
-  double gpu_ms = 0;
-  correspond_uploaded(pose, result.closest, gpu_ms);
-  if (gpu_ms > 0) result.gpu_ms = gpu_ms;
+  if (points.size() >= std::numeric_limits<std::int32_t>::max() / 2)
+    throw std::invalid_argument("gpu correspondence: too many points");
+  const std::vector<double> cloud = detail::to_dvec4s(points), pose_data = detail::pose_doubles(pose);
+  std::vector<double> closest(8 * points.size());
+  gpu::Buffer& point_buffer = gpu::ensure_capacity(context_, points_, cloud.size() * sizeof(double));
+  gpu::Buffer& pose_buffer = gpu::ensure_capacity(context_, pose_, pose_data.size() * sizeof(double));
+  gpu::Buffer& closest_buffer = gpu::ensure_capacity(context_, closest_, closest.size() * sizeof(double));
+  const CorrespondencePush push{static_cast<std::uint32_t>(points.size()),
+                                static_cast<std::uint32_t>(surface_.vertex_count())};
+  gpu::Batch batch(context_);
+  surface_.upload_positions(batch);
+  const gpu::BatchTimings timings =
+      batch.upload<double>(point_buffer, cloud)
+          .upload<double>(pose_buffer, pose_data)
+          .dispatch_1d(pipeline_,
+                       {point_buffer, surface_.vertices(), surface_.triangles(), surface_.ring_offsets(),
+                        surface_.ring_triangles(), pose_buffer, closest_buffer},
+                       push, push.point_count, "surface_correspondence")
+          .download(closest_buffer, closest)
+          .submit();
+  result.closest.resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double* c = &closest[8 * i];
+    SurfacePoint& q = result.closest[i];
+    q.point = {c[0], c[1], c[2]};
+    q.distance = c[3];
+    q.normal = {c[4], c[5], c[6]};
+    q.triangle = static_cast<std::int32_t>(c[7]);
+    if (q.triangle < 0) q.distance = std::numeric_limits<double>::infinity();
+  }
+  if (timings.gpu_timestamps) result.gpu_ms = timings.total_gpu_ms();
   result.wall_ms = ms_since(start);
   return result;
 }

@@ -1,4 +1,5 @@
-// Several dispatches recorded into one command buffer and submitted once, with timestamps.
+// Uploads, dispatches and downloads recorded into one command buffer and submitted once, with
+// timestamps: a stage's whole round trip in one submission and one wait.
 #pragma once
 
 #include <cstddef>
@@ -31,9 +32,11 @@ struct BatchTimings {
   double total_gpu_ms() const;
 };
 
-// Dispatches run in the order added. Before each one a barrier makes earlier shader writes
-// (this batch's or earlier submissions') visible to it; after the last, a barrier makes them
-// visible to the host and to transfers, so Buffer::download needs nothing more.
+// A batch runs its uploads first, then its dispatches in the order added, then its downloads.
+// Before each dispatch a barrier makes earlier shader writes (this batch's or earlier
+// submissions') visible to it; after the last, a barrier makes them visible to the host and to
+// transfers, so Buffer::download needs nothing more. The descriptor set of each pipeline and
+// buffer list is written once and reused.
 class Batch {
  public:
   explicit Batch(Context& context);
@@ -51,7 +54,22 @@ class Batch {
     return dispatch_1d(pipeline, buffers, std::as_bytes(std::span(&push, 1)), item_count, std::move(label));
   }
 
-  // Records everything added since the last submit, submits, waits on a fence.
+  // `data` into `buffer` at `offset_bytes`, before the batch's dispatches. The bytes are copied
+  // at once (into mapped or staging memory), so `data` may go; upload a region once a batch.
+  Batch& upload(Buffer& buffer, std::span<const std::byte> data, std::size_t offset_bytes = 0);
+  template <class T>
+  Batch& upload(Buffer& buffer, std::span<const T> values, std::size_t first = 0) {
+    return upload(buffer, std::as_bytes(values), first * sizeof(T));
+  }
+  // `out.size()` bytes of `buffer` from `offset_bytes`, after the batch's dispatches; `out` is
+  // filled when submit() returns and must live until then.
+  Batch& download(const Buffer& buffer, std::span<std::byte> out, std::size_t offset_bytes = 0);
+  template <class T>
+  Batch& download(const Buffer& buffer, std::vector<T>& out, std::size_t first = 0) {
+    return download(buffer, std::as_writable_bytes(std::span(out)), first * sizeof(T));
+  }
+
+  // Records everything added since the last submit, submits, waits on the context's fence.
   BatchTimings submit();
 
   struct Impl;

@@ -60,8 +60,9 @@ void check_range(std::size_t offset, std::size_t size, std::size_t buffer_size) 
 
 Buffer::Buffer(Context& context, std::size_t size_bytes) : impl_(std::make_unique<Impl>()) {
   using M = vk::MemoryPropertyFlagBits;
-  const Context::Impl& ctx = context.impl();
-  impl_->context = &context.impl();
+  Context::Impl& ctx = context.impl();
+  impl_->context = &ctx;
+  impl_->id = ctx.next_buffer_id++;
   impl_->size_bytes = size_bytes;
   // Map device memory directly only where it is also host-cached (unified memory): reading back
   // through uncached write-combined memory, as on a discrete GPU's BAR, is slow.
@@ -87,43 +88,60 @@ Buffer& Buffer::operator=(Buffer&&) noexcept = default;
 std::size_t Buffer::size_bytes() const { return impl_->size_bytes; }
 bool Buffer::staged() const { return impl_->staging.has_value(); }
 
+void Buffer::Impl::write_host_side(std::span<const std::byte> data, std::size_t offset) const {
+  check_range(offset, data.size(), size_bytes);
+  const Allocation& host = staging ? *staging : device;
+  std::memcpy(host.mapped + offset, data.data(), data.size());
+  flush(*context, host, offset, data.size());
+  context->counters.bytes_up += data.size();
+}
+
+void Buffer::Impl::record_upload(const vk::raii::CommandBuffer& cmd, std::size_t offset, std::size_t size) const {
+  if (!staging || size == 0) return;  // mapped: the queue submission makes host writes visible
+  using S = vk::PipelineStageFlagBits;
+  using A = vk::AccessFlagBits;
+  // After earlier shader and transfer accesses of the device buffer (write after read/write).
+  memory_barrier(cmd, S::eComputeShader | S::eTransfer, A::eShaderWrite | A::eShaderRead | A::eTransferWrite,
+                 S::eTransfer, A::eTransferWrite);
+  cmd.copyBuffer(*staging->buffer, *device.buffer, vk::BufferCopy(offset, offset, size));
+  memory_barrier(cmd, S::eTransfer, A::eTransferWrite, S::eComputeShader | S::eTransfer,
+                 A::eShaderRead | A::eShaderWrite | A::eTransferRead);
+}
+
+void Buffer::Impl::record_download(const vk::raii::CommandBuffer& cmd, std::size_t offset, std::size_t size) const {
+  using S = vk::PipelineStageFlagBits;
+  using A = vk::AccessFlagBits;
+  if (!staging) {
+    memory_barrier(cmd, S::eComputeShader | S::eTransfer, A::eShaderWrite | A::eTransferWrite, S::eHost, A::eHostRead);
+    return;
+  }
+  memory_barrier(cmd, S::eComputeShader | S::eTransfer, A::eShaderWrite | A::eTransferWrite, S::eTransfer,
+                 A::eTransferRead | A::eTransferWrite);
+  cmd.copyBuffer(*device.buffer, *staging->buffer, vk::BufferCopy(offset, offset, size));
+  memory_barrier(cmd, S::eTransfer, A::eTransferWrite, S::eHost, A::eHostRead);
+}
+
+void Buffer::Impl::read_host_side(std::span<std::byte> out, std::size_t offset) const {
+  const Allocation& host = staging ? *staging : device;
+  invalidate(*context, host, offset, out.size());
+  std::memcpy(out.data(), host.mapped + offset, out.size());
+  context->counters.bytes_down += out.size();
+}
+
 void Buffer::upload(std::span<const std::byte> data, std::size_t offset) {
   check_range(offset, data.size(), impl_->size_bytes);
   if (data.empty()) return;
-  const Context::Impl& ctx = *impl_->context;
-  const Allocation& host = impl_->staging ? *impl_->staging : impl_->device;
-  std::memcpy(host.mapped + offset, data.data(), data.size());
-  flush(ctx, host, offset, data.size());
-  if (!impl_->staging) return;  // queue submission makes host writes visible to the device
-  using S = vk::PipelineStageFlagBits;
-  using A = vk::AccessFlagBits;
-  ctx.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-    // After earlier shader and transfer accesses of the device buffer (write after read/write).
-    memory_barrier(cmd, S::eComputeShader | S::eTransfer, A::eShaderWrite | A::eTransferWrite, S::eTransfer,
-                   A::eTransferWrite);
-    cmd.copyBuffer(*host.buffer, *impl_->device.buffer, vk::BufferCopy(offset, offset, data.size()));
-    memory_barrier(cmd, S::eTransfer, A::eTransferWrite, S::eComputeShader | S::eTransfer,
-                   A::eShaderRead | A::eShaderWrite | A::eTransferRead);
-  });
+  impl_->write_host_side(data, offset);
+  if (impl_->staging)
+    impl_->context->submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { impl_->record_upload(cmd, offset, data.size()); });
 }
 
 void Buffer::download(std::span<std::byte> out, std::size_t offset) const {
   check_range(offset, out.size(), impl_->size_bytes);
   if (out.empty()) return;
-  const Context::Impl& ctx = *impl_->context;
-  const Allocation& host = impl_->staging ? *impl_->staging : impl_->device;
-  if (impl_->staging) {
-    using S = vk::PipelineStageFlagBits;
-    using A = vk::AccessFlagBits;
-    ctx.submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-      memory_barrier(cmd, S::eComputeShader | S::eTransfer, A::eShaderWrite | A::eTransferWrite, S::eTransfer,
-                     A::eTransferRead | A::eTransferWrite);
-      cmd.copyBuffer(*impl_->device.buffer, *host.buffer, vk::BufferCopy(offset, offset, out.size()));
-      memory_barrier(cmd, S::eTransfer, A::eTransferWrite, S::eHost, A::eHostRead);
-    });
-  }
-  invalidate(ctx, host, offset, out.size());
-  std::memcpy(out.data(), host.mapped + offset, out.size());
+  if (impl_->staging)
+    impl_->context->submit_and_wait([&](const vk::raii::CommandBuffer& cmd) { impl_->record_download(cmd, offset, out.size()); });
+  impl_->read_host_side(out, offset);
 }
 
 Buffer& ensure_capacity(Context& context, std::optional<Buffer>& buffer, std::size_t size_bytes) {

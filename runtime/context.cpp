@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cstdlib>
 #include <sstream>
 
@@ -67,6 +68,7 @@ DeviceInfo describe(const vk::raii::PhysicalDevice& physical) {
   info.max_storage_buffer_bytes = limits.maxStorageBufferRange;
   info.timestamps = family && physical.getQueueFamilyProperties()[*family].timestampValidBits > 0;
   info.timestamp_period_ns = limits.timestampPeriod;
+  info.shader_float64 = physical.getFeatures().shaderFloat64 == VK_TRUE;
   return info;
 }
 
@@ -222,8 +224,67 @@ void submit_and_wait(const vk::raii::Device& device, const vk::raii::CommandPool
   }
 }
 
-void Context::Impl::submit_and_wait(const std::function<void(const vk::raii::CommandBuffer&)>& record) const {
-  gpu::submit_and_wait(device, command_pool, queue, record);
+void Context::Impl::submit_and_wait(const std::function<void(const vk::raii::CommandBuffer&)>& record) {
+  command_buffer.reset();
+  command_buffer.begin({vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
+  record(command_buffer);
+  command_buffer.end();
+  device.resetFences(*fence);
+  const vk::CommandBuffer handle = *command_buffer;
+  queue.submit(vk::SubmitInfo({}, {}, handle), *fence);
+  ++counters.submissions;
+  const auto start = std::chrono::steady_clock::now();
+  const vk::Result waited = device.waitForFences(*fence, VK_TRUE, UINT64_MAX);
+  ++counters.waits;
+  counters.wait_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (waited != vk::Result::eSuccess) throw std::runtime_error("waiting for a Vulkan fence failed");
+}
+
+vk::DescriptorSet Context::Impl::descriptor_set(const ComputePipeline::Impl& pipeline,
+                                                const std::vector<std::uint64_t>& ids,
+                                                const std::vector<vk::Buffer>& buffers) {
+  DescriptorKey key{&pipeline, ids};
+  if (const auto found = descriptor_sets.find(key); found != descriptor_sets.end()) return *found->second;
+  // Sets whose buffers are gone are never looked up again; past this many, start afresh (safe:
+  // nothing is in flight between submissions).
+  constexpr std::size_t kMaxSets = 4096;
+  constexpr std::uint32_t kSetsPerPool = 64, kBuffersPerPool = 1024;
+  const auto needed = static_cast<std::uint32_t>(buffers.size());
+  if (needed > kBuffersPerPool) throw std::invalid_argument("a pipeline with more than 1024 storage buffers");
+  if (descriptor_sets.size() >= kMaxSets) {
+    descriptor_sets.clear();
+    descriptor_pools.clear();
+  }
+  if (descriptor_pools.empty() || sets_in_last_pool == kSetsPerPool || buffers_in_last_pool + needed > kBuffersPerPool) {
+    const vk::DescriptorPoolSize size(vk::DescriptorType::eStorageBuffer, kBuffersPerPool);
+    descriptor_pools.emplace_back(device, vk::DescriptorPoolCreateInfo(
+                                              vk::DescriptorPoolCreateFlagBits::eFreeDescriptorSet, kSetsPerPool, size));
+    sets_in_last_pool = 0;
+    buffers_in_last_pool = 0;
+  }
+  vk::raii::DescriptorSets sets(device, vk::DescriptorSetAllocateInfo(*descriptor_pools.back(), *pipeline.set_layout));
+  ++sets_in_last_pool;
+  buffers_in_last_pool += needed;
+  std::vector<vk::DescriptorBufferInfo> infos;
+  for (const vk::Buffer b : buffers) infos.emplace_back(b, 0, VK_WHOLE_SIZE);
+  if (!infos.empty()) {
+    const vk::WriteDescriptorSet write(*sets.front(), 0, 0, vk::DescriptorType::eStorageBuffer, {}, infos);
+    device.updateDescriptorSets(write, {});
+  }
+  return *descriptor_sets.emplace(std::move(key), std::move(sets.front())).first->second;
+}
+
+vk::QueryPool Context::Impl::timestamp_pool(std::uint32_t count) {
+  if (count > timestamp_capacity) {
+    timestamps = vk::raii::QueryPool(device, {{}, vk::QueryType::eTimestamp, count});
+    timestamp_capacity = count;
+  }
+  return *timestamps;
+}
+
+GpuCounters operator-(const GpuCounters& a, const GpuCounters& b) {
+  return {a.submissions - b.submissions, a.waits - b.waits, a.dispatches - b.dispatches, a.bytes_up - b.bytes_up,
+          a.bytes_down - b.bytes_down,  a.wait_ms - b.wait_ms, a.gpu_ms - b.gpu_ms};
 }
 
 Context::Context(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -253,10 +314,15 @@ std::unique_ptr<Context> Context::create(const DeviceOptions& requested) {
 
   const float priority = 1.0f;
   const vk::DeviceQueueCreateInfo queue_info({}, impl->queue_family, 1, &priority);
-  impl->device = vk::raii::Device(impl->physical, vk::DeviceCreateInfo({}, queue_info));
+  vk::PhysicalDeviceFeatures features;
+  features.shaderFloat64 = impl->info.shader_float64 ? VK_TRUE : VK_FALSE;
+  impl->device = vk::raii::Device(impl->physical, vk::DeviceCreateInfo({}, queue_info, {}, {}, &features));
   impl->queue = impl->device.getQueue(impl->queue_family, 0);
   impl->command_pool = vk::raii::CommandPool(
-      impl->device, {vk::CommandPoolCreateFlagBits::eTransient, impl->queue_family});
+      impl->device, {vk::CommandPoolCreateFlagBits::eResetCommandBuffer, impl->queue_family});
+  impl->command_buffer =
+      std::move(vk::raii::CommandBuffers(impl->device, {*impl->command_pool, vk::CommandBufferLevel::ePrimary, 1}).front());
+  impl->fence = vk::raii::Fence(impl->device, vk::FenceCreateInfo{});
   return std::unique_ptr<Context>(new Context(std::move(impl)));
 }
 
@@ -265,5 +331,6 @@ const DeviceOptions& Context::options() const { return impl_->options; }
 std::size_t Context::validation_error_count() const { return impl_->log->error_count(); }
 std::vector<std::string> Context::validation_messages() const { return impl_->log->messages(); }
 std::shared_ptr<const ValidationLog> Context::validation_log() const { return impl_->log; }
+GpuCounters Context::counters() const { return impl_->counters; }
 
 }  // namespace sb::gpu

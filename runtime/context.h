@@ -43,7 +43,21 @@ struct DeviceInfo {
   std::uint64_t max_storage_buffer_bytes = 0;
   bool timestamps = false;  // the compute queue has timestampValidBits > 0
   double timestamp_period_ns = 0.0;
+  bool shader_float64 = false;  // doubles in shaders (enabled on the device where offered)
 };
+
+// What a Context has done since it was created. A frame's or a stage's share is the difference
+// of two readings: `after - before`.
+struct GpuCounters {
+  std::uint64_t submissions = 0;  // queue submissions
+  std::uint64_t waits = 0;        // host waits on a fence
+  std::uint64_t dispatches = 0;
+  std::uint64_t bytes_up = 0;     // host -> device
+  std::uint64_t bytes_down = 0;   // device -> host
+  double wait_ms = 0;             // host time blocked in those waits
+  double gpu_ms = 0;              // dispatch time from timestamps (0 where the queue has none)
+};
+GpuCounters operator-(const GpuCounters& after, const GpuCounters& before);
 
 // No usable Vulkan device: no loader, no driver, or none matching the name filter. The message
 // lists what was seen and what to install; the CPU backend keeps working.
@@ -93,6 +107,7 @@ class Context {
   std::size_t validation_error_count() const;
   std::vector<std::string> validation_messages() const;
   std::shared_ptr<const ValidationLog> validation_log() const;
+  GpuCounters counters() const;
 
   struct Impl;  // defined in runtime/vulkan_impl.h, for the runtime's own .cpp files
   Impl& impl() { return *impl_; }

@@ -56,10 +56,9 @@ TEST_F(ReconstructionGpu, MotionMaskMatchesCpuBitForBit) {
   EXPECT_NE(still.failure.find("static"), std::string::npos) << still.failure;
 }
 
-// Correspondences: the same nearest-vertex + one-ring algorithm, float on the GPU, double on
-// the CPU. Distances agree to 2e-6 m (float rounding of ~3 m camera coordinates is 2.4e-7 m
-// per coordinate, a few roundings through the pose transform); the triangle may differ only
-// where two candidates are within that of each other, so the GPU's choice must then be as near.
+// Correspondences: the same nearest-vertices + one-rings algorithm; the GPU searches in float
+// and finishes the point on the triangle it picked in double on the device, the CPU does all
+// in double. The triangle may differ only at a near-tie of the float search.
 TEST_F(ReconstructionGpu, SurfaceCorrespondencesMatchCpu) {
   const StickTemplate& stick = procedural_template();
   const RigidPose pose = sb::testing::viewing_pose(stick.labels);
@@ -71,9 +70,8 @@ TEST_F(ReconstructionGpu, SurfaceCorrespondencesMatchCpu) {
   gpu_corr.set_surface(stick.surface);
   const CorrespondenceResult c = cpu.run(points, pose), g = gpu_corr.run(points, pose);
   ASSERT_EQ(g.closest.size(), points.size());
-  // The GPU's float search picks the triangle; the point on it is finished in double on both
-  // sides, ties settled alike: where the two pick the same triangle the outputs are the same
-  // to double rounding.
+  // Where the two pick the same triangle the outputs are the same to double rounding (the
+  // device's transform of the point rounds as the host's: measured 6e-16).
   std::size_t differing = 0;
   double worst = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
@@ -133,10 +131,9 @@ TEST_F(ReconstructionGpu, SurfacePruneMatchesEmbree) {
   EXPECT_FALSE(empty.failure.empty());
 }
 
-// ICP: same loop, sums in double on the CPU and fixed-order float sums on the GPU. From a
-// pose 1 degree (about the shaft's middle) and 6 mm off, both must reach the truth within 1 mm RMS over the template's
-// vertices, and each other within 0.05 mm and 0.01 degrees (float sums of ~3,000 terms have a
-// relative error near 1e-6; the solution moves by far less than the noise-driven optimum).
+// ICP: the CPU's loop, and the GPU's on the device in one submission (double sums in a fixed
+// tree order, LDL^T, the update's sine by its series). From a pose 1 degree (about the shaft's
+// middle) and 6 mm off, both must reach the truth within 1 mm RMS over the template's vertices.
 // Two GPU runs must agree bit for bit (no atomics).
 TEST_F(ReconstructionGpu, IcpMatchesCpuAndRepeatsExactly) {
   const StickTemplate& stick = procedural_template();
@@ -152,15 +149,24 @@ TEST_F(ReconstructionGpu, IcpMatchesCpuAndRepeatsExactly) {
   GpuIcp gpu_icp(context());
   cpu.set_surface(stick.surface);
   gpu_icp.set_surface(stick.surface);
-  const IcpResult c = cpu.run(cloud, start), g = gpu_icp.run(cloud, start), g2 = gpu_icp.run(cloud, start);
+  const gpu::GpuCounters before = context().counters();
+  const IcpResult c = cpu.run(cloud, start), g = gpu_icp.run(cloud, start);
+  const gpu::GpuCounters one_run = context().counters() - before;
+  const IcpResult g2 = gpu_icp.run(cloud, start);
+  // Every iteration in one submission; back comes the state (pose, sums, status): 400 bytes.
+  EXPECT_EQ(one_run.submissions, 1u);
+  EXPECT_EQ(one_run.waits, 1u);
+  EXPECT_LE(one_run.bytes_down, 400u);
+  EXPECT_TRUE(c.converged);
+  EXPECT_EQ(g.converged, c.converged);
   ASSERT_TRUE(c.ok) << c.failure;
   ASSERT_TRUE(g.ok) << g.failure;
   const auto& v = stick.surface.vertices;
   EXPECT_LT(sb::testing::vertex_rms(v, c.pose, truth), 1e-3);
   EXPECT_LT(sb::testing::vertex_rms(v, g.pose, truth), 1e-3);
-  // The same double sums over correspondences finished alike: the same iterates but where a
-  // float search picks another triangle at a near-tie (measured 1.6e-9 m apart; with the sums
-  // in float on the GPU the bound was 5e-5 m).
+  // Double sums over correspondences finished alike, in another order: the same iterates to
+  // rounding but where a float search picks another triangle at a near-tie (measured 7e-16 m
+  // apart; with the sums in float on the GPU the bound was 5e-5 m).
   EXPECT_EQ(g.iterations, c.iterations);
   EXPECT_LT(sb::testing::vertex_rms(v, g.pose, c.pose), 1e-8);
   EXPECT_EQ(g.inliers, c.inliers);

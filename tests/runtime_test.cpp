@@ -104,6 +104,35 @@ TEST_P(RuntimeTransfers, ChainedDispatchesInOneSubmitSeeEachOthersWrites) {
   EXPECT_EQ(out[n - 1], ((static_cast<float>(n - 1) * 2 + 1) - 3) * 3 + 5);
 }
 
+// A stage's round trip in one submission on either transfer path: uploads before the
+// dispatches, downloads after, and the counters say what happened (one submission, one wait,
+// the bytes each way). The descriptor set written for the first submission serves the second.
+TEST_P(RuntimeTransfers, UploadDispatchDownloadInOneSubmission) {
+  const std::size_t n = 10'007;
+  Buffer src(context(), n * sizeof(float));
+  Buffer dst(context(), n * sizeof(float));
+  const ComputePipeline affine = affine_pipeline(context());
+  const auto count = static_cast<std::uint32_t>(n);
+  for (const float scale : {2.0f, -3.0f}) {
+    std::vector<float> out(n - 1);
+    const GpuCounters before = context().counters();
+    Batch(context())
+        .upload<float>(src, iota_floats(n))
+        .dispatch_1d(affine, {src, dst}, TestAffinePush{count, scale, 1.0f}, count, "affine")
+        .download(dst, out, 1)
+        .submit();
+    const GpuCounters c = context().counters() - before;
+    EXPECT_EQ(c.submissions, 1u);
+    EXPECT_EQ(c.waits, 1u);
+    EXPECT_EQ(c.dispatches, 1u);
+    EXPECT_EQ(c.bytes_up, n * sizeof(float));
+    EXPECT_EQ(c.bytes_down, (n - 1) * sizeof(float));
+    for (std::size_t i = 0; i + 1 < n; ++i) ASSERT_EQ(out[i], static_cast<float>(i + 1) * scale + 1.0f) << i;
+  }
+  std::vector<float> too_far(2);
+  EXPECT_THROW(Batch(context()).download(dst, too_far, n - 1), std::out_of_range);
+}
+
 TEST_F(RuntimeGpu, PushConstantsReachTheShader) {
   const std::size_t n = 37;  // fewer than one workgroup: the bounds check matters
   Buffer src(context(), n * sizeof(float));

@@ -1,0 +1,98 @@
+// The per-frame GPU counters (FrameResult::gpu_counters, in report.json and the bench JSON)
+// against a count taken where the calls reach the driver: a Vulkan layer of the tests'
+// (tests/support/queue_counting_layer.cpp) wraps vkQueueSubmit, vkWaitForFences and
+// vkCmdDispatch. A submission the runtime did not tally, or a tally without a submission, fails.
+#include <gtest/gtest.h>
+
+#include <dlfcn.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include "capture/shot.h"
+#include "pipeline/frame_pipeline.h"
+#include "runtime_gpu_test.h"
+#include "stick_template/stick_template.h"
+#include "synth/synthesize.h"
+
+namespace sb {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct LayerCounts {
+  std::uint64_t submissions = 0, waits = 0, dispatches = 0;
+};
+
+// The layer's counts, from the copy of the library the Vulkan loader opened.
+LayerCounts layer_counts() {
+  void* library = dlopen(STICKBEND_COUNTING_LAYER_LIBRARY, RTLD_NOW | RTLD_NOLOAD);
+  if (!library) return {};
+  using Counts = void (*)(std::uint64_t*, std::uint64_t*, std::uint64_t*);
+  const auto counts = reinterpret_cast<Counts>(dlsym(library, "stickbend_counting_layer_counts"));
+  LayerCounts c;
+  if (counts) counts(&c.submissions, &c.waits, &c.dispatches);
+  dlclose(library);
+  return c;
+}
+
+class GpuCounters : public gpu::testing::GpuTest {
+ protected:
+  void SetUp() override {
+    // Beside the validation layer, which the fixture enables too.
+    setenv("VK_ADD_LAYER_PATH", STICKBEND_COUNTING_LAYER_DIR, 1);
+    setenv("VK_INSTANCE_LAYERS", "VK_LAYER_STICKBEND_queue_counting", 1);
+    GpuTest::SetUp();
+  }
+};
+
+TEST_F(GpuCounters, EveryFrameCountsWhatReachesTheQueue) {
+  void* loaded = dlopen(STICKBEND_COUNTING_LAYER_LIBRARY, RTLD_NOW | RTLD_NOLOAD);
+  ASSERT_NE(loaded, nullptr) << "the loader did not load the counting layer from " STICKBEND_COUNTING_LAYER_DIR;
+  dlclose(loaded);
+
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("gpu_counters_" + std::to_string(::getpid()));
+  synth::SynthOptions o;
+  o.frames = 4;
+  o.peak_frame = 16;  // the first frames of the rise: one global alignment, then tracked frames
+  o.seed = 7;
+  o.samples_per_pixel = 1;
+  synth::synthesize_shot(o, dir);
+  const Shot shot = open_shot(dir);
+  const StickTemplate stick = load_template(dir / "truth" / "template");
+  FramePipeline pipeline(stick, shot.calibration, Backend::gpu, &context());
+
+  Track track;
+  int tracked = 0;
+  for (int k = 0; k < o.frames; ++k) {
+    const StereoPair pair = read_stereo_pair(shot, k), neighbour = read_stereo_pair(shot, k > 0 ? k - 1 : k + 1);
+    const LayerCounts before = layer_counts();
+    const FrameResult r = pipeline.run(pair.left, pair.right, neighbour.left, track);
+    const LayerCounts after = layer_counts();
+    ASSERT_TRUE(r.ok) << "frame " << k << ": " << r.failure;
+    const auto counted = [&](const char* name) { return static_cast<std::uint64_t>(r.gpu_counters.at(name)); };
+    EXPECT_EQ(counted("submissions"), after.submissions - before.submissions) << "frame " << k;
+    EXPECT_EQ(counted("waits"), after.waits - before.waits) << "frame " << k;
+    EXPECT_EQ(counted("dispatches"), after.dispatches - before.dispatches) << "frame " << k;
+    EXPECT_GT(after.submissions - before.submissions, 0u) << "frame " << k;
+    EXPECT_GT(r.gpu_counters.at("bytes_up"), 0.0);
+    EXPECT_GT(r.gpu_counters.at("bytes_down"), 0.0);
+    EXPECT_GT(r.gpu_counters.at("host_ms"), 0.0);
+    EXPECT_LE(r.gpu_counters.at("host_ms"), r.ms.at("total"));
+    std::cout << "frame " << k << (r.global_alignment ? " (global alignment)" : "") << ": "
+              << after.submissions - before.submissions << " submissions, " << after.waits - before.waits
+              << " waits, " << after.dispatches - before.dispatches << " dispatches, "
+              << r.gpu_counters.at("bytes_up") / 1024 << " KiB up, " << r.gpu_counters.at("bytes_down") / 1024
+              << " KiB down, host " << r.gpu_counters.at("host_ms") << " ms of " << r.ms.at("total") << " ms\n";
+    tracked += r.global_alignment ? 0 : 1;
+    track.advance(r);
+  }
+  EXPECT_GE(tracked, 2);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace sb

@@ -227,7 +227,7 @@ struct BenchOptions {
   double seconds = 3;
   double fps = 275;
   int pairs = 200;
-  std::string dir = "/tmp/stickbend-capture-bench";
+  std::string dir = "/tmp";  // the disk to measure: a scratch folder of the bench's own goes inside
 };
 
 // A frame like a sensor's: a smooth gradient under noise of sigma 3 grey levels, so PNG has
@@ -296,7 +296,11 @@ void add_capture_bench_command(CLI::App& app) {
   cmd->add_option("--pairs", o->pairs, "pairs for the PNG encoder runs")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  cmd->add_option("--dir", o->dir, "scratch directory on the disk to measure (emptied)")->capture_default_str();
+  cmd->add_option("--dir", o->dir,
+                  "a directory on the disk to measure: the bench writes a scratch folder of its own inside it and "
+                  "removes only that")
+      ->check(CLI::ExistingDirectory)
+      ->capture_default_str();
   cmd->callback([o] {
     namespace fs = std::filesystem;
     const int width = 672, height = 608;
@@ -314,9 +318,10 @@ void add_capture_bench_command(CLI::App& app) {
           width, height, o->fps, r.acquired_pairs_per_s, r.seconds, r.pairs_dropped,
           r.error.empty() ? "" : (", error: " + r.error).c_str());
     }
-    const fs::path dir = o->dir;
-    fs::remove_all(dir);
-    fs::create_directories(dir);
+    // Never --dir itself: it may hold anything (issue 14's data loss: the bench used to empty it).
+    const fs::path dir = fs::path(o->dir) / ("stickbend-capture-bench-" + std::to_string(::getpid()));
+    fs::remove_all(dir);  // what an earlier bench of this pid left
+    fs::create_directory(dir);
     for (const bool spool : {true, false}) {
       PacedSource source(o->fps, width, height);
       ShotCaptureOptions s;

@@ -10,7 +10,8 @@
 namespace sb {
 
 bool print_devices(std::ostream& out, const std::string& name_filter) {
-  const std::vector<gpu::DeviceInfo> devices = gpu::list_devices();
+  std::string why_empty;
+  const std::vector<gpu::DeviceInfo> devices = gpu::list_devices(&why_empty);
   const std::string filter = gpu::effective_name_filter(name_filter);
   std::optional<std::size_t> selected;
   std::string why_none;
@@ -37,7 +38,7 @@ bool print_devices(std::ostream& out, const std::string& name_filter) {
       out << "no\n";
     }
   }
-  if (!selected) out << why_none << "\n";
+  if (!selected) out << (devices.empty() && !why_empty.empty() ? why_empty : why_none) << "\n";
   return selected.has_value();
 }
 

@@ -14,9 +14,35 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cctype>
 #include <exception>
 #include <iostream>
+#include <sstream>
 #include <string>
+
+namespace {
+
+// CLI11 quotes an offending value whole: a 300-digit number would fill the screen.
+std::string shorten_long_numbers(const std::string& message) {
+  constexpr std::size_t kLongest = 20;
+  std::string out;
+  for (std::size_t i = 0; i < message.size();) {
+    std::size_t j = i;
+    while (j < message.size() && std::isdigit(static_cast<unsigned char>(message[j]))) ++j;
+    if (j - i > kLongest) {
+      out += message.substr(i, 6) + "... (a " + std::to_string(j - i) + "-digit number)";
+      i = j;
+    } else if (j > i) {
+      out += message.substr(i, j - i);
+      i = j;
+    } else {
+      out += message[i++];
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -45,7 +71,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    std::ostringstream err;
+    const int code = app.exit(e, std::cout, err);
+    std::cerr << shorten_long_numbers(err.str());
+    return code;
   } catch (const std::exception& e) {
     std::cerr << "stickbend: error: " << e.what() << "\n";
     return 1;

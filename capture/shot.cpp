@@ -1,12 +1,16 @@
 #include "capture/shot.h"
 
 #include "geometry/files.h"
+#include "geometry/json_number.h"
 
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
+#include <tuple>
 
 namespace sb {
 
@@ -18,9 +22,15 @@ const char* pixel_format_name(PixelFormat f) { return f == PixelFormat::mono8 ? 
 
 int expected_cv_type(PixelFormat f) { return f == PixelFormat::mono8 ? CV_8UC1 : CV_8UC3; }
 
+bool has_png_signature(const fs::path& path) {
+  static constexpr char kSignature[8] = {'\x89', 'P', 'N', 'G', '\r', '\n', '\x1a', '\n'};
+  char head[8] = {};
+  std::ifstream in(path, std::ios::binary);
+  return in.read(head, sizeof(head)) && std::equal(head, head + 8, kSignature);
+}
+
 ShotInfo parse_shot_json(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw FileError(path, "missing: not a shot directory (no shot.json)");
+  std::ifstream in = open_for_reading(path, "missing: not a shot directory (no shot.json)");
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
@@ -31,7 +41,14 @@ ShotInfo parse_shot_json(const fs::path& path) {
     if (j.value("format", "") != "stickbend-shot") {
       throw FileError(path, "'format' is not \"stickbend-shot\"");
     }
-    const int version = j.at("version").get<int>();
+    const auto whole = [&](const char* key, std::int64_t min, std::int64_t max) {
+      try {
+        return static_cast<int>(whole_number(j.at(key), min, max, std::string("'") + key + "'"));
+      } catch (const std::invalid_argument& e) {
+        throw FileError(path, e.what());
+      }
+    };
+    const int version = whole("version", 0, std::numeric_limits<int>::max());
     if (version != kShotFormatVersion) {
       throw FileError(path, "shot format version " + std::to_string(version) +
                                 " is unknown; this stickbend reads version " +
@@ -39,13 +56,14 @@ ShotInfo parse_shot_json(const fs::path& path) {
     }
     ShotInfo info;
     info.fps = j.at("fps").get<double>();
-    info.width = j.at("width").get<int>();
-    info.height = j.at("height").get<int>();
+    // Up to 65535 a side: the image readers' limit.
+    info.width = whole("width", 1, 65535);
+    info.height = whole("height", 1, 65535);
     const std::string pf = j.at("pixel_format").get<std::string>();
     if (pf == "mono8") info.pixel_format = PixelFormat::mono8;
     else if (pf == "rgb8") info.pixel_format = PixelFormat::rgb8;
     else throw FileError(path, "pixel_format '" + pf + "' is not mono8 or rgb8");
-    info.frame_count = j.at("frame_count").get<int>();
+    info.frame_count = whole("frame_count", 0, std::numeric_limits<int>::max());
     info.cameras = j.at("cameras").get<std::vector<std::string>>();
     info.calibration = j.at("calibration").get<std::string>();
     if (info.fps <= 0 || info.width <= 0 || info.height <= 0 || info.frame_count < 0) {
@@ -64,24 +82,26 @@ ShotInfo parse_shot_json(const fs::path& path) {
 }
 
 std::vector<FrameRecord> parse_frames_csv(const fs::path& path, int frame_count) {
-  std::ifstream in(path);
-  if (!in) throw FileError(path, "missing (every shot has frames.csv)");
+  std::ifstream in = open_for_reading(path, "missing (every shot has frames.csv)");
   std::string line;
   std::getline(in, line);
   if (line.rfind("index,t0_ns,t1_ns,dropped", 0) != 0) {
     throw FileError(path, "header is not 'index,t0_ns,t1_ns,dropped'");
   }
   std::vector<FrameRecord> frames;
+  std::int64_t last_t0 = std::numeric_limits<std::int64_t>::min(), last_t1 = last_t0;
   int line_no = 1;
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty()) continue;
+    if (line.back() == '\r') line.pop_back();
     FrameRecord r;
     int dropped = 0;
     char c1 = 0, c2 = 0, c3 = 0;
     std::istringstream row(line);
+    std::string rest;
     if (!(row >> r.index >> c1 >> r.t0_ns >> c2 >> r.t1_ns >> c3 >> dropped) || c1 != ',' ||
-        c2 != ',' || c3 != ',' || (dropped != 0 && dropped != 1)) {
+        c2 != ',' || c3 != ',' || (dropped != 0 && dropped != 1) || (row >> rest)) {
       throw FileError(path, "line " + std::to_string(line_no) + " is malformed: '" + line + "'");
     }
     if (r.index != static_cast<int>(frames.size())) {
@@ -89,6 +109,18 @@ std::vector<FrameRecord> parse_frames_csv(const fs::path& path, int frame_count)
                                 std::to_string(r.index) + ", expected " + std::to_string(frames.size()));
     }
     r.dropped = dropped == 1;
+    // Each camera's clock runs forward (equal is allowed: a source without timestamps writes 0);
+    // a dropped frame's may be anything.
+    if (!r.dropped) {
+      for (const auto& [t, last, camera] : {std::tuple{r.t0_ns, last_t0, 0}, std::tuple{r.t1_ns, last_t1, 1}}) {
+        if (t < last)
+          throw FileError(path, "line " + std::to_string(line_no) + ": camera " + std::to_string(camera) +
+                                    "'s timestamp " + std::to_string(t) + " ns is before the previous frame's " +
+                                    std::to_string(last) + " ns (timestamps go backwards)");
+      }
+      last_t0 = r.t0_ns;
+      last_t1 = r.t1_ns;
+    }
     frames.push_back(r);
   }
   if (static_cast<int>(frames.size()) != frame_count) {
@@ -147,6 +179,8 @@ StereoPair read_stereo_pair(const Shot& shot, int index) {
   for (int cam = 0; cam < 2; ++cam) {
     const fs::path path = shot.image_path(cam, index);
     if (!fs::exists(path)) throw FrameError(index, path.string() + ": image missing");
+    // imread goes by the bytes, not the name: a JPEG named .png would be read, lossy.
+    if (!has_png_signature(path)) throw FrameError(index, path.string() + ": not a PNG file (corrupt, or another format named .png: shots hold lossless PNG)");
     // Read unchanged (IMREAD_COLOR would convert silently) so a mono/colour mix-up is reported.
     cv::Mat raw = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
     if (raw.empty()) throw FrameError(index, path.string() + ": not a readable image (corrupt?)");

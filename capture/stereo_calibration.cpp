@@ -118,7 +118,7 @@ StereoCalibration read_fields(const cv::FileStorage& storage, const fs::path& pa
 }  // namespace
 
 StereoCalibration read_stereo_calibration(const fs::path& path) {
-  if (!fs::exists(path)) throw FileError(path, "no such calibration file");
+  open_for_reading(path, "no such calibration file");  // a directory too is refused here
   check_yaml_layout(path);
   cv::FileStorage storage;
   // OpenCV's parser throws cv::Exception, and on some damaged files std::length_error or

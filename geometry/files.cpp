@@ -16,6 +16,15 @@ namespace fs = std::filesystem;
 FileError::FileError(const fs::path& path, const std::string& problem)
     : std::runtime_error(path.string() + ": " + problem), path_(path) {}
 
+std::ifstream open_for_reading(const fs::path& path, const std::string& missing) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw FileError(path, missing);
+  if (fs::is_directory(path, ec)) throw FileError(path, "is a directory, expected a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FileError(path, "cannot be opened for reading");
+  return in;
+}
+
 namespace {
 fs::path sibling_temp(const fs::path& target, const char* tag) {
   fs::path t = target;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <ostream>
 #include <stdexcept>
@@ -20,6 +21,11 @@ class FileError : public std::runtime_error {
  private:
   std::filesystem::path path_;
 };
+
+// `path` opened for binary reading: FileError(path, missing) where it does not exist, and a
+// clear error where it is a directory (std::ifstream opens one and fails on the first read
+// with "basic_filebuf::underflow error") or cannot be opened.
+std::ifstream open_for_reading(const std::filesystem::path& path, const std::string& missing = "no such file");
 
 // Writes through `write` into "<path>.partial-<pid>" and renames it onto `path` only when
 // `write` returned normally and the stream is good. On any failure the temp file is removed.

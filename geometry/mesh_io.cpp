@@ -29,15 +29,6 @@ std::string lower_extension(const fs::path& path) {
   return ext;
 }
 
-std::ifstream open_for_reading(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw FileError(path, "no such file");
-  if (fs::is_directory(path, ec)) throw FileError(path, "is a directory, expected a file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw FileError(path, "cannot be opened for reading");
-  return in;
-}
-
 void check_finite(const fs::path& path, const std::vector<Vec3>& points, const char* what) {
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (!points[i].allFinite()) {

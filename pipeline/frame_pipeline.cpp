@@ -118,7 +118,8 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   };
   const auto fail = [&](const std::string& stage, const std::string& why) {
     r.ok = false;
-    r.failure = stage + ": " + why;
+    // Most stages' reasons already start with their name.
+    r.failure = why.rfind(stage + ":", 0) == 0 ? why : stage + ": " + why;
     count();
     return r;
   };

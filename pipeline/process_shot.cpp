@@ -15,6 +15,7 @@
 #include "capture/shot.h"
 #include "geometry/files.h"
 #include "geometry/mesh_io.h"
+#include "reconstruction/stereo.h"
 #include "runtime/context.h"
 
 namespace sb {
@@ -172,6 +173,29 @@ json frame_json(int frame, double time_s, const FrameResult& r) {
   return f;
 }
 
+// Swapped cameras (shot.json, the folders, import's --left/--right) still give plausible clouds
+// and angles: judged once, on the first readable pairs of the run that give a verdict.
+void check_camera_order(const Shot& shot, const fs::path& shot_dir, int first, int end) {
+  const StereoRectification rectification = make_rectification(shot.calibration);
+  constexpr int kTries = 3;
+  for (int k = first, tried = 0; k < end && tried < kTries; ++k) {
+    if (!shot.frames[static_cast<std::size_t>(k)].usable()) continue;
+    StereoPair pair;
+    try {
+      pair = read_stereo_pair(shot, k);
+    } catch (const FrameError&) {
+      continue;
+    }
+    ++tried;
+    const StereoOrderCheck check = check_stereo_order(rectification, pair.left, pair.right);
+    if (!check.problem.empty())
+      throw FileError(shot_dir, "frame " + std::to_string(k) + ": " + check.problem +
+                                    ". Check the cameras in shot.json and their image folders (or import's "
+                                    "--left and --right) against the calibration");
+    if (check.decided) return;
+  }
+}
+
 // --out must name a directory of its own: not empty, not the shot nor inside it (a result
 // there would mix with the shot's files and be copied or deleted with it).
 void check_result_directory(const fs::path& out, const fs::path& shot_dir) {
@@ -285,6 +309,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
     }
   }
   FramePipeline pipeline(stick, shot.calibration, options.backend, context, options.pipeline);
+  check_camera_order(shot, shot_dir, first, end);
 
   ProcessSummary summary;
   summary.backend = to_string(options.backend);
@@ -359,7 +384,8 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
   const auto left_of = [&](int k) -> cv::Mat {
     if (k < 0 || k >= frame_count || !shot.frames[static_cast<std::size_t>(k)].usable()) return {};
     try {
-      return mono(read_stereo_pair(shot, k).left);
+      cv::Mat left = mono(read_stereo_pair(shot, k).left);
+      return is_blank(left) ? cv::Mat() : left;
     } catch (const FrameError&) {
       return {};
     }
@@ -423,7 +449,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
       }
       track.advance(r);
       frames.push_back(f);
-      previous_left = left;
+      previous_left = is_blank(left) ? cv::Mat() : left;  // a blank frame is no neighbour: all would move
     }
     write_tables(out, frames);
     save_report(false);

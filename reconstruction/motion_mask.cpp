@@ -2,6 +2,8 @@
 
 #include <opencv2/core.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "reconstruction/internal.h"
@@ -18,10 +20,16 @@ std::string check_motion_inputs(const cv::Mat& previous, const cv::Mat& current)
 
 void finish_motion_result(MotionMaskResult& result, const MotionMaskOptions& options) {
   result.moving_pixels = static_cast<std::size_t>(cv::countNonZero(result.mask));
-  result.ok = result.moving_pixels >= options.min_moving_pixels;
-  if (!result.ok) {
+  const double fraction = static_cast<double>(result.moving_pixels) / static_cast<double>(std::max<std::size_t>(result.mask.total(), 1));
+  result.ok = result.moving_pixels >= options.min_moving_pixels && fraction <= options.max_moving_fraction;
+  if (result.moving_pixels < options.min_moving_pixels) {
     result.failure = "motion mask: all pixels static (" + std::to_string(result.moving_pixels) + " moving, fewer than " +
                      std::to_string(options.min_moving_pixels) + ")";
+  } else if (!result.ok) {
+    result.failure = "motion mask: " + std::to_string(static_cast<int>(std::lround(100 * fraction))) +
+                     "% of the image changed since the neighbouring frame (more than " +
+                     std::to_string(static_cast<int>(std::lround(100 * options.max_moving_fraction))) +
+                     "%): the light or the exposure changed, or a camera moved";
   }
 }
 

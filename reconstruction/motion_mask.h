@@ -23,6 +23,10 @@ struct MotionMaskOptions {
   std::uint32_t radius = 1;
   // Fewer moving pixels than this and the frame fails ("all pixels static").
   std::size_t min_moving_pixels = 50;
+  // More of the image than this moving and the frame fails too: the light or the exposure
+  // changed, or a camera moved; the moving cloud would be the whole view, and the searches
+  // downstream slow on it (a blank neighbouring frame took 46 s).
+  double max_moving_fraction = 0.6;
 };
 
 struct MotionMaskResult {

@@ -2,8 +2,10 @@
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -144,6 +146,18 @@ StereoResult compute_stereo_cloud(const StereoRectification& r, const StereoCali
     failed.failure = "stereo: images missing or not at the calibration's size";
     return failed;
   }
+  const bool blank[2] = {is_blank(left), is_blank(right)};
+  if (blank[0] || blank[1]) {
+    StereoResult failed;
+    const char* which = blank[0] && blank[1] ? "both images are" : blank[0] ? "camera 0's image is" : "camera 1's image is";
+    failed.failure = std::string("stereo: ") + which + " blank (every pixel the same): a capped lens, no light or a dead camera?";
+    return failed;
+  }
+  if (cv::norm(left, right, cv::NORM_INF) == 0) {
+    StereoResult failed;
+    failed.failure = "stereo: the left and right images are identical (one camera's frame twice?)";
+    return failed;
+  }
   cv::Mat left_rect, right_rect;
   cv::remap(to_mono(left), left_rect, r.map0x, r.map0y, cv::INTER_LINEAR);
   cv::remap(to_mono(right), right_rect, r.map1x, r.map1y, cv::INTER_LINEAR);
@@ -160,6 +174,77 @@ StereoResult compute_stereo_cloud(const StereoRectification& r, const StereoCali
   result.sgbm_ms = sgbm_ms;
   result.wall_ms = ms_since(start);
   return result;
+}
+
+namespace {
+
+// ORB features of the pair, rectified as cameras 0 and 1, matched (cross-checked) along the
+// rows: how many lie on one row, and their disparities signed as f B / Z.
+std::vector<double> row_disparities(const StereoRectification& r, const cv::Mat& left, const cv::Mat& right) {
+  cv::Mat left_rect, right_rect;
+  cv::remap(to_mono(left), left_rect, r.map0x, r.map0y, cv::INTER_LINEAR);
+  cv::remap(to_mono(right), right_rect, r.map1x, r.map1y, cv::INTER_LINEAR);
+  const cv::Ptr<cv::ORB> orb = cv::ORB::create(2000);
+  std::vector<cv::KeyPoint> kl, kr;
+  cv::Mat dl, dr;
+  orb->detectAndCompute(left_rect, cv::noArray(), kl, dl);
+  orb->detectAndCompute(right_rect, cv::noArray(), kr, dr);
+  std::vector<double> disparities;
+  if (dl.empty() || dr.empty()) return disparities;
+  std::vector<cv::DMatch> matches;
+  cv::BFMatcher(cv::NORM_HAMMING, true).match(dl, dr, matches);
+  const double shift = r.P0.at<double>(0, 2) - r.P1.at<double>(0, 2);
+  const double sign = r.baseline_m >= 0 ? 1.0 : -1.0;
+  for (const cv::DMatch& m : matches) {
+    const cv::Point2f& a = kl[static_cast<std::size_t>(m.queryIdx)].pt;
+    const cv::Point2f& b = kr[static_cast<std::size_t>(m.trainIdx)].pt;
+    if (std::abs(a.y - b.y) <= 1.5f) disparities.push_back(sign * (a.x - b.x - shift));
+  }
+  return disparities;
+}
+
+double median_of(std::vector<double> v) {
+  const auto middle = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), middle, v.end());
+  return *middle;
+}
+
+}  // namespace
+
+bool is_blank(const cv::Mat& image) {
+  if (image.empty()) return false;
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(image.reshape(1), &lo, &hi);
+  return lo == hi;
+}
+
+StereoOrderCheck check_stereo_order(const StereoRectification& r, const cv::Mat& left, const cv::Mat& right) {
+  StereoOrderCheck check;
+  if (left.empty() || right.empty() || left.size() != right.size() || is_blank(left) || is_blank(right)) return check;
+  if (cv::norm(left, right, cv::NORM_INF) == 0) {
+    check.decided = true;
+    check.problem = "the left and right images are identical (one camera's frames twice?)";
+    return check;
+  }
+  // The calibration's rectification lines up the rows of the pair in its own order only:
+  // swapped, few features match along a row (on a synthetic slap shot 22 against 123).
+  const std::vector<double> given = row_disparities(r, left, right), other = row_disparities(r, right, left);
+  check.matches = given.size();
+  // Fewer, and a few chance matches on a row could decide: no verdict.
+  constexpr std::size_t kMinMatches = 30;
+  if (std::max(given.size(), other.size()) < kMinMatches) return check;
+  check.decided = true;
+  if (!given.empty()) check.median_disparity_px = median_of(given);
+  const bool other_lines_up = other.size() >= kMinMatches && other.size() > 2 * given.size() && median_of(other) > 0;
+  // Points in front of the rig have f B / Z > 0; a pixel of slack for features at infinity.
+  const bool behind = given.size() >= kMinMatches && check.median_disparity_px < -1.0;
+  if (other_lines_up || behind) {
+    check.problem = "camera 0 and camera 1 look swapped: the calibration lines up " + std::to_string(other.size()) +
+                    " features along the rows with the images exchanged against " + std::to_string(given.size()) +
+                    " as given (median disparity " + std::to_string(check.median_disparity_px) +
+                    " px, positive in front of the rig)";
+  }
+  return check;
 }
 
 }  // namespace sb

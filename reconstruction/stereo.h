@@ -67,7 +67,11 @@ struct StereoResult {
 void disparity_window(const StereoRectification& rectification, const StereoOptions& options, int& min_disparity,
                       int& num_disparities);
 
+// Every pixel the same: a capped lens, no light, a dead camera.
+bool is_blank(const cv::Mat& image);
+
 // left/right: mono8 (or BGR, converted) images of cameras 0 and 1 at the calibration's size.
+// A blank image, or identical images (one camera's frame twice), fail the frame with the reason.
 StereoResult compute_stereo_cloud(const StereoRectification& rectification, const StereoCalibration& calibration,
                                   const cv::Mat& left, const cv::Mat& right, const StereoOptions& options = {});
 
@@ -75,5 +79,21 @@ StereoResult compute_stereo_cloud(const StereoRectification& rectification, cons
 // left geometry, CV_32F, NaN/inf/<= 0 entries dropped.
 StereoResult reproject_disparity(const StereoRectification& rectification, const StereoCalibration& calibration,
                                  const cv::Mat& disparity, const StereoOptions& options = {});
+
+// Whether a pair is in the calibration's order. The calibration's rectification lines up the
+// rows of the pair in its own order only: ORB features are matched across the rectified pair
+// as given and exchanged, and the order with several times more matches along a row wins;
+// its disparities (x_left - x_right less the principal points' shift, f B / Z) must also have
+// the sign of the calibration's baseline. Swapped cameras (in shot.json, the folders, or
+// `import --left/--right`) otherwise pass: the depth-limited SGBM still finds plausible
+// matches, so the cloud alone does not show it.
+struct StereoOrderCheck {
+  bool decided = false;  // false: too few matches to tell
+  std::string problem;   // empty: in order (where decided)
+  std::size_t matches = 0;          // features matched along a row, as given
+  double median_disparity_px = 0;   // their median disparity, signed as f B / Z
+};
+StereoOrderCheck check_stereo_order(const StereoRectification& rectification, const cv::Mat& left,
+                                    const cv::Mat& right);
 
 }  // namespace sb

@@ -127,6 +127,16 @@ vk::raii::Instance make_instance(const vk::raii::Context& loader, ValidationLog*
     return vk::raii::Instance(loader, chain.get<vk::InstanceCreateInfo>());
   } catch (const vk::IncompatibleDriverError&) {
     throw NoDeviceError(std::string("No Vulkan driver found (VK_ERROR_INCOMPATIBLE_DRIVER). ") + kInstallHint);
+  } catch (const vk::SystemError& e) {
+    // The loader answers a malformed driver manifest (ICD JSON) with VK_ERROR_OUT_OF_HOST_MEMORY.
+    std::string manifests;
+    for (const char* name : {"VK_ICD_FILENAMES", "VK_DRIVER_FILES", "VK_ADD_DRIVER_FILES"})
+      if (const std::string v = env_or_empty(name); !v.empty()) manifests += std::string(" ") + name + "=" + v;
+    throw NoDeviceError(std::string("The Vulkan loader could not create an instance (") + e.what() +
+                        "), which a malformed driver manifest causes: check the ICD JSON files" +
+                        (manifests.empty() ? std::string(" in /usr/share/vulkan/icd.d and /etc/vulkan/icd.d")
+                                           : " named by" + manifests) +
+                        ". " + kInstallHint);
   }
 }
 
@@ -187,14 +197,15 @@ std::vector<std::string> ValidationLog::messages() const {
   return messages_;
 }
 
-std::vector<DeviceInfo> list_devices() {
+std::vector<DeviceInfo> list_devices(std::string* why) {
   try {
     const auto loader = load_vulkan();
     const vk::raii::Instance instance = make_instance(*loader, nullptr);
     std::vector<DeviceInfo> out;
     for (const auto& physical : vk::raii::PhysicalDevices(instance)) out.push_back(describe(physical));
     return out;
-  } catch (const NoDeviceError&) {
+  } catch (const NoDeviceError& e) {
+    if (why) *why = e.what();
     return {};
   }
 }

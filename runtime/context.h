@@ -66,8 +66,9 @@ class NoDeviceError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Every physical device the loader reports; empty when there is no loader or driver.
-std::vector<DeviceInfo> list_devices();
+// Every physical device the loader reports; empty when there is no loader or driver, and then
+// `why` (where given) says what the loader reported.
+std::vector<DeviceInfo> list_devices(std::string* why = nullptr);
 
 // Index of the device Context::create picks among `devices` for `name_filter` (a
 // case-insensitive substring; empty: by type). Throws NoDeviceError when none qualifies.

@@ -250,8 +250,7 @@ void save_template(const fs::path& dir, const StickTemplate& stick, bool force) 
 namespace {
 
 nlohmann::json read_json(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw FileError(path, "cannot open");
+  std::ifstream in = open_for_reading(path);
   try {
     return nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception& e) {

@@ -191,4 +191,9 @@ TEST(AppCli, ProcessRefusesLenientNumbers) {
     EXPECT_NE(r.output.find("finite positive"), std::string::npos) << weight << ": " << r.output;
   }
   EXPECT_FALSE(fs::exists(dir / "out")) << "nothing written";
+  // Issue 14.9: a 300-digit number is named by its length, not quoted whole.
+  const CommandRun huge = run("synth --frames " + std::string(300, '9') + " --out " + (dir / "huge").string());
+  EXPECT_NE(huge.exit_code, 0);
+  EXPECT_NE(huge.output.find("300-digit number"), std::string::npos) << huge.output;
+  EXPECT_LT(huge.output.size(), 200u) << huge.output;
 }

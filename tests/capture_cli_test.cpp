@@ -231,6 +231,22 @@ bool wait_for_text(const fs::path& log, const std::string& text) {
   return false;
 }
 
+// Issue 14: capture-bench emptied its --dir; it now works in a folder of its own inside it.
+TEST(CaptureCli, CaptureBenchLeavesItsDirectoryAsItWas) {
+  const fs::path dir = temp_dir("cli_capture_bench");
+  std::ofstream(dir / "keep") << "x";
+  const CommandRun r = run("capture-bench --seconds 0.3 --fps 50 --pairs 2 --dir " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("PNG encoder"), std::string::npos) << r.output;
+  EXPECT_EQ(read_text(dir / "keep"), "x");
+  std::size_t entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++entries;
+  EXPECT_EQ(entries, 1u) << "the bench's scratch folder is left behind";
+  const CommandRun missing = run("capture-bench --seconds 0.3 --dir " + (dir / "no_such").string());
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_FALSE(fs::exists(dir / "no_such"));
+}
+
 TEST(CaptureCli, CaptureFramesFromTheFakeCamera) {
   const fs::path dir = temp_dir("cli_capture");
   const CommandRun r = run(kFakeCapture + "--trigger free --frames 15 --out " + (dir / "shot").string());

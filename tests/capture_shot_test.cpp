@@ -129,6 +129,47 @@ TEST(ShotFormat, UnusableShotsAreClearErrors) {
             std::string::npos);
 }
 
+// Issue 14.9 and 14.10: numbers that would be read as other plausible ones, trailing garbage,
+// clocks running backwards, a directory for a file, a JPEG under a PNG's name.
+TEST(ShotFormat, DamageThatLooksPlausibleIsAnError) {
+  const auto error_after = [](const std::string& name, const std::string& file, const std::string& from,
+                              const std::string& to) {
+    const fs::path dir = write_small_shot(name);
+    replace_in_file(dir / file, from, to);
+    return open_error(dir);
+  };
+  EXPECT_NE(error_after("fraction", "shot.json", "\"version\": 1", "\"version\": 1.9").find("not a whole number"),
+            std::string::npos);
+  EXPECT_EQ(error_after("whole_float", "shot.json", "\"version\": 1", "\"version\": 1.0"), "");
+  EXPECT_NE(error_after("huge", "shot.json", "\"frame_count\": 3", "\"frame_count\": 1e12").find("out of range"),
+            std::string::npos);
+  EXPECT_NE(error_after("huge_int", "shot.json", "\"width\": 64", "\"width\": 4294967360").find("out of range"),
+            std::string::npos);
+  EXPECT_NE(error_after("garbage", "frames.csv", "2,2000,2003,0", "2,2000,2003,0,oops").find("line 4 is malformed"),
+            std::string::npos);
+  EXPECT_NE(error_after("backwards", "frames.csv", "2,2000,2003,0", "2,-5,2003,0").find("timestamps go backwards"),
+            std::string::npos);
+  // A dropped frame's timestamps do not count.
+  EXPECT_EQ(error_after("dropped_clock", "frames.csv", "1,1000,1003,1", "1,0,0,1"), "");
+  {
+    const fs::path dir = write_small_shot("json_directory");
+    fs::remove(dir / "shot.json");
+    fs::create_directory(dir / "shot.json");
+    EXPECT_NE(open_error(dir).find("is a directory"), std::string::npos) << open_error(dir);
+  }
+  {
+    const fs::path dir = write_small_shot("jpeg");
+    cv::imwrite((dir / "cam0" / "000002.jpg").string(), cv::Mat(48, 64, CV_8UC1, cv::Scalar(20)));
+    fs::rename(dir / "cam0" / "000002.jpg", dir / "cam0" / "000002.png");
+    try {
+      sb::read_stereo_pair(sb::open_shot(dir), 2);
+      ADD_FAILURE() << "a JPEG named .png was read";
+    } catch (const sb::FrameError& e) {
+      EXPECT_NE(std::string(e.what()).find("not a PNG"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(ShotFormat, UnfinishedWriterLeavesOnlyPartialDirectory) {
   const fs::path dir = fs::path(STICKBEND_TEST_TMP) / "shot_unfinished";
   fs::remove_all(dir);

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
 #include <filesystem>
@@ -13,11 +14,14 @@
 #include <functional>
 #include <iostream>
 #include <optional>
+#include <tuple>
 
 #include "analysis/evaluate.h"
 #include "capture/shot.h"
 #include "geometry/files.h"
 #include "pipeline/process_shot.h"
+#include "reconstruction/motion_mask.h"
+#include "reconstruction/stereo.h"
 #include "runtime_gpu_test.h"
 #include "stick_template/stick_template.h"
 #include "synth/synthesize.h"
@@ -205,6 +209,74 @@ TEST(Process, CalibrationOfAnotherImageSizeIsAnError) {
     EXPECT_NE(std::string(e.what()).find("640"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(scratch() / "wrong_calibration_out" / "report.json"));
+}
+
+// Issue 14.5: swapped or identical cameras still give plausible clouds and angles; the order
+// is judged from the calibration's baseline and the disparities of matched features, and the
+// run is refused before it writes anything.
+TEST(Process, SwappedOrIdenticalCamerasAreRefused) {
+  const Shot shot = open_shot(short_shot().dir);
+  const StereoRectification rectification = make_rectification(shot.calibration);
+  const StereoPair pair = read_stereo_pair(shot, 0);
+  const StereoOrderCheck in_order = check_stereo_order(rectification, pair.left, pair.right);
+  const StereoOrderCheck swapped = check_stereo_order(rectification, pair.right, pair.left);
+  std::cout << "in order: " << in_order.matches << " matches, median disparity " << in_order.median_disparity_px
+            << " px; swapped: " << swapped.matches << ", " << swapped.median_disparity_px << " px\n";
+  EXPECT_TRUE(in_order.decided);
+  EXPECT_TRUE(in_order.problem.empty()) << in_order.problem;
+  EXPECT_GT(in_order.median_disparity_px, 10.0);
+  EXPECT_TRUE(swapped.decided);
+  EXPECT_NE(swapped.problem.find("swapped"), std::string::npos) << swapped.problem;
+  EXPECT_NE(check_stereo_order(rectification, pair.left, pair.left).problem.find("identical"), std::string::npos);
+  EXPECT_NE(compute_stereo_cloud(rectification, shot.calibration, pair.left, pair.left).failure.find("identical"),
+            std::string::npos);
+
+  const auto with_cameras = [&](const std::string& name, const nlohmann::json& cameras) {
+    const fs::path dir = scratch() / name;
+    fs::copy(short_shot().dir, dir, fs::copy_options::recursive);
+    nlohmann::json info = read_json(dir / "shot.json");
+    info["cameras"] = cameras;
+    std::ofstream(dir / "shot.json", std::ios::trunc) << info.dump(2);
+    return dir;
+  };
+  for (const auto& [name, cameras, expected] :
+       {std::tuple{"swapped_cameras", nlohmann::json{"cam1", "cam0"}, "swapped"},
+        std::tuple{"one_camera_twice", nlohmann::json{"cam0", "cam0"}, "identical"}}) {
+    const fs::path out = scratch() / (std::string(name) + "_out");
+    try {
+      process_shot(with_cameras(name, cameras), short_shot().stick, out, {});
+      ADD_FAILURE() << name << ": expected an error";
+    } catch (const FileError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(out / "report.json")) << name;
+  }
+}
+
+// Issue 14.12: one blank frame fails alone with the reason, and is no neighbour for the motion
+// mask of the next (against a blank image every pixel moves: the whole view went to ICP and the
+// frame took seconds, or failed).
+TEST(Process, ABlankFrameFailsAloneAndIsNoNeighbour) {
+  const fs::path shot = scratch() / "blank_frame";
+  fs::copy(short_shot().dir, shot, fs::copy_options::recursive);
+  const cv::Mat blank(608, 672, CV_8UC1, cv::Scalar(0));
+  for (const char* camera : {"cam0", "cam1"}) cv::imwrite((shot / camera / "000004.png").string(), blank);
+  const fs::path out = scratch() / "blank_frame_out";
+  const ProcessSummary s = process_shot(shot, short_shot().stick, out, {});
+  EXPECT_EQ(s.failed_frames, 1);
+  const auto frames = read_json(out / "report.json").at("frames");
+  for (const auto& f : frames) {
+    if (f.at("frame").get<int>() == 4)
+      EXPECT_NE(f.at("failure").get<std::string>().find("both images are blank"), std::string::npos) << f.at("failure");
+    else
+      EXPECT_TRUE(f.at("ok").get<bool>()) << "frame " << f.at("frame") << ": " << f.at("failure");
+  }
+  // Against a blank image most of the view "moves": the mask refuses it rather than hand the
+  // whole view on.
+  const cv::Mat frame = read_stereo_pair(open_shot(shot), 3).left;
+  const MotionMaskResult m = CpuMotionMask().run(blank, frame);
+  EXPECT_FALSE(m.ok);
+  EXPECT_NE(m.failure.find("of the image changed"), std::string::npos) << m.failure;
 }
 
 }  // namespace

@@ -659,6 +659,21 @@ TEST(ViewerRenderCommand, WritesEveryFrameAndFailsClearlyOnBadInput) {
   EXPECT_NE(no_meshes.exit_code, 0);
   EXPECT_NE(no_meshes.output.find("no meshes/ folder"), std::string::npos) << no_meshes.output;
 
+  // Issue 14.12: a JPEG name for PNG bytes, and a damaged cloud asked for by --cloud.
+  const CommandRun jpeg = run_stickbend("render " + out.string() + " --frame 2 --out " + (frames / "x.jpg").string());
+  EXPECT_NE(jpeg.exit_code, 0);
+  EXPECT_NE(jpeg.output.find("name the file .png"), std::string::npos) << jpeg.output;
+  EXPECT_FALSE(fs::exists(frames / "x.jpg"));
+  fs::create_directories(out / "clouds");
+  std::ofstream(out / "clouds" / "000002.ply", std::ios::trunc) << "ply\nformat ascii 1.0\nelement vertex 5\n";
+  const CommandRun damaged_cloud =
+      run_stickbend("render " + out.string() + " --frame 2 --cloud --size 320x200 --out " + one.string());
+  EXPECT_NE(damaged_cloud.exit_code, 0);
+  EXPECT_NE(damaged_cloud.output.find("000002.ply"), std::string::npos) << damaged_cloud.output;
+  EXPECT_NE(damaged_cloud.output.find("--cloud"), std::string::npos) << damaged_cloud.output;
+  EXPECT_EQ(run_stickbend("render " + out.string() + " --frame 2 --size 320x200 --out " + one.string()).exit_code, 0)
+      << "without --cloud the damaged cloud is not read";
+
   TriangleMesh other = rest_stick();
   other.vertices.push_back(Vec3::Zero());
   write_triangle_mesh(out / "meshes" / "000002.ply", other);

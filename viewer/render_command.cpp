@@ -4,6 +4,7 @@
 #include <opencv2/videoio.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <iostream>
 
 #include "capture/shot.h"
@@ -53,6 +54,13 @@ RenderReport run_render(const RenderJob& job, std::ostream& log) {
   } else {
     for (std::size_t i = 0; i < index.frames.size(); ++i) positions.push_back(i);
   }
+  if (job.frame) {
+    std::string extension = job.out.extension().string();
+    std::transform(extension.begin(), extension.end(), extension.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (extension != ".png")
+      throw ResultError("--out " + job.out.string() + ": render writes PNG images; name the file .png");
+  }
   // Load everything first: a bad frame fails before any file is written, and one colour scale
   // and one camera framing hold for the whole sequence.
   const TriangleMesh rest = load_rest(index);
@@ -74,6 +82,8 @@ RenderReport run_render(const RenderJob& job, std::ostream& log) {
   for (const std::size_t i : positions) {
     frames.push_back(load_deflected_frame(index, i, rest, tets));
     const LoadedFrame& f = frames.back();
+    if (job.cloud && !f.cloud_error.empty())
+      throw ResultError(f.cloud_error + " (asked for by --cloud; render without it, or re-run `stickbend process`)");
     if (job.strain && f.strain.empty()) {
       throw ResultError(f.strain_error.empty() ? (index.dir / "strain" / frame_file_name(f.frame, ".csv")).string() +
                                                      ": missing; colour by deflection, or re-run `stickbend process`."

@@ -101,7 +101,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     // The GPU's float search picks each point's triangle; both finish it in double, near ties
     // searched again in double: the same output wherever both find the same nearest vertices.
     StageDifference prune{"prune_distance", "m", "same triangles finished in double: equal up to double rounding", 1e-12};
-    StageDifference icp_t{"icp_translation", "mm", "same correspondences, double sums: equal up to rounding", 1e-6};
+    StageDifference icp_t{"icp_translation", "mm", "same correspondences in double, sums in another fixed order (on the device): equal up to rounding", 1e-6};
     StageDifference icp_r{"icp_rotation", "deg", "same; 1e-4 deg is above acos's floor near 0 (1e-6)", 1e-4};
     StageDifference curve{"curve_inliers", "points", "the same drawn hypotheses and integer scores: same inliers", 0};
     StageDifference angles{"bend_angles", "deg", "end to end; a tenth of a degree, the accuracy asked for", 0.1};

@@ -8,11 +8,24 @@
 
 #include <atomic>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 namespace {
 
 std::atomic<std::uint64_t> submissions{0}, waits{0}, dispatches{0};
+
+// With STICKBEND_COUNTING_LAYER_REPORT set, the totals go to stderr when the process ends: a
+// count for any program, an earlier build's included.
+struct ReportAtExit {
+  ~ReportAtExit() {
+    if (std::getenv("STICKBEND_COUNTING_LAYER_REPORT"))
+      std::fprintf(stderr, "queue counting layer: %llu submissions, %llu waits, %llu dispatches\n",
+                   static_cast<unsigned long long>(submissions.load()), static_cast<unsigned long long>(waits.load()),
+                   static_cast<unsigned long long>(dispatches.load()));
+  }
+} report_at_exit;
 
 PFN_vkGetInstanceProcAddr next_instance_proc = nullptr;
 PFN_vkGetDeviceProcAddr next_device_proc = nullptr;

@@ -2,10 +2,10 @@
 // global alignment (first frame, or after a lost track) or ICP from the previous frame's shape
 // and a bend search, second pruning against that shape, medial axis, RANSAC curve, the FEM
 // bend step and a final rigid alignment. The same sequence runs on either backend: `cpu` uses
-// the CPU references, `gpu` the compute-shader stages (motion mask, the correspondence
-// searches of ICP and the second pruning, curve scoring; the bend solve where
-// PipelineOptions::gpu_bend_solver asks); stereo (OpenCV SGBM), the global alignment (Open3D)
-// and the bend search are CPU on both.
+// the CPU references, `gpu` the compute-shader stages (motion mask, ICP with all its iterations
+// and the final alignment, the second pruning's closest points, curve scoring; the bend solve
+// where PipelineOptions::gpu_bend_solver asks), each one submission; stereo (OpenCV SGBM), the
+// global alignment (Open3D), the bend search and the medial axis are CPU on both.
 #pragma once
 
 #include <opencv2/core/mat.hpp>

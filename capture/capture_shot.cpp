@@ -13,20 +13,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Focal length of the size of the image, principal point at the centre, no distortion: enough
-// for a valid shot, useless for reconstruction (shot.json says so).
-StereoCalibration placeholder_calibration(int width, int height) {
-  StereoCalibration c;
-  c.image_width = width;
-  c.image_height = height;
-  for (Eigen::Matrix3d* K : {&c.K0, &c.K1}) {
-    *K << width, 0, width / 2.0, 0, width, height / 2.0, 0, 0, 1;
-  }
-  c.D0 = c.D1 = {0, 0, 0, 0, 0};
-  c.T = Vec3(0.1, 0, 0);
-  return c;
-}
-
 // Room kept free on the shot's disk for frames.csv, shot.json, the calibration and
 // capture.json: a disk that fills up mid-capture still gets a valid shot of what was written.
 class DiskReserve {

@@ -138,6 +138,16 @@ StereoCalibration read_stereo_calibration(const fs::path& path) {
   }
 }
 
+StereoCalibration placeholder_calibration(int width, int height) {
+  StereoCalibration c;
+  c.image_width = width;
+  c.image_height = height;
+  for (Eigen::Matrix3d* K : {&c.K0, &c.K1}) *K << width, 0, width / 2.0, 0, width, height / 2.0, 0, 0, 1;
+  c.D0 = c.D1 = {0, 0, 0, 0, 0};
+  c.T = Vec3(0.1, 0, 0);
+  return c;
+}
+
 void write_stereo_calibration(const fs::path& path, const StereoCalibration& c) {
   // FileStorage writes by name; write next to the target, then rename, so no partial YAML stays.
   fs::path tmp = path;

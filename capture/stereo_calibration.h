@@ -24,6 +24,10 @@ struct StereoCalibration {
 };
 
 StereoCalibration read_stereo_calibration(const std::filesystem::path& path);
+// Focal length of the size of the image, principal point at the centre, no distortion, 0.1 m
+// baseline: a valid calibration for a shot that has none (capture says so), useless for
+// reconstruction.
+StereoCalibration placeholder_calibration(int width, int height);
 void write_stereo_calibration(const std::filesystem::path& path, const StereoCalibration& calibration);
 
 }  // namespace sb

@@ -14,14 +14,7 @@ const std::filesystem::path& valid_shot() {
     sb::ShotInfo info;
     info.width = 8;
     info.height = 6;
-    sb::StereoCalibration c;
-    c.image_width = 8;
-    c.image_height = 6;
-    c.K0 << 10, 0, 4, 0, 10, 3, 0, 0, 1;
-    c.K1 = c.K0;
-    c.D0 = c.D1 = {0, 0, 0, 0, 0};
-    c.T = sb::Vec3(0.1, 0, 0);
-    sb::ShotWriter writer(d, info, c, true);
+    sb::ShotWriter writer(d, info, sb::placeholder_calibration(8, 6), true);
     const sb::StereoPair pair{cv::Mat(6, 8, CV_8UC1, cv::Scalar(9)), cv::Mat(6, 8, CV_8UC1, cv::Scalar(7))};
     writer.write_frame(pair, 0, 40);
     writer.write_frame(pair, 3636363, 3636403);

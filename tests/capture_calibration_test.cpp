@@ -89,13 +89,7 @@ TEST(ChessboardCalibration, BoardNeverFoundIsAnError) {
 // the field when it is read, never an OpenCV assert (or an abort in a worker) later.
 TEST(StereoCalibrationFile, ImpossibleValuesAreErrorsNamingTheField) {
   const fs::path dir = temp_dir("calib-values");
-  sb::StereoCalibration good;
-  good.image_width = 64;
-  good.image_height = 48;
-  good.K0 << 80, 0, 32, 0, 80, 24, 0, 0, 1;
-  good.K1 = good.K0;
-  good.D0 = good.D1 = {0, 0, 0, 0, 0};
-  good.T = sb::Vec3(0.1, 0, 0);
+  const sb::StereoCalibration good = sb::placeholder_calibration(64, 48);
   const fs::path path = dir / "calibration.yml";
   sb::write_stereo_calibration(path, good);
   EXPECT_NO_THROW(sb::read_stereo_calibration(path));

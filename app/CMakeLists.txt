@@ -1,10 +1,13 @@
 add_executable(stickbend
   main.cpp
   progress.cpp
+  shot_labels.cpp
   template_command.cpp
   synth_command.cpp
   eval_command.cpp
   process_command.cpp
+  summary_command.cpp
+  batch_command.cpp
   demo_command.cpp
   devices_command.cpp
   calibrate_command.cpp

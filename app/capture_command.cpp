@@ -1,6 +1,7 @@
 #include "app/capture_command.h"
 
 #include "app/progress.h"
+#include "app/shot_labels.h"
 #include "capture/aravis_source.h"
 #include "capture/capture_shot.h"
 
@@ -123,6 +124,7 @@ void add_capture_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--out", o->out, "shot directory to write: new, empty, or a shot (replaced)")->required();
   cmd->add_flag("--force", o->shot.force, "write into an --out that holds other files, replacing only a shot's files");
+  add_label_option(cmd, o->shot.labels);
   cmd->add_option("--calibration", o->calibration, "the rig's calibration.yml (else a placeholder is written)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--trigger", o->trigger, "line0 or line1 (hardware sync), software, or free (unsynchronized)")

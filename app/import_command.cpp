@@ -1,5 +1,6 @@
 #include "app/import_command.h"
 
+#include "app/shot_labels.h"
 #include "capture/import.h"
 
 #include <cstdio>
@@ -32,6 +33,7 @@ void add_import_command(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "mono8", "rgb8"}))
       ->capture_default_str();
   cmd->add_option("--out", o->out, "shot directory to write: new, empty, or a shot (replaced)")->required();
+  add_label_option(cmd, o->import.labels);
   cmd->add_flag("--force", o->import.force, "write into an --out that holds other files, replacing only a shot's files");
   cmd->callback([o] {
     if (o->pixel_format != "auto") {

@@ -1,4 +1,5 @@
 // stickbend: one program, one subcommand per job. Each subcommand registers itself here.
+#include "app/batch_command.h"
 #include "app/bench_command.h"
 #include "app/calibrate_command.h"
 #include "app/compare_command.h"
@@ -8,6 +9,7 @@
 #include "app/eval_command.h"
 #include "app/import_command.h"
 #include "app/process_command.h"
+#include "app/summary_command.h"
 #include "app/synth_command.h"
 #include "app/template_command.h"
 #include "viewer/commands.h"
@@ -57,6 +59,8 @@ int main(int argc, char** argv) {
   sb::app::add_synth_command(app);
   sb::app::add_process_command(app, device);
   sb::app::add_eval_command(app);
+  sb::app::add_summary_command(app);
+  sb::app::add_batch_command(app, device);
   sb::app::add_demo_command(app, device);
   sb::add_devices_command(app, device);
   sb::app::add_calibrate_command(app);

@@ -1,6 +1,7 @@
 #include "app/process_command.h"
 
 #include "app/progress.h"
+#include "capture/shot.h"
 #include "pipeline/process_shot.h"
 #include "stick_template/procedural.h"
 
@@ -59,7 +60,8 @@ void add_process_command(CLI::App& app, const std::string& device) {
   cmd->add_option("SHOT", args->shot, "shot directory (shot.json, calibration.yml, cam0/, cam1/)")
       ->required()
       ->check(CLI::ExistingDirectory);
-  auto* tmpl = cmd->add_option("--template", args->template_dir, "template bundle ('stickbend template')")
+  auto* tmpl = cmd->add_option("--template", args->template_dir,
+                               "template bundle ('stickbend template'; default: the one shot.json names)")
                    ->check(CLI::ExistingDirectory);
   auto* proc = cmd->add_flag("--procedural", args->procedural, "use the built-in procedural stick as the template");
   tmpl->excludes(proc);
@@ -70,7 +72,9 @@ void add_process_command(CLI::App& app, const std::string& device) {
   cmd->add_option("--frames", args->frames, "frames A:B of the shot (B exclusive; default: all)");
   cmd->add_option("--markers", args->markers, "marker frames A, B, C as JSON (default: the template's)")
       ->check(CLI::ExistingFile);
-  cmd->add_flag("--resume", args->resume, "continue an interrupted run in the same --out");
+  cmd->add_flag("--resume", args->resume,
+                "continue an interrupted run in the same --out (where it holds none, start one: batch and Slurm "
+                "tasks resume every unfinished shot so)");
   cmd->add_flag("--gpu-fem", args->gpu_fem,
                 "gpu backend: bend step on the GPU solver too (on lavapipe about twice the CPU bend step's time)");
   cmd->add_option("--line-weight", args->weights.line,
@@ -82,8 +86,13 @@ void add_process_command(CLI::App& app, const std::string& device) {
       ->capture_default_str();
   cmd->add_flag("--no-final-alignment", args->no_final_alignment, "skip the last rigid fit of the bent shape");
   cmd->callback([args, &device] {
-    if (args->template_dir.empty() && !args->procedural)
-      throw CLI::ValidationError("process", "give a template: --template DIR or --procedural");
+    if (args->template_dir.empty() && !args->procedural) {
+      const Shot shot = open_shot(args->shot);
+      const auto named = shot.info.extra.find("template");
+      if (named == shot.info.extra.end() || !named->is_string())
+        throw CLI::ValidationError("process", "give a template: --template DIR or --procedural (shot.json names none)");
+      args->template_dir = (std::filesystem::path(args->shot) / named->get<std::string>()).string();
+    }
     ProcessOptions options;
     options.backend = backend_from_string(args->backend);
     options.device = device;

@@ -1,6 +1,7 @@
 #include "app/synth_command.h"
 
 #include "app/progress.h"
+#include "app/shot_labels.h"
 #include "synth/synthesize.h"
 
 #include <algorithm>
@@ -34,6 +35,7 @@ void add_synth_command(CLI::App& app) {
   cmd->add_option("--template", *template_dir, "template bundle to bend (default: the procedural stick)")
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--out", *out, "shot directory to write: new, empty, or a shot (replaced)")->required();
+  add_label_option(cmd, options->labels);
   cmd->add_flag("--force", options->force, "write into an --out that holds other files, replacing only a shot's files");
   cmd->callback([options, out, rig_file, template_dir] {
     if (!rig_file->empty()) options->rig = synth::read_rig_params(*rig_file);

@@ -149,6 +149,7 @@ ShotCaptureResult capture_shot(FrameSource& source, const ShotCaptureOptions& op
   info.height = source.height();
   info.pixel_format = source.pixel_format();
   info.extra["capture"] = options.settings;
+  info.labels = options.labels;
   StereoCalibration calibration;
   if (options.calibration) {
     calibration = read_stereo_calibration(*options.calibration);

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@ struct ShotCaptureOptions {
   // when capturing the chessboard images the calibration is made from.
   std::optional<std::filesystem::path> calibration;
   nlohmann::json settings = nlohmann::json::object();  // camera ids, trigger, ... for shot.json
+  std::map<std::string, std::string> labels;            // shot.json's labels (player, stick, ...)
   // true: during the capture the writer appends raw frames to OUT.partial/spool/ (a plain
   // sequential write, which keeps up with 2 x 275 fps where PNG encoding does not); they
   // become the shot's PNGs once the capture ends. false: PNGs are written while capturing.

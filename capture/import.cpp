@@ -124,6 +124,7 @@ ImportReport import_shot(const ImportOptions& o, const fs::path& out) {
   info.height = report.height;
   info.pixel_format = report.pixel_format;
   info.extra["import"] = {{"left", o.left}, {"right", o.right}};
+  info.labels = o.labels;
   ShotWriter writer(out, info, calibration, o.force);
   StereoPair pair{first[0], first[1]};
   while (!pair.left.empty() && !pair.right.empty()) {

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +16,7 @@ struct ImportOptions {
   // Each side is a video file (anything OpenCV's VideoCapture opens) or an image pattern
   // (contains * ? or [, e.g. "dir/left_*.png", sorted by name).
   std::string left;
+  std::map<std::string, std::string> labels;  // shot.json's labels (player, stick, ...)
   std::string right;
   std::filesystem::path calibration;
   double fps = 0;  // 0: the left video's own rate; image sequences then need it (else 275)

@@ -70,8 +70,14 @@ ShotInfo parse_shot_json(const fs::path& path) {
       throw FileError(path, "fps, width and height must be positive and frame_count not negative");
     }
     if (info.cameras.size() != 2) throw FileError(path, "'cameras' must name exactly two cameras");
+    if (const auto labels = j.find("labels"); labels != j.end()) {
+      const bool strings = labels->is_object() && std::all_of(labels->begin(), labels->end(),
+                                                              [](const nlohmann::json& v) { return v.is_string(); });
+      if (!strings) throw FileError(path, "'labels' must be an object of strings, e.g. {\"player\": \"P7\"}");
+      info.labels = labels->get<std::map<std::string, std::string>>();
+    }
     for (const char* key : {"format", "version", "fps", "width", "height", "pixel_format",
-                            "frame_count", "cameras", "calibration"}) {
+                            "frame_count", "cameras", "calibration", "labels"}) {
       j.erase(key);
     }
     info.extra = j;
@@ -273,6 +279,7 @@ void ShotWriter::finish() {
   j["width"] = info_.width;
   j["height"] = info_.height;
   j["pixel_format"] = pixel_format_name(info_.pixel_format);
+  if (!info_.labels.empty()) j["labels"] = info_.labels;
   j["frame_count"] = info_.frame_count;
   j["cameras"] = info_.cameras;
   j["calibration"] = info_.calibration;

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -32,6 +33,8 @@ struct ShotInfo {
   int frame_count = 0;
   std::vector<std::string> cameras = {"cam0", "cam1"};
   std::string calibration = "calibration.yml";
+  // What the shot is of, for tables over many shots: "player", "stick", "preset", ... (optional).
+  std::map<std::string, std::string> labels;
   // Optional fields (template path, capture settings, notes), kept as written.
   nlohmann::json extra = nlohmann::json::object();
 };

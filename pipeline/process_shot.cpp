@@ -349,8 +349,6 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
       }
     }
     summary.resumed_frames = static_cast<int>(frames.size());
-  } else if (options.resume) {
-    throw FileError(out, "has no report.json to resume from");
   }
   for (const char* sub : {"meshes", "clouds", "strain"}) fs::create_directories(out / sub);
   if (!fs::exists(out / "template")) save_template(out / "template", stick);
@@ -365,7 +363,8 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
                  {"template_vertices", stick.surface.vertices.size()},
                  {"template_tets", stick.volume.tets.size()},
                  {"frame_range", {first, end}},
-                 {"markers", json::array()}};
+                 {"markers", json::array()},
+                 {"labels", shot.info.labels}};
   for (const MarkerFrame& m : stick.labels.markers) report["markers"].push_back({{"name", m.name}, {"vertices", m.vertices}});
 
   const auto time_of = [&](int k) {

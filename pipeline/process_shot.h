@@ -22,7 +22,7 @@ struct ProcessOptions {
   int first_frame = 0;             // frames [first_frame, end_frame) of the shot
   int end_frame = -1;              // -1: to the end
   std::optional<std::filesystem::path> markers;  // marker frames A, B, C instead of the template's
-  bool resume = false;             // continue an interrupted run in the same OUT
+  bool resume = false;             // continue an interrupted run in the same OUT; none there: start one
   PipelineOptions pipeline;
   // After each frame: (frames done, frames in all).
   std::function<void(int, int)> progress;

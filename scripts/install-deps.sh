@@ -19,6 +19,8 @@ PACKAGES=(
   tetgen calculix-ccx
   # command line, files, tests, benchmarks
   libcli11-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # many shots on this machine (stickbend batch)
+  parallel
   # the sanitizer build and the fuzzers (scripts/sanitize.sh): clang with libFuzzer, ASan, UBSan
   clang libclang-rt-14-dev
 )

@@ -1,6 +1,7 @@
 #include "stick_template/tetgen.h"
 
 #include "geometry/files.h"
+#include "geometry/subprocess.h"
 #include "stick_template/surface.h"
 #include "stick_template/template_error.h"
 #include "stick_template/tetgen_format.h"
@@ -15,12 +16,7 @@
 #include <sstream>
 #include <vector>
 
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
-
-extern char** environ;
 
 namespace sb {
 
@@ -74,24 +70,10 @@ std::string tail(const fs::path& log, std::size_t max_chars = 1500) {
 // Runs tetgen with stdout and stderr going to `log`; returns a description of the failure,
 // empty on success.
 std::string run_tetgen(const TetgenOptions& options, const fs::path& input, const fs::path& log) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  std::string exe = options.executable.string();
-  std::string flags = "-" + options.switches;
-  std::string file = input.string();
-  char* argv[] = {exe.data(), flags.data(), file.data(), nullptr};
-  pid_t pid = 0;
-  const int err = posix_spawnp(&pid, exe.c_str(), &actions, nullptr, argv, environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (err != 0) return "cannot run " + exe + ": " + std::strerror(err);
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return "waiting for tetgen failed: " + std::string(std::strerror(errno));
+  const ProgramRun run = run_program({options.executable.string(), "-" + options.switches, input.string()}, log);
   // Debian's tetgen aborts (SIGABRT, an uncaught exception) on bad input.
-  if (WIFSIGNALED(status)) return "tetgen failed (signal " + std::to_string(WTERMSIG(status)) + ")";
-  if (WEXITSTATUS(status) != 0) return "tetgen failed (exit status " + std::to_string(WEXITSTATUS(status)) + ")";
+  if (!run.error.empty()) return run.error;
+  if (!run.succeeded()) return "tetgen failed (" + run.describe() + ")";
   return {};
 }
 

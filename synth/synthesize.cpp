@@ -72,6 +72,8 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
   info.width = options.rig.width;
   info.height = options.rig.height;
   info.pixel_format = PixelFormat::mono8;
+  info.labels = options.labels;
+  info.labels.emplace("preset", options.preset);
   info.extra["template"] = "truth/template";
   info.extra["synthetic"] = {{"preset", options.preset}, {"seed", options.seed},
                              {"noise_sigma", options.noise_sigma},

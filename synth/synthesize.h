@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +28,8 @@ struct SynthOptions {
   // pixel are spread over the exposure, one scene instant each.
   double exposure_s = 0;
   RigParams rig;
+  // shot.json's labels; "preset" is the preset's name unless given.
+  std::map<std::string, std::string> labels;
   // The template bundle to bend; empty: the procedural stick, built on the fly.
   std::optional<std::filesystem::path> template_dir;
   int threads = 0;  // 0: all cores

@@ -33,7 +33,8 @@ TEST(AppCli, HelpListsEverySubcommand) {
   const CommandRun help = run("--help");
   EXPECT_EQ(help.exit_code, 0);
   for (const char* sub : {"template", "check-template", "synth", "process", "eval", "demo", "devices", "calibrate",
-                          "import", "cameras", "capture", "capture-bench", "render", "view", "bench", "compare"}) {
+                          "import", "cameras", "capture", "capture-bench", "render", "view", "bench", "compare", "summary",
+                          "batch"}) {
     EXPECT_NE(help.output.find(sub), std::string::npos) << sub << " missing from:\n" << help.output;
     const CommandRun sub_help = run(std::string(sub) + " --help");
     EXPECT_EQ(sub_help.exit_code, 0) << sub;
@@ -80,9 +81,15 @@ TEST(AppCli, SynthThenEvalTruthAgainstItself) {
                                  (dir / "p1").string());
   EXPECT_NE(missing.exit_code, 0);
   EXPECT_NE(missing.output.find("no_template"), std::string::npos) << missing.output;
-  const CommandRun none = run("process " + shot_dir + " --out " + (dir / "p2").string());
-  EXPECT_NE(none.exit_code, 0);
-  EXPECT_NE(none.output.find("--template DIR or --procedural"), std::string::npos) << none.output;
+  // Without --template the shot's own is used; a shot that names none is refused.
+  fs::copy(dir / "shot", dir / "shot_no_template", fs::copy_options::recursive);
+  std::ifstream info_in(dir / "shot" / "shot.json");
+  nlohmann::json info = nlohmann::json::parse(info_in);
+  info.erase("template");
+  std::ofstream(dir / "shot_no_template" / "shot.json") << info.dump();
+  const CommandRun none = run("process " + (dir / "shot_no_template").string() + " --out " + (dir / "p2").string());
+  EXPECT_NE(none.exit_code, 0) << none.output;
+  EXPECT_NE(none.output.find("--template DIR or --procedural (shot.json names none)"), std::string::npos) << none.output;
   const CommandRun range = run("process " + shot_dir + " --template " + shot_dir + "/truth/template --frames 2:9 --out " +
                                (dir / "p3").string());
   EXPECT_NE(range.exit_code, 0);

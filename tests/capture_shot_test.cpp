@@ -30,6 +30,7 @@ fs::path write_small_shot(const std::string& name) {
   info.width = 64;
   info.height = 48;
   info.extra["notes"] = "test";
+  info.labels = {{"player", "P7"}, {"stick", "X1 85"}};
   sb::ShotWriter writer(dir, info, small_calibration(64, 48));
   for (int i = 0; i < 3; ++i) {
     sb::StereoPair pair;
@@ -69,6 +70,8 @@ TEST(ShotFormat, WriteThenReadRoundTrip) {
   const sb::Shot shot = sb::open_shot(dir);
   EXPECT_EQ(shot.info.frame_count, 3);
   EXPECT_EQ(shot.info.extra.at("notes"), "test");
+  EXPECT_EQ(shot.info.labels, (std::map<std::string, std::string>{{"player", "P7"}, {"stick", "X1 85"}}));
+  EXPECT_FALSE(shot.info.extra.contains("labels"));
   EXPECT_TRUE(shot.warnings.empty());
   EXPECT_TRUE(shot.frames[1].dropped);
   EXPECT_EQ(shot.frames[2].t1_ns, 2003);
@@ -148,6 +151,8 @@ TEST(ShotFormat, DamageThatLooksPlausibleIsAnError) {
   EXPECT_NE(error_after("garbage", "frames.csv", "2,2000,2003,0", "2,2000,2003,0,oops").find("line 4 is malformed"),
             std::string::npos);
   EXPECT_NE(error_after("backwards", "frames.csv", "2,2000,2003,0", "2,-5,2003,0").find("timestamps go backwards"),
+            std::string::npos);
+  EXPECT_NE(error_after("labels", "shot.json", "\"P7\"", "7").find("'labels' must be an object of strings"),
             std::string::npos);
   // A dropped frame's timestamps do not count.
   EXPECT_EQ(error_after("dropped_clock", "frames.csv", "1,1000,1003,1", "1,0,0,1"), "");

@@ -27,6 +27,7 @@
 #include "fem_gpu/corotational_gpu.h"
 #include "fem_gpu/synthetic_frames.h"
 #include "geometry/files.h"
+#include "geometry/stats.h"
 #include "pipeline/frame_pipeline.h"
 #include "runtime/context.h"
 #include "stick_template/procedural.h"
@@ -44,22 +45,12 @@ namespace {
 constexpr double kReferenceBendStepMs = 87000;
 constexpr double kReferenceFrameMs = 100000;
 
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
-
 // Nearest-rank percentile of `v` (q in [0, 1]); 0 for none.
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
   const auto rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
   return v[std::clamp<std::size_t>(rank, 1, v.size()) - 1];
-}
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 double peak_memory_mib() {

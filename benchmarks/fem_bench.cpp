@@ -7,6 +7,7 @@
 #include "fem_gpu/corotational_gpu.h"
 #include "fem_gpu/synthetic_frames.h"
 #include "geometry/files.h"
+#include "geometry/stats.h"
 #include "runtime/context.h"
 #include "stick_template/procedural.h"
 #include "stick_template/stick_template.h"
@@ -56,13 +57,6 @@ double max_difference_mm(const std::vector<Vec3>& a, const std::vector<Vec3>& b)
   double d = 0.0;
   for (std::size_t v = 0; v < a.size(); ++v) d = std::max(d, (a[v] - b[v]).norm());
   return 1e3 * d;
-}
-
-double median(std::vector<double> values) {
-  if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(values.begin(), values.end());
-  const std::size_t m = values.size() / 2;
-  return values.size() % 2 ? values[m] : 0.5 * (values[m - 1] + values[m]);
 }
 
 // Runs the sequence warm-started frame to frame; `reference` (the CPU's shapes) fills the

@@ -6,6 +6,7 @@
 #include "analysis/strain.h"
 #include "fem_gpu/bend_solver.h"
 #include "fem_gpu/corotational_gpu.h"
+#include "geometry/stats.h"
 #include "pipeline/shaft_offsets.h"
 #include "runtime/context.h"
 
@@ -22,9 +23,6 @@ Backend backend_from_string(const std::string& name) {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 TriangleMesh with_positions(const TriangleMesh& surface, const std::vector<Vec3>& positions) {
   return {positions, surface.triangles};

@@ -15,6 +15,7 @@
 #include "capture/shot.h"
 #include "geometry/files.h"
 #include "geometry/mesh_io.h"
+#include "geometry/stats.h"
 #include "reconstruction/stereo.h"
 #include "runtime/context.h"
 
@@ -32,13 +33,6 @@ constexpr int kNeighbourReach = 4;
 
 void write_text(const fs::path& path, const std::string& text) {
   write_file_atomically(path, [&](std::ostream& out) { out << text; }, false);
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "compute_shaders/curve_score.h"
+#include "geometry/stats.h"
 #include "reconstruction/internal.h"
 
 namespace sb {
@@ -138,7 +139,7 @@ CurveRansacResult CurveRansacStage::run(const std::vector<double>& s, const std:
   const auto done = [&](std::string failure) {
     result.failure = std::move(failure);
     result.ok = result.failure.empty();
-    result.wall_ms = detail::ms_since(start);
+    result.wall_ms = ms_since(start);
     return result;
   };
   if (s.size() != points.size()) return done("curve: s and points differ in number");

@@ -15,13 +15,13 @@
 #include <algorithm>
 #include <random>
 
+#include "geometry/stats.h"
 #include "reconstruction/internal.h"
 
 namespace sb {
 
 namespace reg = open3d::pipelines::registration;
 using detail::Clock;
-using detail::ms_since;
 
 RigidPose flipped_about_axis(const RigidPose& pose, const ShaftAxis& axis) {
   RigidPose turn;

@@ -5,12 +5,12 @@
 
 #include <cmath>
 
+#include "geometry/stats.h"
 #include "reconstruction/internal.h"
 
 namespace sb {
 
 using detail::Clock;
-using detail::ms_since;
 
 namespace detail {
 

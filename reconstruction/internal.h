@@ -17,10 +17,8 @@ class Context;
 
 namespace sb::detail {
 
+// What the stages time with (sb::ms_since in geometry/stats.h measures from its time points).
 using Clock = std::chrono::steady_clock;
-inline double ms_since(Clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-}
 
 // std430 vec4 per position (xyz, w unused): vec3 arrays would have the same 16-byte stride.
 std::vector<float> to_vec4s(const std::vector<Vec3>& positions);

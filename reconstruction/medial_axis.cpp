@@ -4,19 +4,11 @@
 #include <cmath>
 #include <Eigen/Cholesky>
 
+#include "geometry/stats.h"
 #include "reconstruction/internal.h"
 
 namespace sb {
 namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0;
-  const std::size_t n = v.size();
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2), v.end());
-  const double hi = v[n / 2];
-  if (n % 2 == 1) return hi;
-  return 0.5 * (hi + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n / 2)));
-}
 
 // The least-squares axis point of a slice's planes, with the weak prior; planes whose residual
 // is far above the slice's median are trimmed once.
@@ -59,7 +51,7 @@ MedialAxisResult slice_medial_axis(const std::vector<MedialSample>& samples, dou
   const auto done = [&](std::string failure) {
     result.failure = std::move(failure);
     result.ok = result.failure.empty();
-    result.wall_ms = detail::ms_since(start);
+    result.wall_ms = ms_since(start);
     return result;
   };
   if (samples.empty()) return done("medial axis: no shaft points");

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "geometry/stats.h"
 #include "reconstruction/internal.h"
 
 namespace sb {
@@ -36,7 +37,6 @@ void finish_motion_result(MotionMaskResult& result, const MotionMaskOptions& opt
 }  // namespace detail
 
 using detail::Clock;
-using detail::ms_since;
 
 MotionMaskResult CpuMotionMask::run(const cv::Mat& previous, const cv::Mat& current) {
   const auto start = Clock::now();

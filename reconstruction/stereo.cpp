@@ -11,11 +11,12 @@
 #include <limits>
 #include <stdexcept>
 
+#include "geometry/stats.h"
+
 namespace sb {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
 cv::Mat to_mono(const cv::Mat& image) {
   if (image.channels() == 1) return image;

@@ -11,12 +11,12 @@
 #include <stdexcept>
 
 #include "compute_shaders/surface_correspondence.h"
+#include "geometry/stats.h"
 #include "reconstruction/internal.h"
 
 namespace sb {
 
 using detail::Clock;
-using detail::ms_since;
 
 SurfaceModel SurfaceModel::from_mesh(const TriangleMesh& mesh) {
   SurfaceModel m;

@@ -3,6 +3,7 @@
 
 #include "compute_shaders/surface_correspondence.h"
 #include "embedded_shaders.h"
+#include "geometry/stats.h"
 #include "reconstruction/internal.h"
 #include "reconstruction/surface.h"
 #include "runtime/batch.h"
@@ -11,7 +12,6 @@
 namespace sb {
 
 using detail::Clock;
-using detail::ms_since;
 
 namespace detail {
 

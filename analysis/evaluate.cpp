@@ -3,6 +3,7 @@
 #include "analysis/bend_angles.h"
 #include "capture/shot.h"
 #include "geometry/mesh_io.h"
+#include "geometry/stats.h"
 #include "stick_template/stick_template.h"
 
 #include <nlohmann/json.hpp>
@@ -176,11 +177,7 @@ BackendAgreement compare_backends(const ShotEvaluation& reference, const ShotEva
     }
   }
   a.angles = differences.size();
-  if (!differences.empty()) {
-    const auto middle = differences.begin() + static_cast<std::ptrdiff_t>(differences.size() / 2);
-    std::nth_element(differences.begin(), middle, differences.end());
-    a.median_deg = *middle;
-  }
+  if (!differences.empty()) a.median_deg = median(differences);  // else 0, as the other fields
   return a;
 }
 

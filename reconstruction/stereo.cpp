@@ -204,12 +204,6 @@ std::vector<double> row_disparities(const StereoRectification& r, const cv::Mat&
   return disparities;
 }
 
-double median_of(std::vector<double> v) {
-  const auto middle = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), middle, v.end());
-  return *middle;
-}
-
 }  // namespace
 
 bool is_blank(const cv::Mat& image) {
@@ -235,8 +229,8 @@ StereoOrderCheck check_stereo_order(const StereoRectification& r, const cv::Mat&
   constexpr std::size_t kMinMatches = 30;
   if (std::max(given.size(), other.size()) < kMinMatches) return check;
   check.decided = true;
-  if (!given.empty()) check.median_disparity_px = median_of(given);
-  const bool other_lines_up = other.size() >= kMinMatches && other.size() > 2 * given.size() && median_of(other) > 0;
+  if (!given.empty()) check.median_disparity_px = median(given);
+  const bool other_lines_up = other.size() >= kMinMatches && other.size() > 2 * given.size() && median(other) > 0;
   // Points in front of the rig have f B / Z > 0; a pixel of slack for features at infinity.
   const bool behind = given.size() >= kMinMatches && check.median_disparity_px < -1.0;
   if (other_lines_up || behind) {

@@ -121,7 +121,7 @@ TEST(CompareBackends, CountsPerFrameAnglesWithinTheToleranceAndSkipsFailures) {
   EXPECT_EQ(a.unmatched_frames, 1);
   EXPECT_NEAR(a.worst_deg, 0.5, 1e-12);
   EXPECT_EQ(a.worst_frame, 1);
-  EXPECT_NEAR(a.median_deg, 0.05, 1e-12) << "of 0.05, 0, 0, 0.5, 0.09, 0.01";
+  EXPECT_NEAR(a.median_deg, 0.03, 1e-12) << "the mean of the middle two, 0.01 and 0.05, of 0.05, 0, 0, 0.5, 0.09, 0.01";
   EXPECT_NEAR(a.max_angle_ab_deg, 0.09, 1e-12);
   EXPECT_NEAR(a.max_angle_ac_deg, 0.01, 1e-12);
 }

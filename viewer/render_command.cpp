@@ -9,6 +9,7 @@
 
 #include "capture/shot.h"
 #include "geometry/files.h"
+#include "geometry/stats.h"
 #include "viewer/offscreen.h"
 #include "viewer/result.h"
 
@@ -131,8 +132,7 @@ RenderReport run_render(const RenderJob& job, std::ostream& log) {
     report.mp4_written = fs::exists(video_path) && fs::file_size(video_path) > 0;
     if (!report.mp4_written) report.mp4_problem = "OpenCV's VideoWriter opened " + video_path.string() + " but wrote nothing";
   }
-  std::sort(times.begin(), times.end());
-  report.median_ms = times.empty() ? 0 : times[times.size() / 2];
+  report.median_ms = times.empty() ? 0 : median(times);
   if (renderer->validation_error_count() > 0) {
     throw std::runtime_error("Vulkan validation reported errors while rendering:\n" + renderer->validation_messages());
   }

@@ -9,7 +9,6 @@
 namespace sb::gpu {
 namespace {
 
-constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
 constexpr const char* kInstallHint =
     "Install a Vulkan driver (Debian: `apt install libvulkan1 mesa-vulkan-drivers` gives lavapipe, a CPU "
     "implementation), or run with the CPU backend.";
@@ -89,16 +88,6 @@ VKAPI_ATTR VkBool32 VKAPI_CALL on_validation_message(VkDebugUtilsMessageSeverity
   return VK_FALSE;
 }
 
-vk::DebugUtilsMessengerCreateInfoEXT messenger_info(ValidationLog* log) {
-  using S = vk::DebugUtilsMessageSeverityFlagBitsEXT;
-  using T = vk::DebugUtilsMessageTypeFlagBitsEXT;
-  return {{},
-          S::eWarning | S::eError,
-          T::eGeneral | T::eValidation | T::ePerformance,
-          &on_validation_message,
-          log};
-}
-
 vk::raii::Instance make_instance(const vk::raii::Context& loader, ValidationLog* validation) {
   const vk::ApplicationInfo app("stickbend", 1, "stickbend", 1, VK_API_VERSION_1_1);
   std::vector<const char*> layers;
@@ -106,7 +95,7 @@ vk::raii::Instance make_instance(const vk::raii::Context& loader, ValidationLog*
   const std::array enabled_features = {vk::ValidationFeatureEnableEXT::eSynchronizationValidation};
   // The chained messenger reports during vkCreateInstance and vkDestroyInstance too.
   vk::StructureChain<vk::InstanceCreateInfo, vk::DebugUtilsMessengerCreateInfoEXT, vk::ValidationFeaturesEXT> chain(
-      vk::InstanceCreateInfo{}, messenger_info(validation), vk::ValidationFeaturesEXT(enabled_features));
+      vk::InstanceCreateInfo{}, validation_messenger_info(validation), vk::ValidationFeaturesEXT(enabled_features));
   if (validation) {
     const auto available = loader.enumerateInstanceLayerProperties();
     if (std::none_of(available.begin(), available.end(),
@@ -160,6 +149,12 @@ std::string device_type_name(vk::PhysicalDeviceType type) {
     case vk::PhysicalDeviceType::eCpu: return "cpu";
     default: return "other";
   }
+}
+
+vk::DebugUtilsMessengerCreateInfoEXT validation_messenger_info(ValidationLog* log) {
+  using S = vk::DebugUtilsMessageSeverityFlagBitsEXT;
+  using T = vk::DebugUtilsMessageTypeFlagBitsEXT;
+  return {{}, S::eWarning | S::eError, T::eGeneral | T::eValidation | T::ePerformance, &on_validation_message, log};
 }
 
 std::size_t select_device(const std::vector<DeviceInfo>& devices, const std::string& filter) {
@@ -310,7 +305,8 @@ std::unique_ptr<Context> Context::create(const DeviceOptions& requested) {
   impl->options = options;
   impl->loader = load_vulkan();
   impl->instance = make_instance(*impl->loader, options.validation ? impl->log.get() : nullptr);
-  if (options.validation) impl->messenger = impl->instance.createDebugUtilsMessengerEXT(messenger_info(impl->log.get()));
+  if (options.validation)
+    impl->messenger = impl->instance.createDebugUtilsMessengerEXT(validation_messenger_info(impl->log.get()));
 
   vk::raii::PhysicalDevices physicals(impl->instance);
   std::vector<DeviceInfo> infos;

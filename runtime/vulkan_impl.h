@@ -20,6 +20,12 @@ namespace sb::gpu {
 // compute context and the viewer's graphics device.
 std::string device_type_name(vk::PhysicalDeviceType type);
 
+// The Khronos validation layer, and the messenger that reports its warnings and errors into
+// `log` (errors counted), chained into the instance and made after it. Shared by the compute
+// context and the viewer's graphics device.
+inline constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
+vk::DebugUtilsMessengerCreateInfoEXT validation_messenger_info(ValidationLog* log);
+
 // Records one command buffer from `pool` with `record`, submits it to `queue` and waits on a
 // fence. Shared by the compute context and the viewer's graphics device.
 void submit_and_wait(const vk::raii::Device& device, const vk::raii::CommandPool& pool, const vk::raii::Queue& queue,

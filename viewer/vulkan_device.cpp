@@ -11,22 +11,6 @@
 namespace sb::viewer {
 namespace {
 
-constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
-
-VKAPI_ATTR VkBool32 VKAPI_CALL on_validation_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
-                                                      VkDebugUtilsMessageTypeFlagsEXT /*types*/,
-                                                      const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
-  static_cast<gpu::ValidationLog*>(user)->add(severity >= VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT,
-                                              data->pMessage ? data->pMessage : "(no message)");
-  return VK_FALSE;
-}
-
-vk::DebugUtilsMessengerCreateInfoEXT messenger_info(gpu::ValidationLog* log) {
-  using S = vk::DebugUtilsMessageSeverityFlagBitsEXT;
-  using T = vk::DebugUtilsMessageTypeFlagBitsEXT;
-  return {{}, S::eWarning | S::eError, T::eGeneral | T::eValidation | T::ePerformance, &on_validation_message, log};
-}
-
 std::optional<std::uint32_t> graphics_family(const vk::raii::PhysicalDevice& physical, const DeviceSetup& setup) {
   const auto families = physical.getQueueFamilyProperties();
   for (std::uint32_t i = 0; i < families.size(); ++i) {
@@ -66,13 +50,13 @@ std::unique_ptr<GraphicsDevice> GraphicsDevice::create_instance(const DeviceSetu
   if (validation) {
     const auto available = gpu->loader->enumerateInstanceLayerProperties();
     const bool found = std::any_of(available.begin(), available.end(), [](const vk::LayerProperties& l) {
-      return std::strcmp(l.layerName, kValidationLayer) == 0;
+      return std::strcmp(l.layerName, gpu::kValidationLayer) == 0;
     });
     if (!found) {
-      throw std::runtime_error(std::string("Vulkan validation was requested but ") + kValidationLayer +
+      throw std::runtime_error(std::string("Vulkan validation was requested but ") + gpu::kValidationLayer +
                                " is not installed (Debian: `apt install vulkan-validationlayers`).");
     }
-    layers.push_back(kValidationLayer);
+    layers.push_back(gpu::kValidationLayer);
     extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
     extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
   }
@@ -80,7 +64,7 @@ std::unique_ptr<GraphicsDevice> GraphicsDevice::create_instance(const DeviceSetu
   // As runtime/: synchronization validation too, since the window's barriers are hand-written.
   const std::array enabled_features = {vk::ValidationFeatureEnableEXT::eSynchronizationValidation};
   vk::StructureChain<vk::InstanceCreateInfo, vk::DebugUtilsMessengerCreateInfoEXT, vk::ValidationFeaturesEXT> chain(
-      vk::InstanceCreateInfo({}, &app, layers, extensions), messenger_info(gpu->log.get()),
+      vk::InstanceCreateInfo({}, &app, layers, extensions), gpu::validation_messenger_info(gpu->log.get()),
       vk::ValidationFeaturesEXT(enabled_features));
   if (!validation) {
     chain.unlink<vk::DebugUtilsMessengerCreateInfoEXT>();
@@ -95,7 +79,8 @@ std::unique_ptr<GraphicsDevice> GraphicsDevice::create_instance(const DeviceSetu
     throw gpu::NoDeviceError("The Vulkan driver lacks the window-system extensions (surface support) a window needs. "
                              "Use `stickbend render` to draw off-screen instead.");
   }
-  if (validation) gpu->messenger = gpu->instance.createDebugUtilsMessengerEXT(messenger_info(gpu->log.get()));
+  if (validation)
+    gpu->messenger = gpu->instance.createDebugUtilsMessengerEXT(gpu::validation_messenger_info(gpu->log.get()));
   return gpu;
 }
 

@@ -1,18 +1,32 @@
 // Fixture for every GPU test: a Context with validation on, a skip (with the reason) when the
-// machine has no Vulkan device, a failure when validation was asked for but the layer is
-// missing, and a failure on any validation error, including those reported while the Context
-// is destroyed (leaks).
+// machine has no Vulkan device (a failure under STICKBEND_REQUIRE_GPU=1), a failure when
+// validation was asked for but the layer is missing, and a failure on any validation error,
+// including those reported while the Context is destroyed (leaks).
 #pragma once
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "runtime/context.h"
 
 namespace sb::gpu::testing {
+
+// What every GPU test does without a Vulkan device: skips, or fails where STICKBEND_REQUIRE_GPU=1
+// (.ci/run sets it: lavapipe is always installed there, so a missing device is a broken machine,
+// and GPU tests must not pass there by skipping). The caller returns right after:
+// `return skip_or_fail_without_gpu(why);`.
+inline void skip_or_fail_without_gpu(const std::string& reason) {
+  const char* required = std::getenv("STICKBEND_REQUIRE_GPU");
+  if (required && std::string_view(required) == "1") {
+    GTEST_FAIL() << reason << " (STICKBEND_REQUIRE_GPU=1: a GPU test must not skip)";
+  }
+  GTEST_SKIP() << reason;
+}
 
 class GpuTest : public ::testing::Test {
  protected:
@@ -25,7 +39,7 @@ class GpuTest : public ::testing::Test {
     try {
       context_ = Context::create(o);
     } catch (const NoDeviceError& e) {
-      GTEST_SKIP() << "no Vulkan device: " << e.what();
+      return skip_or_fail_without_gpu(std::string("no Vulkan device: ") + e.what());
     }
     log_ = context_->validation_log();
   }

@@ -16,6 +16,7 @@
 #include "capture/shot.h"
 #include "geometry/mesh_io.h"
 #include "runtime/context.h"
+#include "runtime_gpu_test.h"
 #include "stick_template/procedural.h"
 #include "stick_template/tetgen_format.h"
 #include "synth/ray_renderer.h"
@@ -228,7 +229,7 @@ class ViewerOffscreen : public ::testing::Test {
     try {
       renderer_ = OffscreenRenderer::create(o);
     } catch (const gpu::NoDeviceError& e) {
-      GTEST_SKIP() << "no Vulkan device with a graphics queue: " << e.what();
+      return gpu::testing::skip_or_fail_without_gpu(std::string("no Vulkan device with a graphics queue: ") + e.what());
     }
   }
   void TearDown() override {
@@ -598,7 +599,8 @@ TEST(ViewerCameraOverlay, ProjectedMeshLandsOnStickPixels) {
   }
 
   // The window shows the same overlay on its camera images (colour_map's blue on grey).
-  if (std::system("command -v xvfb-run > /dev/null 2>&1") != 0 || gpu::list_devices().empty()) return;
+  if (std::system("command -v xvfb-run > /dev/null 2>&1") != 0) return;
+  if (gpu::list_devices().empty()) return gpu::testing::skip_or_fail_without_gpu("no Vulkan device for the window");
   const fs::path png = shot_dir.parent_path() / "view.png";
   const CommandRun view = run_stickbend("view " + shot_dir.string() + " --size 1024x640 --frames 3 --screenshot " +
                                             png.string(),
@@ -617,7 +619,7 @@ TEST(ViewerCameraOverlay, ProjectedMeshLandsOnStickPixels) {
 }
 
 TEST(ViewerRenderCommand, WritesEveryFrameAndFailsClearlyOnBadInput) {
-  if (gpu::list_devices().empty()) GTEST_SKIP() << "no Vulkan device";
+  if (gpu::list_devices().empty()) return gpu::testing::skip_or_fail_without_gpu("no Vulkan device");
   const fs::path out = write_result("cli", 3);
   const fs::path frames = temp_dir("cli_frames");
   const CommandRun all = run_stickbend("render " + out.string() + " --all --out " + frames.string() +
@@ -721,7 +723,7 @@ TEST(ViewerWindow, DrawsUnderXvfbAndSavesAScreenshotThatIsNotBlank) {
   if (std::system("command -v xvfb-run > /dev/null 2>&1") != 0) {
     GTEST_SKIP() << "xvfb-run is missing (Debian: apt install xvfb xauth, or scripts/install-deps.sh)";
   }
-  if (gpu::list_devices().empty()) GTEST_SKIP() << "no Vulkan device";
+  if (gpu::list_devices().empty()) return gpu::testing::skip_or_fail_without_gpu("no Vulkan device");
   const fs::path out = write_result("window", 3);
   const fs::path png = out / "screenshot.png";
   const CommandRun r = run_stickbend("view " + out.string() + " --frame 2 --size 1024x640 --frames 4 --screenshot " +

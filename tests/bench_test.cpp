@@ -99,10 +99,14 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
   const fs::path out = scratch() / "compare.json";
   const CommandRun compare = run("compare " + shot().string() + " --frames 6 --json " + out.string());
   std::cout << compare.output;
-  ASSERT_TRUE(compare.exit_code == 0 || compare.exit_code == 2) << compare.output;
+  // compare exits 2 where any row is out of tolerance or has no data. On this shot every stage
+  // is within its tolerance, as on the demo shot's 60 frames (benchmarks/README.md), so the table
+  // must read ok throughout and the exit status be 0.
+  EXPECT_EQ(compare.exit_code, 0) << compare.output;
   const json j = read_json(out);
+  EXPECT_TRUE(j.at("ok").get<bool>());
+  EXPECT_TRUE(j.at("failures").empty()) << "no backend lost a frame: " << j["failures"].dump();
   std::set<std::string> names;
-  bool all_ok = true;
   for (const json& row : j.at("stages")) {
     const std::string name = row.at("stage").get<std::string>();
     names.insert(name);
@@ -110,22 +114,12 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
     const bool ok = row.at("count").get<std::size_t>() > 0 && row.at("max").is_number() &&
                     row["max"].get<double>() <= row.at("tolerance").get<double>();
     EXPECT_EQ(row.at("ok").get<bool>(), ok) << name;
-    const auto within = row.at("within").get<std::size_t>(), count = row["count"].get<std::size_t>();
-    EXPECT_LE(within, count) << name;
-    if (ok) {
-      EXPECT_EQ(within, count) << name << ": every difference is within a tolerance its maximum is";
-    }
-    all_ok = all_ok && ok;
+    EXPECT_TRUE(ok) << name << ": " << row.dump();
+    EXPECT_EQ(row.at("within").get<std::size_t>(), row["count"].get<std::size_t>())
+        << name << ": every difference is within a tolerance its maximum is";
   }
   EXPECT_EQ(names, (std::set<std::string>{"motion_mask", "prune_distance", "icp_translation", "icp_rotation",
                                           "curve_inliers", "bend_angles", "shape"}));
-  EXPECT_EQ(compare.exit_code == 0, all_ok) << compare.output;
-  // The one stage specified to be bit for bit on every device.
-  for (const json& row : j["stages"]) {
-    if (row["stage"] == "motion_mask") {
-      EXPECT_TRUE(row["ok"].get<bool>()) << compare.output;
-    }
-  }
 }
 
 TEST(Bench, BadInputIsReportedNotCrashed) {

@@ -8,12 +8,12 @@
 # name), the name `stickbend batch` gives it, so `batch --resume` and `summary` read these
 # results too. A task whose result is complete does nothing; one that was cut off (time limit,
 # preemption) is resumed. The summary lists every line, a shot that never ran as failed.
-# The resources are one frame's needs (README "Many shots"): 2 cores, under 2 GB, about 1 s
-# a frame on a 2-core machine; raise --time for long shots. STICKBEND: the program (default:
-# stickbend on PATH).
+# The resources are what one shot was measured to need (README "Many shots"): one core (process
+# keeps one busy), 160 MB peak, 0.76 s a frame; raise --time for shots over 2,000 frames.
+# STICKBEND: the program (default: stickbend on PATH).
 #SBATCH --job-name=stickbend
-#SBATCH --cpus-per-task=2
-#SBATCH --mem=2G
+#SBATCH --cpus-per-task=1
+#SBATCH --mem=1G
 #SBATCH --time=00:30:00
 set -euo pipefail
 

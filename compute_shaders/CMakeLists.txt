@@ -2,8 +2,6 @@
 # The *.h files next to them declare bindings and push constants for GLSL and C++ alike.
 stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}
   SHADERS
-    reduce_sum.comp
-    nearest_vertex.comp
     motion_mask.comp
     surface_correspondence.comp
     icp.comp

@@ -75,7 +75,7 @@ vec3 gathered(uint v) {
   return sum;
 }
 
-// Fixed-order tree reduction over the workgroup (the pattern of reduce_sum.comp): xyz summed, w
+// Fixed-order tree reduction over the workgroup (halving strides, as icp_reduce.glsl): xyz summed, w
 // maximised; every invocation gets the result.
 vec4 workgroup_reduce(vec4 value) {
   const uint i = gl_LocalInvocationID.x;

@@ -6,10 +6,6 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d features2d)
 find_package(embree 3 REQUIRED GLOBAL)
 find_package(Open3D REQUIRED GLOBAL)
 add_library(stickbend_reconstruction STATIC
-  fixed_order_sum.cpp
-  fixed_order_sum_gpu.cpp
-  nearest_vertex.cpp
-  nearest_vertex_gpu.cpp
   stereo.cpp
   motion_mask.cpp
   motion_mask_gpu.cpp

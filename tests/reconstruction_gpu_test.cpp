@@ -10,7 +10,6 @@
 #include <random>
 
 #include "reconstruction/curve_ransac.h"
-#include "reconstruction/fixed_order_sum.h"
 #include "reconstruction/icp.h"
 #include "reconstruction/motion_mask.h"
 #include "reconstruction/surface.h"

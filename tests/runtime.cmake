@@ -5,16 +5,6 @@ stickbend_add_test(runtime_test
   LIBS stickbend_gpu_runtime stickbend_test_shaders
   LABELS gpu runtime)
 
-stickbend_add_test(reduction_test
-  SOURCES reduction_test.cpp
-  LIBS stickbend_reconstruction
-  LABELS gpu reconstruction)
-
-stickbend_add_test(nearest_vertex_test
-  SOURCES nearest_vertex_test.cpp
-  LIBS stickbend_reconstruction
-  LABELS gpu reconstruction)
-
 # app/devices_command.cpp is compiled in here too, so the test does not depend on the app target.
 stickbend_add_test(runtime_devices_command_test
   SOURCES runtime_devices_command_test.cpp ${PROJECT_SOURCE_DIR}/app/devices_command.cpp

@@ -14,6 +14,7 @@
 #include "app/bench_command.h"
 #include "geometry/files.h"
 #include "pipeline/frame_pipeline.h"
+#include "pipeline/parity.h"
 #include "runtime/context.h"
 
 namespace sb::app {
@@ -23,30 +24,25 @@ using nlohmann::json;
 
 namespace {
 
-// One stage pair's differences over all frames: max and RMS of |gpu - cpu| per element.
+// One stage pair's differences over all frames against its tolerance (pipeline/parity.h): max
+// and RMS of |gpu - cpu| per element.
 struct StageDifference {
-  std::string stage, unit, why;  // why: the tolerance's justification
-  double tolerance = 0;
+  const parity::Tolerance& tolerance;
   double max = 0, sum_squared = 0;
   std::size_t count = 0, within = 0;  // within: differences at or under the tolerance
-  void add(double d) {
-    d = std::abs(d);
+  void add(double cpu, double gpu) {
+    const double d = std::abs(gpu - cpu);
     max = std::max(max, std::isfinite(d) ? d : std::numeric_limits<double>::infinity());
     sum_squared += d * d;
     ++count;
-    if (d <= tolerance) ++within;
+    if (tolerance.within(cpu, gpu)) ++within;
   }
   double rms() const { return count ? std::sqrt(sum_squared / static_cast<double>(count)) : 0; }
-  bool ok() const { return count > 0 && max <= tolerance; }
+  bool ok() const { return count > 0 && within == count; }
 };
 
 TriangleMesh with_positions(const TriangleMesh& surface, const std::vector<Vec3>& positions) {
   return {positions, surface.triangles};
-}
-
-double rotation_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
-  const Eigen::Matrix3d d = a.transpose() * b;
-  return std::acos(std::clamp((d.trace() - 1) / 2, -1.0, 1.0)) * 180 / std::numbers::pi;
 }
 
 // RANSAC's input for one frame: the CPU's fitted shaft curve sampled every 1 cm with a fixed
@@ -96,16 +92,8 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     }
     const PipelineOptions options;
 
-    // Tolerances, each with its reason.
-    StageDifference mask{"motion_mask", "pixels", "same integer function on both: bit for bit", 0};
-    // The GPU's float search picks each point's triangle; both finish it in double, near ties
-    // searched again in double: the same output wherever both find the same nearest vertices.
-    StageDifference prune{"prune_distance", "m", "same triangles finished in double: equal up to double rounding", 1e-12};
-    StageDifference icp_t{"icp_translation", "mm", "same correspondences in double, sums in another fixed order (on the device): equal up to rounding", 1e-6};
-    StageDifference icp_r{"icp_rotation", "deg", "same; 1e-4 deg is above acos's floor near 0 (1e-6)", 1e-4};
-    StageDifference curve{"curve_inliers", "points", "the same drawn hypotheses and integer scores: same inliers", 0};
-    StageDifference angles{"bend_angles", "deg", "end to end; a tenth of a degree, the accuracy asked for", 0.1};
-    StageDifference shape{"shape", "mm", "end to end: a third of the shaft RMS error against the truth", 1.0};
+    StageDifference mask{parity::kMotionMask}, prune{parity::kClosestPoint}, icp_t{parity::kIcpTranslation},
+        icp_r{parity::kIcpRotation}, curve{parity::kCurveInliers}, angles{parity::kBendAngles}, shape{parity::kShape};
 
     FramePipeline cpu(stick, frames.shot.calibration, Backend::cpu, nullptr, options);
     FramePipeline gpu_pipeline(stick, frames.shot.calibration, Backend::gpu, context.get(), options);
@@ -126,11 +114,10 @@ void add_compare_command(CLI::App& app, const std::string& device) {
       const MotionMaskResult ma = cpu_mask.run(neighbour, frames.left[k]);
       const MotionMaskResult mb = gpu_mask.run(neighbour, frames.left[k]);
       if (ma.mask.size() != mb.mask.size() || ma.mask.type() != mb.mask.type())
-        mask.add(std::numeric_limits<double>::infinity());
+        mask.add(0, std::numeric_limits<double>::infinity());
       else
         for (int y = 0; y < ma.mask.rows; ++y)
-          for (int x = 0; x < ma.mask.cols; ++x)
-            mask.add(ma.mask.at<std::uint8_t>(y, x) != mb.mask.at<std::uint8_t>(y, x) ? 1.0 : 0.0);
+          for (int x = 0; x < ma.mask.cols; ++x) mask.add(ma.mask.at<std::uint8_t>(y, x), mb.mask.at<std::uint8_t>(y, x));
 
       const FrameResult a = cpu.run(frames.left[k], frames.right[k], neighbour, track_cpu);
       const FrameResult b = gpu_pipeline.run(frames.left[k], frames.right[k], neighbour, track_gpu);
@@ -143,15 +130,15 @@ void add_compare_command(CLI::App& app, const std::string& device) {
         const SurfacePruneResult pa = SurfacePrune(cpu_closest, options.prune).run(a.cloud, RigidPose{});
         const SurfacePruneResult pb = SurfacePrune(gpu_closest, options.prune).run(a.cloud, RigidPose{});
         for (std::size_t i = 0; i < pa.distances.size() && i < pb.distances.size(); ++i)
-          prune.add(static_cast<double>(pa.distances[i]) - static_cast<double>(pb.distances[i]));
+          prune.add(pa.distances[i], pb.distances[i]);
         // ICP: this frame's kept cloud against the previous CPU shape, from the previous move.
         if (!track_cpu.shape.empty()) {
           cpu_icp.set_surface(with_positions(stick.surface, track_cpu.shape));
           gpu_icp.set_surface(with_positions(stick.surface, track_cpu.shape));
           const IcpResult ia = cpu_icp.run(a.cloud.points, track_cpu.motion);
           const IcpResult ib = gpu_icp.run(a.cloud.points, track_cpu.motion);
-          icp_t.add(1000 * (ia.pose.translation - ib.pose.translation).norm());
-          icp_r.add(rotation_deg(ia.pose.rotation, ib.pose.rotation));
+          icp_t.add(0, 1000 * (ia.pose.translation - ib.pose.translation).norm());
+          icp_r.add(0, rotation_between_deg(ia.pose, ib.pose));
         }
         std::vector<double> s;
         std::vector<Vec3> points;
@@ -162,16 +149,16 @@ void add_compare_command(CLI::App& app, const std::string& device) {
         std::sort(inliers_a.begin(), inliers_a.end());
         std::sort(inliers_b.begin(), inliers_b.end());
         std::set_symmetric_difference(inliers_a.begin(), inliers_a.end(), inliers_b.begin(), inliers_b.end(), std::back_inserter(only));
-        curve.add(static_cast<double>(only.size()));
+        curve.add(0, static_cast<double>(only.size()));
       }
       // The two pipelines end to end, each on its own track.
       if (a.ok && b.ok) {
         const BendAngles aa = bend_angles(stick, a.positions), ab = bend_angles(stick, b.positions);
-        angles.add(aa.ab_deg - ab.ab_deg);
-        angles.add(aa.ac_deg - ab.ac_deg);
-        for (std::size_t v = 0; v < a.positions.size(); ++v) shape.add(1000 * (a.positions[v] - b.positions[v]).norm());
+        angles.add(aa.ab_deg, ab.ab_deg);
+        angles.add(aa.ac_deg, ab.ac_deg);
+        for (std::size_t v = 0; v < a.positions.size(); ++v) shape.add(0, 1000 * (a.positions[v] - b.positions[v]).norm());
       } else if (a.ok != b.ok) {
-        angles.add(std::numeric_limits<double>::infinity());  // one backend lost the frame
+        angles.add(0, std::numeric_limits<double>::infinity());  // one backend lost the frame
       }
       track_cpu.advance(a);
       track_gpu.advance(b);
@@ -184,13 +171,16 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     bool all_ok = true;
     for (const StageDifference* d : {&mask, &prune, &icp_t, &icp_r, &curve, &angles, &shape}) {
       const std::string within = std::to_string(d->within) + "/" + std::to_string(d->count);
-      std::printf("%-16s %6s %12.4g %12.4g %12.4g %13s %8s  %s\n", d->stage.c_str(), d->unit.c_str(), d->max, d->rms(),
-                  d->tolerance, within.c_str(), d->count == 0 ? "NO DATA" : d->ok() ? "ok" : "OUT", d->why.c_str());
+      const parity::Tolerance& t = d->tolerance;
+      std::printf("%-16s %6s %12.4g %12.4g %12.4g %13s %8s  %s\n", std::string(t.name).c_str(), std::string(t.unit).c_str(),
+                  d->max, d->rms(), t.absolute, within.c_str(), d->count == 0 ? "NO DATA" : d->ok() ? "ok" : "OUT",
+                  std::string(t.why).c_str());
       // JSON has no infinity: null where a backend lost a frame the other kept.
       const json max = std::isfinite(d->max) ? json(d->max) : json(nullptr);
       const json rms = std::isfinite(d->rms()) ? json(d->rms()) : json(nullptr);
-      rows.push_back({{"stage", d->stage}, {"unit", d->unit}, {"max", max}, {"rms", rms}, {"count", d->count},
-                      {"within", d->within},  {"tolerance", d->tolerance}, {"ok", d->ok()}, {"why", d->why}});
+      rows.push_back({{"stage", t.name},    {"unit", t.unit},       {"max", max},
+                      {"rms", rms},         {"count", d->count},    {"within", d->within},
+                      {"tolerance", t.absolute}, {"relative_tolerance", t.relative}, {"ok", d->ok()}, {"why", t.why}});
       all_ok = all_ok && d->ok();
     }
     for (const std::string& f : failures) std::printf("  %s\n", f.c_str());

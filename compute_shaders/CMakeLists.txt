@@ -6,7 +6,7 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
     surface_correspondence.comp
     icp.comp
     icp_update.comp
-    curve_score.comp
+    curve_ransac.comp
     fem_rotations.comp
     fem_preconditioner.comp
     fem_iterate.comp)

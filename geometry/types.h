@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstdint>
+#include <numbers>
 #include <vector>
 
 namespace sb {
@@ -79,6 +80,12 @@ struct RigidPose {
     return p;
   }
 };
+
+// The angle in degrees of the rotation between two poses' rotations. By the quaternion's
+// atan2, so it stays accurate near 0 where acos of the trace bottoms out at about 1e-6 deg.
+inline double rotation_between_deg(const RigidPose& a, const RigidPose& b) {
+  return Eigen::AngleAxisd(Eigen::Quaterniond(a.rotation.transpose() * b.rotation)).angle() * 180.0 / std::numbers::pi;
+}
 
 // Signed volume of a tet, positive for the orientation TetMesh requires.
 inline double tet_volume(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& d) {

@@ -28,7 +28,7 @@
 #include "reconstruction/medial_axis.h"
 #include "reconstruction/motion_mask.h"
 #include "reconstruction/stereo.h"
-#include "reconstruction/surface.h"
+#include "reconstruction/surface_correspondence.h"
 #include "stick_template/stick_template.h"
 
 namespace sb {

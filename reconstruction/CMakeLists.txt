@@ -9,8 +9,8 @@ add_library(stickbend_reconstruction STATIC
   stereo.cpp
   motion_mask.cpp
   motion_mask_gpu.cpp
-  surface.cpp
-  surface_gpu.cpp
+  surface_correspondence.cpp
+  surface_correspondence_gpu.cpp
   icp.cpp
   icp_gpu.cpp
   global_alignment.cpp

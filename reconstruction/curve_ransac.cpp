@@ -1,5 +1,5 @@
 // Compiled with -ffp-contract=off (see CMakeLists.txt): score_curve_hypothesis must round
-// exactly like compute_shaders/curve_score.comp.
+// exactly like compute_shaders/curve_ransac.comp.
 #include "reconstruction/curve_ransac.h"
 
 #include <Eigen/Dense>
@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <random>
 
-#include "compute_shaders/curve_score.h"
+#include "compute_shaders/curve_ransac.h"
 #include "geometry/stats.h"
 #include "reconstruction/internal.h"
 

@@ -2,7 +2,7 @@
 // u = (s - centre) / half_length over the axial positions s. 6 points a hypothesis, 30,000
 // hypotheses drawn on the CPU (std::mt19937_64 from a seed) and shared by both scorers,
 // inliers counted, the best (most inliers, ties to the lowest hypothesis index) refitted by
-// least squares on its inliers. The GPU scores with compute_shaders/curve_score.comp.
+// least squares on its inliers. The GPU scores with compute_shaders/curve_ransac.comp.
 #pragma once
 
 #include <cstdint>

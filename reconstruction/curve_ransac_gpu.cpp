@@ -1,4 +1,4 @@
-#include "compute_shaders/curve_score.h"
+#include "compute_shaders/curve_ransac.h"
 #include "embedded_shaders.h"
 #include "reconstruction/curve_ransac.h"
 #include "runtime/batch.h"
@@ -8,7 +8,7 @@ namespace sb {
 GpuCurveRansac::GpuCurveRansac(gpu::Context& context, CurveRansacOptions options, std::uint32_t workgroup_size)
     : CurveRansacStage(options),
       context_(context),
-      pipeline_(context, {shaders::curve_score(), 3, sizeof(CurveScorePush), workgroup_size}) {}
+      pipeline_(context, {shaders::curve_ransac(), 3, sizeof(CurveScorePush), workgroup_size}) {}
 
 std::vector<std::uint32_t> GpuCurveRansac::score(const CurveProblem& problem, std::optional<double>& gpu_ms) {
   const std::size_t hypotheses = problem.samples.size() / CURVE_SAMPLE_SIZE;

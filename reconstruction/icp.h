@@ -1,6 +1,6 @@
 // Rigid point-to-plane ICP of the template surface to a cloud that covers only the visible side
 // of the stick. Correspondences go from cloud points to the template surface (the nearest
-// vertices, then their one-rings; see surface.h), with Tukey weights on the point-to-surface
+// vertices, then their one-rings; see surface_correspondence.h), with Tukey weights on the point-to-surface
 // distance; the 6x6 normal equations are summed over points and solved in double. CpuIcp is the
 // reference; GpuIcp runs every iteration on the device in one submission (compute_shaders/icp.h):
 // the same algorithm in double, its sums in another fixed order, so the two agree to rounding
@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "geometry/types.h"
-#include "reconstruction/surface.h"
+#include "reconstruction/surface_correspondence.h"
 
 namespace sb {
 

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "geometry/types.h"
-#include "reconstruction/surface.h"
+#include "reconstruction/surface_correspondence.h"
 
 namespace sb {
 

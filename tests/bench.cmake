@@ -6,4 +6,5 @@ stickbend_add_test(bench_tests SOURCES bench_test.cpp LIBS nlohmann_json::nlohma
        Compare.ExitStatusAgreesWithItsTable 75
        Demo.BothBackendsAreEvaluatedAndCompared 120)
 target_compile_definitions(bench_tests PRIVATE STICKBEND_EXE="$<TARGET_FILE:stickbend>")
+target_include_directories(bench_tests PRIVATE ${PROJECT_SOURCE_DIR})  # pipeline/parity.h, the table compare reads
 add_dependencies(bench_tests stickbend)

@@ -5,12 +5,14 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_test_support.h"
+#include "pipeline/parity.h"
 
 #include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 
 namespace fs = std::filesystem;
@@ -107,9 +109,17 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
   EXPECT_TRUE(j.at("ok").get<bool>());
   EXPECT_TRUE(j.at("failures").empty()) << "no backend lost a frame: " << j["failures"].dump();
   std::set<std::string> names;
+  // Each row checks against the parity table the tests use (pipeline/parity.h).
+  const std::map<std::string, sb::parity::Tolerance> table = {
+      {"motion_mask", sb::parity::kMotionMask}, {"prune_distance", sb::parity::kClosestPoint},
+      {"icp_translation", sb::parity::kIcpTranslation}, {"icp_rotation", sb::parity::kIcpRotation},
+      {"curve_inliers", sb::parity::kCurveInliers}, {"bend_angles", sb::parity::kBendAngles}, {"shape", sb::parity::kShape}};
   for (const json& row : j.at("stages")) {
     const std::string name = row.at("stage").get<std::string>();
     names.insert(name);
+    ASSERT_TRUE(table.count(name)) << name;
+    EXPECT_EQ(row.at("tolerance").get<double>(), table.at(name).absolute) << name;
+    EXPECT_EQ(row.at("relative_tolerance").get<double>(), table.at(name).relative) << name;
     // max is null where one backend lost a frame the other kept.
     const bool ok = row.at("count").get<std::size_t>() > 0 && row.at("max").is_number() &&
                     row["max"].get<double>() <= row.at("tolerance").get<double>();

@@ -6,6 +6,7 @@
 #include "fem_gpu/stick_constraints.h"
 #include "fem_gpu/synthetic_frames.h"
 #include "fem_test_helpers.h"
+#include "pipeline/parity.h"
 #include "runtime_gpu_test.h"
 #include "stick_template/procedural.h"
 #include "stick_template/stick_template.h"
@@ -26,8 +27,8 @@ using test::ArcBend;
 using test::near;
 using test::vertices_where;
 
-// The acceptance bound for GPU against CPU.
-constexpr double kMaxDifference = 1e-4;  // m
+// GPU against CPU, vertex by vertex (m).
+constexpr double kMaxDifference = 1e-3 * parity::kFemPositions.absolute;
 
 double max_difference(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   double d = 0.0;

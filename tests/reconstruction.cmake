@@ -1,11 +1,23 @@
 # Tests of the per-frame reconstruction stages (reconstruction/): GPU parity on the same input
 # (skips without a Vulkan device), Middlebury stereo, and accuracy on a synthetic shot (CPU only).
-stickbend_add_test(reconstruction_gpu_test
-  SOURCES reconstruction_gpu_test.cpp
+stickbend_add_test(motion_mask_gpu_test
+  SOURCES motion_mask_gpu_test.cpp
   LIBS stickbend_reconstruction stickbend_template opencv_imgproc
   LABELS gpu reconstruction)
-stickbend_add_test(reconstruction_stereo_test
-  SOURCES reconstruction_stereo_test.cpp
+stickbend_add_test(surface_correspondence_gpu_test
+  SOURCES surface_correspondence_gpu_test.cpp
+  LIBS stickbend_reconstruction stickbend_template opencv_imgproc
+  LABELS gpu reconstruction)
+stickbend_add_test(icp_gpu_test
+  SOURCES icp_gpu_test.cpp
+  LIBS stickbend_reconstruction stickbend_template opencv_imgproc
+  LABELS gpu reconstruction)
+stickbend_add_test(curve_ransac_gpu_test
+  SOURCES curve_ransac_gpu_test.cpp
+  LIBS stickbend_reconstruction stickbend_template opencv_imgproc
+  LABELS gpu reconstruction)
+stickbend_add_test(stereo_test
+  SOURCES stereo_test.cpp
   LIBS stickbend_reconstruction opencv_imgcodecs
   LABELS cpu reconstruction)
 stickbend_add_test(reconstruction_pipeline_test

@@ -19,7 +19,7 @@
 #include "reconstruction/medial_axis.h"
 #include "reconstruction/motion_mask.h"
 #include "reconstruction/stereo.h"
-#include "reconstruction/surface.h"
+#include "reconstruction/surface_correspondence.h"
 #include "reconstruction_support.h"
 #include "synth/synthesize.h"
 

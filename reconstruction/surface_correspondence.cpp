@@ -1,4 +1,4 @@
-#include "reconstruction/surface.h"
+#include "reconstruction/surface_correspondence.h"
 
 #include <array>
 

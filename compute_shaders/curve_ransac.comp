@@ -1,8 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// See curve_score.h. Each invocation writes only its own hypothesis' score.
+// See curve_ransac.h. Each invocation writes only its own hypothesis' score.
 #include "grid.glsl"
-#include "curve_score.h"
+#include "curve_ransac.h"
 
 layout(std430, binding = CURVE_SCORE_BINDING_POINTS) readonly buffer Points { vec4 points[]; };
 layout(std430, binding = CURVE_SCORE_BINDING_SAMPLES) readonly buffer Samples { uint samples[]; };

@@ -5,7 +5,7 @@
 #include "embedded_shaders.h"
 #include "geometry/stats.h"
 #include "reconstruction/internal.h"
-#include "reconstruction/surface.h"
+#include "reconstruction/surface_correspondence.h"
 #include "runtime/batch.h"
 #include "runtime/context.h"
 

@@ -62,7 +62,7 @@ BadPixels middlebury(const std::string& scene) {
 
 // OpenCV's SGBM gets about 10% of cones wrong by more than 1 px; the bounds leave room for
 // OpenCV versions, not for a broken stage (a wrong sign or scale gives > 80%).
-TEST(ReconstructionStereo, MiddleburyBadPixelRate) {
+TEST(Stereo, MiddleburyBadPixelRate) {
   const BadPixels cones = middlebury("cones");
   EXPECT_LT(cones.bad_rate, 0.09);
   EXPECT_LT(cones.bad_or_invalid, 0.27);
@@ -81,7 +81,7 @@ StereoCalibration toy_calibration() {
   return c;
 }
 
-TEST(ReconstructionStereo, NanDisparitiesAreDroppedOrFailTheFrame) {
+TEST(Stereo, NanDisparitiesAreDroppedOrFailTheFrame) {
   const StereoCalibration c = toy_calibration();
   const StereoRectification r = make_rectification(c);
   StereoOptions o;

@@ -4,8 +4,8 @@
 // |det * x_j - (a' + b' u_j + c' u_j^2)|^2 < tol^2 det^2 with a' = det * a etc. Only +, -, *
 // (correctly rounded in Vulkan) marked `precise`, so sb::CpuCurveRansac, compiled without
 // FMA contraction, gets the same counts bit for bit.
-#ifndef SB_CURVE_SCORE_H
-#define SB_CURVE_SCORE_H
+#ifndef SB_CURVE_RANSAC_H
+#define SB_CURVE_RANSAC_H
 #include "interface.h"
 
 SB_CONSTANT(CURVE_SCORE_BINDING_POINTS, 0)   // vec4 (u, x, y, z) per medial point, centred

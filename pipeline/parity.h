@@ -1,0 +1,54 @@
+// How far each GPU stage may be from its CPU reference on the same input, and why: one table,
+// checked by the parity tests (tests/*_gpu_test.cpp) and by `stickbend compare` alike. A value
+// is within when |gpu - cpu| <= absolute + relative * |cpu|.
+#pragma once
+
+#include <cmath>
+#include <string_view>
+
+namespace sb::parity {
+
+struct Tolerance {
+  std::string_view name;  // compare's row
+  std::string_view unit;
+  double absolute = 0;    // in `unit`
+  double relative = 0;    // of the CPU value's magnitude
+  std::string_view why;
+
+  double bound(double cpu) const { return absolute + relative * std::abs(cpu); }
+  bool within(double cpu, double gpu) const { return std::abs(gpu - cpu) <= bound(cpu); }
+};
+
+// Integer arithmetic on both sides.
+inline constexpr Tolerance kMotionMask{"motion_mask", "pixels", 0, 0, "the same integer function on both: bit for bit"};
+
+// The closest point, its distance and normal where both pick the same triangle: both finish it
+// in double (the device transforms the point as the host does; measured 6e-16 m apart).
+inline constexpr Tolerance kClosestPoint{"prune_distance", "m", 1e-12, 0,
+                                         "same triangles finished in double: equal up to double rounding"};
+// The share of points whose triangle differs: the device searches in float, so a near-tie may
+// go the other way (measured 0 of 4,001).
+inline constexpr Tolerance kClosestTriangle{"closest_triangle", "points", 0, 1e-3,
+                                            "a float search picks another triangle only at a near-tie"};
+
+// ICP's pose: the same correspondences in double, its sums in another fixed order on the device.
+inline constexpr Tolerance kIcpTranslation{"icp_translation", "mm", 1e-6, 0,
+                                           "sums in another fixed order: equal up to rounding (measured 1e-12 mm)"};
+// 1e-7 deg turns the blade end, about 1 m from the butt, by under 2e-6 mm: the translation's bound.
+inline constexpr Tolerance kIcpRotation{"icp_rotation", "deg", 1e-7, 0,
+                                        "sums in another fixed order: equal up to rounding, as the translation"};
+
+// RANSAC's scores: correctly rounded +, -, * with contraction off on both sides.
+inline constexpr Tolerance kCurveInliers{"curve_inliers", "points", 0, 0,
+                                         "the same drawn hypotheses and integer scores: same inliers"};
+
+// The bend step: an iterative solve in float against the LDLT reference converged far below it.
+inline constexpr Tolerance kFemPositions{"fem_positions", "mm", 0.1, 0,
+                                         "a tenth of a millimetre, a thirtieth of the shaft RMS error against the truth"};
+
+// End to end, each backend on its own track: they may part only where RANSAC's near-equal
+// consensus sets or a near-tie in the search go another way.
+inline constexpr Tolerance kBendAngles{"bend_angles", "deg", 0.1, 0, "end to end: a tenth of a degree, the accuracy asked for"};
+inline constexpr Tolerance kShape{"shape", "mm", 1.0, 0, "end to end: a third of the shaft RMS error against the truth"};
+
+}  // namespace sb::parity

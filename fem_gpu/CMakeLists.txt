@@ -8,7 +8,7 @@ add_library(stickbend_fem_calculix calculix.cpp)
 target_link_libraries(stickbend_fem_calculix PUBLIC stickbend_fem PRIVATE stickbend_warnings)
 
 # The GPU solver (Vulkan compute through sb::gpu; no Vulkan headers here).
-add_library(stickbend_fem_gpu corotational_gpu.cpp)
+add_library(stickbend_fem_gpu corotational_gpu.cpp coarse_level.cpp)
 target_link_libraries(stickbend_fem_gpu PUBLIC stickbend_fem stickbend_gpu_runtime PRIVATE stickbend_shaders stickbend_warnings)
 
 # Synthetic bend-step inputs on the stick template (tests and benchmarks only).

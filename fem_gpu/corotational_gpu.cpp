@@ -2,7 +2,6 @@
 
 #include "compute_shaders/fem.h"
 #include "embedded_shaders.h"
-#include "geometry/rigid_fit.h"
 #include "runtime/batch.h"
 #include "runtime/context.h"
 
@@ -89,38 +88,6 @@ int round_iteration_limit(const TetMesh& mesh, const GpuSolveOptions& options,
   return std::max(1, static_cast<int>(kLoopBudget / per_iteration) - 1);
 }
 
-// Splits `indices` into `count` groups of nearly equal size by recursive bisection across the
-// longest side of their bounding box (ties by index, so the result is deterministic).
-void bisect(const std::vector<Vec3>& points, std::vector<std::uint32_t> indices, std::size_t count,
-            std::vector<std::vector<std::uint32_t>>& groups) {
-  if (count <= 1) {
-    std::sort(indices.begin(), indices.end());
-    groups.push_back(std::move(indices));
-    return;
-  }
-  Vec3 low = points[indices[0]], high = low;
-  for (std::uint32_t i : indices) {
-    low = low.cwiseMin(points[i]);
-    high = high.cwiseMax(points[i]);
-  }
-  Eigen::Index axis = 0;
-  (high - low).maxCoeff(&axis);
-  std::sort(indices.begin(), indices.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return points[a][axis] != points[b][axis] ? points[a][axis] < points[b][axis] : a < b;
-  });
-  const std::size_t left_count = count / 2, split = indices.size() * left_count / count;
-  bisect(points, std::vector<std::uint32_t>(indices.begin(), indices.begin() + static_cast<std::ptrdiff_t>(split)),
-         left_count, groups);
-  bisect(points, std::vector<std::uint32_t>(indices.begin() + static_cast<std::ptrdiff_t>(split), indices.end()),
-         count - left_count, groups);
-}
-
-Eigen::Matrix3d cross_matrix(const Vec3& d) {
-  Eigen::Matrix3d m;
-  m << 0, -d.z(), d.y(), d.z(), 0, -d.x(), -d.y(), d.x(), 0;
-  return m;
-}
-
 }  // namespace
 
 GpuCorotationalSolver::GpuCorotationalSolver(gpu::Context& context, TetMesh rest_mesh, Material material,
@@ -192,32 +159,16 @@ void GpuCorotationalSolver::set_options(const GpuSolveOptions& options) {
   }
   const std::size_t n = mesh_.vertices.size();
   const std::size_t aggregates = std::min<std::size_t>(static_cast<std::size_t>(options.coarse_aggregates), n / 16);
-  aggregate_offsets_.clear();
-  aggregate_members_.clear();
-  aggregate_of_.assign(n, 0);
-  if (aggregates > 0) {
-    std::vector<std::uint32_t> all(n);
-    for (std::size_t v = 0; v < n; ++v) all[v] = static_cast<std::uint32_t>(v);
-    std::vector<std::vector<std::uint32_t>> groups;
-    bisect(mesh_.vertices, std::move(all), aggregates, groups);
-    aggregate_offsets_.push_back(0);
-    for (std::size_t a = 0; a < groups.size(); ++a) {
-      for (std::uint32_t v : groups[a]) {
-        aggregate_members_.push_back(v);
-        aggregate_of_[v] = static_cast<std::uint32_t>(a);
-      }
-      aggregate_offsets_.push_back(static_cast<std::uint32_t>(aggregate_members_.size()));
-    }
-    std::vector<std::uint32_t> map(aggregate_offsets_);
-    map.insert(map.end(), aggregate_members_.begin(), aggregate_members_.end());
-    map.insert(map.end(), aggregate_of_.begin(), aggregate_of_.end());
+  coarse_ = CoarseLevel(mesh_, aggregates);
+  if (!coarse_.empty()) {
+    const std::vector<std::uint32_t> map = coarse_.gpu_map();
     buffers_[FEM_BINDING_COARSE_MAP] = gpu::Buffer(context_, map.size() * sizeof(std::uint32_t));
     buffers_[FEM_BINDING_COARSE_MAP].upload(std::span<const std::uint32_t>(map));
     buffers_[FEM_BINDING_COARSE_BASIS] = gpu::Buffer(context_, n * sizeof(Vec4f));
     buffers_[FEM_BINDING_COARSE_INVERSE] = gpu::Buffer(context_, 4 * aggregates * aggregates * 4 * sizeof(Vec4f));
     buffers_[FEM_BINDING_COARSE_VECTOR] = gpu::Buffer(context_, 4 * aggregates * sizeof(Vec4f));
   }
-  max_round_iterations_ = round_iteration_limit(mesh_, options, aggregate_offsets_);
+  max_round_iterations_ = round_iteration_limit(mesh_, options, coarse_.offsets());
   const std::size_t stats_bytes = stats_floats(options) * sizeof(float);
   if (buffers_[FEM_BINDING_STATS].size_bytes() < stats_bytes) {
     buffers_[FEM_BINDING_STATS] = gpu::Buffer(context_, stats_bytes);
@@ -273,72 +224,10 @@ std::vector<Vec3> GpuCorotationalSolver::positions() const {
 }
 
 void GpuCorotationalSolver::set_coarse(std::span<const Vec3> positions) {
-  const std::size_t m = aggregate_offsets_.size() - 1, n = mesh_.vertices.size();
-  std::vector<Vec3> centre(m, Vec3::Zero());
-  for (std::size_t a = 0; a < m; ++a) {
-    for (std::uint32_t k = aggregate_offsets_[a]; k < aggregate_offsets_[a + 1]; ++k) {
-      centre[a] += positions[aggregate_members_[k]];
-    }
-    centre[a] /= static_cast<double>(aggregate_offsets_[a + 1] - aggregate_offsets_[a]);
-  }
-  // Z's rows at vertex v: [I, -[d]x] (translation t and rotation w move v by t + w x d).
-  std::vector<Vec4f> basis(n);
-  std::vector<Eigen::Matrix<double, 3, 6>> z(n);
-  for (std::size_t v = 0; v < n; ++v) {
-    const Vec3 d = positions[v] - centre[aggregate_of_[v]];
-    basis[v] = vec4(d);
-    z[v] << Eigen::Matrix3d::Identity(), -cross_matrix(d);
-  }
-  const LameParameters lame{lambda_, mu_};
-  const auto dim = static_cast<Eigen::Index>(6 * m);
-  Eigen::MatrixXd coarse = Eigen::MatrixXd::Zero(dim, dim);
-  for (const Tet& tet : mesh_.tets) {
-    Eigen::Matrix3d dm, ds;
-    for (int k = 0; k < 3; ++k) {
-      dm.col(k) = mesh_.vertices[tet[k + 1]] - mesh_.vertices[tet[0]];
-      ds.col(k) = positions[tet[k + 1]] - positions[tet[0]];
-    }
-    const Eigen::Matrix3d inverse = dm.inverse(), rot = polar_rotation(ds * inverse);
-    const double volume = dm.determinant() / 6.0;
-    std::array<Vec3, 4> g;
-    for (int k = 0; k < 3; ++k) g[k + 1] = inverse.row(k).transpose();
-    g[0] = -(g[1] + g[2] + g[3]);
-    for (int a = 0; a < 4; ++a) {
-      const Eigen::Matrix<double, 6, 3> za = z[tet[a]].transpose() * rot;
-      for (int b = 0; b < 4; ++b) {  // R K_ab R^T, K_ab as the CPU reference's
-        const Eigen::Matrix3d kab =
-            volume * (lame.mu * g[a].dot(g[b]) * Eigen::Matrix3d::Identity() + lame.mu * g[b] * g[a].transpose() +
-                      lame.lambda * g[a] * g[b].transpose());
-        coarse.block<6, 6>(6 * aggregate_of_[tet[a]], 6 * aggregate_of_[tet[b]]) +=
-            za * kab * (rot.transpose() * z[tet[b]]);
-      }
-    }
-  }
-  for (std::size_t v = 0; v < n; ++v) {
-    coarse.block<6, 6>(6 * aggregate_of_[v], 6 * aggregate_of_[v]) += z[v].transpose() * constraint_matrix_[v] * z[v];
-  }
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(coarse);
-  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(ldlt.vectorD().minCoeff() > 0.0)) {
-    throw FemError("fem gpu: the coarse matrix Z^T K Z is not positive definite (pivots " +
-                   std::to_string(ldlt.vectorD().minCoeff()) + " to " + std::to_string(ldlt.vectorD().maxCoeff()) +
-                   "; an aggregate of collinear vertices?); use fewer coarse_aggregates or 0");
-  }
-  const Eigen::MatrixXd inverse = ldlt.solve(Eigen::MatrixXd::Identity(dim, dim));
-  // 4x4 blocks of the padded layout: block row 2a + j holds dofs 6a + 3j .. 6a + 3j + 2, then 0.
-  const std::size_t blocks = 2 * m;
-  std::vector<Vec4f> packed(4 * blocks * blocks, Vec4f{0, 0, 0, 0});
-  for (std::size_t row = 0; row < blocks; ++row) {
-    for (std::size_t col = 0; col < blocks; ++col) {
-      for (std::size_t c = 0; c < 3; ++c) {
-        for (std::size_t r = 0; r < 3; ++r) {
-          packed[4 * (row * blocks + col) + c][r] = static_cast<float>(
-              inverse(static_cast<Eigen::Index>(3 * row + r), static_cast<Eigen::Index>(3 * col + c)));
-        }
-      }
-    }
-  }
-  buffers_[FEM_BINDING_COARSE_BASIS].upload(std::span<const Vec4f>(basis));
-  buffers_[FEM_BINDING_COARSE_INVERSE].upload(std::span<const Vec4f>(packed));
+  const CoarseLevel::Factored factored =
+      coarse_.factor(mesh_, positions, constraint_matrix_, LameParameters{lambda_, mu_});
+  buffers_[FEM_BINDING_COARSE_BASIS].upload(std::span<const Vec4f>(factored.basis));
+  buffers_[FEM_BINDING_COARSE_INVERSE].upload(std::span<const Vec4f>(factored.inverse));
 }
 
 void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) {
@@ -360,7 +249,7 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
   // Only with the coarse level, which needs it: block-Jacobi PCG stays as it was, and the
   // spectrum estimate's Lanczos coefficients need the plain CG steps.
   push.max_step = round.coarse ? static_cast<float>(options_.max_step_m) : 0.0f;
-  push.coarse_aggregates = round.coarse ? static_cast<std::uint32_t>(aggregate_offsets_.size() - 1) : 0u;
+  push.coarse_aggregates = round.coarse ? static_cast<std::uint32_t>(coarse_.aggregate_count()) : 0u;
   // Not for the spectrum estimate (no history offset): its Lanczos run must not stop early.
   push.stop_step = round.history_offset == 0 ? static_cast<float>(options_.step_tolerance_m) : 0.0f;
   push.stall_iterations = static_cast<std::uint32_t>(options_.stall_iterations);
@@ -428,7 +317,7 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
   // depends only on its inputs: the same call gives the same bits.
   bool reset = true;
   const bool chebyshev = options_.method == GpuMethod::chebyshev;
-  const bool coarse = !chebyshev && !aggregate_offsets_.empty();
+  const bool coarse = !chebyshev && !coarse_.empty();
   if (coarse) set_coarse(warm_start.empty() ? std::span<const Vec3>(mesh_.vertices) : warm_start);
   if (chebyshev && !spectrum_ && options_.max_iterations > 0) {
     double residual_sq = 0.0;

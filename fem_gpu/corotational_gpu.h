@@ -15,6 +15,7 @@
 #pragma once
 
 #include "fem_gpu/bend_solver.h"
+#include "fem_gpu/coarse_level.h"
 #include "runtime/buffer.h"
 #include "runtime/pipeline.h"
 
@@ -115,8 +116,8 @@ class GpuCorotationalSolver final : public BendSolver {
   // right-hand side W (t - x_ref) + f, computed in double.
   void set_reference(std::span<const Vec3> positions);
   std::vector<Vec3> positions() const;  // x_ref + u, in double
-  // The coarse level's basis and C^-1 = (Z^T K Z)^-1 at `positions` (their rotations and
-  // aggregate centres) and the current constraints; uploaded for the solve.
+  // The coarse level's basis and C^-1 at `positions` (their rotations and aggregate centres) and
+  // the current constraints, uploaded for the solve.
   void set_coarse(std::span<const Vec3> positions);
   void record_round(gpu::Batch& batch, const Round& round);
   // One PCG round that also records its Lanczos coefficients; sets spectrum_. Returns the
@@ -134,8 +135,7 @@ class GpuCorotationalSolver final : public BendSolver {
   std::vector<Vec3> reference_;                     // x_ref as uploaded (float values)
   int max_round_iterations_ = 1;  // lavapipe's loop limit (see round_iteration_limit)
   std::optional<Spectrum> spectrum_;
-  // Aggregates of the coarse level: offsets into members, and each vertex's aggregate.
-  std::vector<std::uint32_t> aggregate_offsets_, aggregate_members_, aggregate_of_;
+  CoarseLevel coarse_;  // empty: block Jacobi alone (or Chebyshev)
   gpu::ComputePipeline rotations_;
   gpu::ComputePipeline preconditioner_;
   std::optional<gpu::ComputePipeline> iterate_;  // rebuilt when the workgroup size changes

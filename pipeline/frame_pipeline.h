@@ -53,16 +53,14 @@ struct PipelineOptions {
   MedialAxisOptions medial;
   CurveRansacOptions curve;
   fem::Material material;
-  // fem's defaults (line 1e5 N/m a vertex). With one cubic, extrapolated past the hidden hosel,
-  // 1e5 followed its swing (+3.0 degrees A-C at a synthetic slap shot's peak) and 1e4 was used;
-  // with two cubics, straight past the fitted range, 1e4 lagged the curve by 1 to 2 degrees
-  // (-1.6 at the peak) and 1e5 follows it (-0.5 A-B, +0.1 A-C; 3e4: -0.7, -0.5).
+  // fem's defaults (line 1e5 N/m a vertex): stiff enough that the constraint line follows the
+  // curve, which goes on straight past its fitted range; a softer line lags it at the peak
+  // (README, "How process follows the bend", has the weights tried).
   fem::StickConstraintWeights weights;
   fem::SolveOptions fem;         // CPU reference
-  // The gpu backend's bend step on the GPU solver. Off by default: within 0.01 mm of the CPU
-  // reference on the 2,228-vertex template (fem_bench) but on lavapipe about twice its time
-  // (fem 184 against 95 ms a frame, two passes); the CPU reference then serves both backends
-  // and report.json names it. Turn on where a real GPU is measured to be faster.
+  // The gpu backend's bend step on the GPU solver. Off by default: on lavapipe it takes about
+  // twice the CPU reference's time (benchmarks/README.md), which then serves both backends;
+  // report.json names the solver that ran.
   bool gpu_bend_solver = false;
   ShaftCurveOptions curve_fit;   // the shaft curve refitted on RANSAC's inliers
   // Second pruning to FEM, repeated from the bent shape: one frame's change of bend (up to 6

@@ -25,3 +25,6 @@ stickbend_add_test(reconstruction_pipeline_test
   LIBS stickbend_reconstruction stickbend_synth stickbend_capture opencv_video opencv_imgproc
   LABELS cpu reconstruction
   TIMEOUT 35)  # 11 s alone at most
+# The stage tables (reconstruction/README.md, fem_gpu/README.md) against the files.
+stickbend_add_test(layout_test SOURCES layout_test.cpp LABELS cpu)
+target_compile_definitions(layout_test PRIVATE STICKBEND_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

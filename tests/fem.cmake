@@ -10,6 +10,6 @@ stickbend_add_test(fem_tests
 
 # The GPU solver against the CPU reference (lavapipe with validation; skips without a Vulkan device).
 stickbend_add_test(fem_gpu_tests
-  SOURCES ${CMAKE_CURRENT_LIST_DIR}/fem_gpu_test.cpp
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/corotational_gpu_test.cpp
   LIBS stickbend_fem_gpu stickbend_fem_synthetic
   LABELS gpu)

@@ -18,6 +18,4 @@ add_executable(stickbend
 target_include_directories(stickbend PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(stickbend PRIVATE
   stickbend_template stickbend_synth stickbend_analysis stickbend_gpu_runtime stickbend_reconstruction stickbend_capture stickbend_pipeline stickbend_viewer opencv_imgcodecs
-  CLI11::CLI11 stickbend_warnings)
-# bench: its peers (Open3D ICP, OpenCV DIS flow) and the FEM solvers, used nowhere else in the app.
-target_link_libraries(stickbend PRIVATE Open3D::Open3D opencv_video stickbend_fem_gpu stickbend_fem_synthetic)
+  stickbend_bench CLI11::CLI11 stickbend_warnings)

@@ -1,133 +1,30 @@
-// The only file of the app that includes Open3D (as reconstruction/global_alignment.cpp is for
-// the library): its ICP is a peer measured here, nowhere else.
 #include "app/bench_command.h"
 
 #include <nlohmann/json.hpp>
-#include <open3d/geometry/PointCloud.h>
-#include <open3d/geometry/TriangleMesh.h>
-#include <open3d/pipelines/registration/Registration.h>
-#include <open3d/pipelines/registration/TransformationEstimation.h>
-#include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 
-#include <sys/resource.h>
-#include <unistd.h>
-
-#include <algorithm>
-#include <chrono>
-#include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <map>
 #include <memory>
-#include <numbers>
 #include <thread>
 
-#include "fem_gpu/bend_solver.h"
-#include "fem_gpu/corotational_gpu.h"
-#include "fem_gpu/synthetic_frames.h"
+#include "benchmarks/backend_run.h"
+#include "benchmarks/peers.h"
+#include "benchmarks/shot_frames.h"
+#include "benchmarks/stats.h"
+#include "benchmarks/sweep.h"
 #include "geometry/files.h"
-#include "geometry/stats.h"
-#include "pipeline/frame_pipeline.h"
 #include "runtime/context.h"
-#include "stick_template/procedural.h"
-#include "synth/synthesize.h"
 
 namespace sb::app {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using Clock = std::chrono::steady_clock;
+using namespace sb::bench;
 
 namespace {
 
 // The reference system (the lab's FEM-in-the-loop fit on an i7-6700): what the pipeline replaces.
 constexpr double kReferenceBendStepMs = 87000;
 constexpr double kReferenceFrameMs = 100000;
-
-// Nearest-rank percentile of `v` (q in [0, 1]); 0 for none.
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const auto rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
-  return v[std::clamp<std::size_t>(rank, 1, v.size()) - 1];
-}
-
-double peak_memory_mib() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: KiB
-}
-
-cv::Mat mono(const cv::Mat& image) {
-  if (image.channels() == 1) return image;
-  cv::Mat grey;
-  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  return grey;
-}
-
-struct BackendRun {
-  Backend backend = Backend::cpu;
-  std::string device = "cpu", bend_solver;
-  int measured = 0, failed = 0;
-  std::vector<std::string> failures;
-  std::map<std::string, std::vector<double>> ms, gpu_ms;  // per stage, measured frames only
-  std::map<std::string, std::vector<double>> counters;    // kCounterNames, tracked measured frames
-  FrameResult last;                                        // the last good measured frame
-};
-
-// The pipeline over frames [0, warmup + measured) as `process` runs it (each frame from the last
-// good one); the first `warmup` frames fill pipelines and caches and are not counted.
-BackendRun run_backend(const LoadedFrames& frames, const StickTemplate& stick, Backend backend, gpu::Context* context,
-                       int warmup) {
-  BackendRun run;
-  run.backend = backend;
-  if (context) run.device = context->device_name();
-  FramePipeline pipeline(stick, frames.shot.calibration, backend, context);
-  run.bend_solver = pipeline.bend_solver_name();
-  Track track;
-  const int count = static_cast<int>(frames.left.size());
-  for (int k = 0; k < count; ++k) {
-    const auto ku = static_cast<std::size_t>(k);
-    const cv::Mat& neighbour = k > 0 ? frames.left[ku - 1] : frames.left[ku + 1];
-    FrameResult r = pipeline.run(frames.left[ku], frames.right[ku], neighbour, track);
-    if (k >= warmup) {
-      ++run.measured;
-      if (!r.ok) {
-        ++run.failed;
-        run.failures.push_back("frame " + std::to_string(k) + ": " + r.failure);
-      } else {
-        for (const auto& [stage, value] : r.ms) run.ms[stage].push_back(value);
-        for (const auto& [stage, value] : r.gpu_ms) run.gpu_ms[stage].push_back(value);
-        // Tracked frames only: a global alignment (first frame, lost track) is another workload.
-        if (!r.global_alignment)
-          for (const auto& [name, value] : r.gpu_counters) run.counters[name].push_back(value);
-      }
-    }
-    track.advance(r);
-    if (r.ok && k >= warmup) run.last = std::move(r);
-  }
-  return run;
-}
-
-json stage_json(const BackendRun& run) {
-  json stages = json::object();
-  for (const std::string& stage : kStageNames) {
-    const auto it = run.ms.find(stage);
-    if (it == run.ms.end()) continue;
-    json s = {{"median_ms", median(it->second)}, {"p90_ms", percentile(it->second, 0.9)}, {"frames", it->second.size()}};
-    const auto g = run.gpu_ms.find(stage);
-    if (g != run.gpu_ms.end())
-      s["gpu"] = {{"median_ms", median(g->second)}, {"p90_ms", percentile(g->second, 0.9)}};
-    stages[stage] = s;
-  }
-  json counters = json::object();
-  for (const auto& [name, values] : run.counters)
-    counters[name] = {{"median", median(values)}, {"p90", percentile(values, 0.9)}, {"frames", values.size()}};
-  return {{"backend", to_string(run.backend)}, {"device", run.device},     {"bend_solver", run.bend_solver},
-          {"measured_frames", run.measured},   {"failed_frames", run.failed}, {"failures", run.failures},
-          {"stages", stages},                  {"counters", counters}};
-}
 
 void print_runs(const std::vector<BackendRun>& runs) {
   const BackendRun* cpu = nullptr;
@@ -182,258 +79,6 @@ void print_runs(const std::vector<BackendRun>& runs) {
   }
 }
 
-// Time of `f` over `repeats` runs: the median.
-template <typename F>
-double timed_median(int repeats, F&& f) {
-  std::vector<double> t;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = Clock::now();
-    f();
-    t.push_back(ms_since(start));
-  }
-  return median(t);
-}
-
-// Inlier RMSE of `cloud` against `surface` at `pose` (template -> camera), point to surface, by
-// the CPU reference: the one measure both ICPs are judged by (Open3D's own inlier_rmse is to
-// the nearest target point, not the surface).
-struct FitQuality {
-  double fitness = 0, rmse_mm = 0;
-};
-FitQuality fit_quality(const TriangleMesh& surface, const std::vector<Vec3>& cloud, const RigidPose& pose,
-                       double max_distance) {
-  CpuSurfaceCorrespondence closest;
-  closest.set_surface(surface);
-  const CorrespondenceResult c = closest.run(cloud, pose);
-  double sum = 0;
-  std::size_t inliers = 0;
-  for (const SurfacePoint& p : c.closest)
-    if (p.triangle >= 0 && p.distance <= max_distance) {
-      sum += p.distance * p.distance;
-      ++inliers;
-    }
-  FitQuality q;
-  if (!cloud.empty()) q.fitness = static_cast<double>(inliers) / static_cast<double>(cloud.size());
-  if (inliers) q.rmse_mm = 1000 * std::sqrt(sum / static_cast<double>(inliers));
-  return q;
-}
-
-// How far `pose` is from the identity: the move of `centre` (mm) and the turn (degrees).
-json pose_error_json(const RigidPose& pose, const Vec3& centre) {
-  const double angle = std::acos(std::clamp((pose.rotation.trace() - 1) / 2, -1.0, 1.0));
-  return {{"translation_mm", 1000 * (pose.apply(centre) - centre).norm()},
-          {"rotation_deg", angle * 180 / std::numbers::pi}};
-}
-
-Vec3 centroid(const std::vector<Vec3>& points) {
-  Vec3 centre = Vec3::Zero();
-  for (const Vec3& p : points) centre += p;
-  return points.empty() ? centre : Vec3(centre / static_cast<double>(points.size()));
-}
-
-// Where the ICP peers start: 5 mm and 2 degrees off the fitted pose, turned about the cloud's
-// centroid (about the camera it would move a stick 3 m away by 10 cm, out of ICP's reach).
-RigidPose offset_pose(const std::vector<Vec3>& cloud) {
-  const Vec3 centre = centroid(cloud);
-  RigidPose pose;
-  pose.rotation = Eigen::AngleAxisd(2 * std::numbers::pi / 180, Vec3(1, 1, 0).normalized()).toRotationMatrix();
-  pose.translation = centre - pose.rotation * centre + Vec3(0.003, -0.004, 0.0);
-  return pose;
-}
-
-// Our ICP (CPU, and GPU where there is a context) against Open3D's point-to-plane
-// RegistrationICP: the last measured frame's kept cloud against the shape fitted to it, started
-// from the same offset (5 mm and 2 degrees off the fitted pose), with the same distance cut-off
-// and iteration cap.
-json icp_peer(const BackendRun& cpu, const StickTemplate& stick, gpu::Context* context, int repeats) {
-  const TriangleMesh surface{cpu.last.positions, stick.surface.triangles};
-  const std::vector<Vec3>& cloud = cpu.last.cloud.points;
-  const IcpOptions options = PipelineOptions{}.icp;
-  const RigidPose start = offset_pose(cloud);
-  json j = {{"points", cloud.size()},
-            {"surface_vertices", surface.vertices.size()},
-            {"start_offset", pose_error_json(start, centroid(cloud))},
-            {"max_distance_m", options.max_distance},
-            {"max_iterations", options.max_iterations},
-            {"rmse_measure", "point to surface, inliers within max_distance_m (CPU reference)"}};
-  const auto ours = [&](IcpStage& icp, const char* name) {
-    icp.set_surface(surface);
-    IcpResult r;
-    const double ms = timed_median(repeats, [&] { r = icp.run(cloud, start); });
-    const FitQuality q = fit_quality(surface, cloud, r.pose, options.max_distance);
-    j[name] = {{"ms", ms},           {"iterations", r.iterations}, {"fitness", q.fitness}, {"rmse_mm", q.rmse_mm},
-               {"ok", r.ok},         {"pose_error_to_fitted", pose_error_json(r.pose, centroid(cloud))}};
-    if (r.gpu_ms) j[name]["gpu_ms"] = *r.gpu_ms;
-  };
-  CpuIcp cpu_icp(options);
-  ours(cpu_icp, "ours_cpu");
-  if (context) {
-    GpuIcp gpu_icp(*context, options);
-    ours(gpu_icp, "ours_gpu");
-  }
-
-  namespace reg = open3d::pipelines::registration;
-  open3d::geometry::TriangleMesh mesh;
-  mesh.vertices_ = surface.vertices;
-  for (const Triangle& t : surface.triangles) mesh.triangles_.emplace_back(t[0], t[1], t[2]);
-  mesh.ComputeVertexNormals();
-  open3d::geometry::PointCloud target;  // the template's vertices with their normals
-  target.points_ = mesh.vertices_;
-  target.normals_ = mesh.vertex_normals_;
-  open3d::geometry::PointCloud source;
-  source.points_ = cloud;
-  // Open3D moves the source (the cloud) onto the target: camera -> template, our pose inverted.
-  reg::RegistrationResult r;
-  const double ms = timed_median(repeats, [&] {
-    r = reg::RegistrationICP(source, target, options.max_distance, start.inverse().matrix(),
-                             reg::TransformationEstimationPointToPlane(),
-                             reg::ICPConvergenceCriteria(1e-6, 1e-6, options.max_iterations));
-  });
-  const RigidPose pose = RigidPose::from_matrix(r.transformation_).inverse();
-  const FitQuality q = fit_quality(surface, cloud, pose, options.max_distance);
-  j["open3d"] = {{"ms", ms},
-                 {"fitness", q.fitness},
-                 {"rmse_mm", q.rmse_mm},
-                 {"open3d_inlier_rmse_mm", 1000 * r.inlier_rmse_},
-                 {"pose_error_to_fitted", pose_error_json(pose, centroid(cloud))}};
-  return j;
-}
-
-// Our motion mask (CPU, GPU) against OpenCV's DIS optical flow (PRESET_FAST) on the last two
-// measured left images: DIS gives more (a flow field) but a mask needs only |difference|.
-json flow_peer(const LoadedFrames& frames, gpu::Context* context, int repeats) {
-  const cv::Mat& previous = frames.left[frames.left.size() - 2];
-  const cv::Mat& current = frames.left.back();
-  json j = {{"width", current.cols}, {"height", current.rows}};
-  CpuMotionMask cpu_mask;
-  MotionMaskResult m;
-  j["motion_mask_cpu_ms"] = timed_median(repeats, [&] { m = cpu_mask.run(previous, current); });
-  if (context) {
-    GpuMotionMask gpu_mask(*context);
-    j["motion_mask_gpu_ms"] = timed_median(repeats, [&] { m = gpu_mask.run(previous, current); });
-    if (m.gpu_ms) j["motion_mask_gpu_timestamp_ms"] = *m.gpu_ms;
-  }
-  const cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_FAST);
-  cv::Mat flow;
-  j["opencv_dis_fast_ms"] = timed_median(repeats, [&] { dis->calc(previous, current, flow); });
-  return j;
-}
-
-// The bend step on one frame of the synthetic slap shot's beam model (its peak bend), from rest:
-// the CPU reference (Eigen SimplicialLDLT inside Newton) against the GPU solver, capped at
-// `gpu_iterations` linear iterations because on lavapipe it runs at seconds per thousand.
-json fem_peer(const StickTemplate& stick, gpu::Context* context, int gpu_iterations) {
-  const double angle = 8.0 * std::numbers::pi / 180;  // A-C, about the slap shot's peak
-  const PipelineOptions defaults;
-  const auto constraints = fem::synthetic_stick_frame(stick, angle, defaults.weights);
-  fem::CpuBendSolver cpu(stick.volume, defaults.material, defaults.fem);
-  const fem::SolveResult c = cpu.solve(constraints);
-  json j = {{"bend_ac_deg", 8.0},
-            {"vertices", stick.volume.vertices.size()},
-            {"tets", stick.volume.tets.size()},
-            {"cpu_ldlt", {{"ms", c.milliseconds}, {"outer_iterations", c.outer_iterations}, {"converged", c.converged}}}};
-  if (!context) return j;
-  fem::GpuSolveOptions options;
-  options.max_iterations = gpu_iterations;
-  fem::GpuCorotationalSolver gpu(*context, stick.volume, defaults.material, options);
-  const fem::SolveResult g = gpu.solve(constraints);
-  double d = 0;
-  for (std::size_t v = 0; v < g.positions.size() && v < c.positions.size(); ++v)
-    d = std::max(d, (g.positions[v] - c.positions[v]).norm());
-  j["gpu"] = {{"solver", gpu.name()},
-              {"ms", g.milliseconds},
-              {"gpu_ms", g.gpu_milliseconds.value_or(0.0)},
-              {"linear_iterations", g.linear_iterations},
-              {"iteration_cap", gpu_iterations},
-              {"relative_residual", g.relative_residual},
-              {"converged", g.converged},
-              {"max_difference_from_cpu_mm", 1000 * d}};
-  return j;
-}
-
-// How cost grows: the pipeline per template size (the procedural stick remeshed to each target
-// vertex count), and ICP alone per cloud size (every n-th point of the last measured frame's kept
-// cloud, against the 2,200-vertex template's shape fitted to it).
-json sweep(const LoadedFrames& frames, const std::vector<Backend>& backends, gpu::Context* context, int warmup,
-           int repeats) {
-  json j = {{"templates", json::array()}, {"clouds", json::array()}};
-  const std::vector<std::string> stages = {"icp", "prune", "medial_axis", "curve", "fem", "total"};
-  std::printf("sweep over template size (median ms per frame):\n%-8s %8s %7s", "backend", "vertices", "tets");
-  for (const std::string& stage : stages) std::printf(" %12s", stage.c_str());
-  std::printf("\n");
-  BackendRun for_clouds;
-  StickTemplate cloud_stick;
-  for (const int target : {1000, 2200, 5000, 10000}) {
-    TemplateOptions options;
-    options.remesh.target_vertices = target;
-    StickTemplate stick;
-    try {
-      stick = build_template(make_procedural_stick(StickParams{}), options).stick;
-    } catch (const std::exception& e) {
-      // One size the template builder or the solver cannot take must not lose the others.
-      std::printf("%-8s %8d  template failed: %s\n", "-", target, e.what());
-      j["templates"].push_back({{"target_vertices", target}, {"error", e.what()}});
-      continue;
-    }
-    for (const Backend backend : backends) {
-      BackendRun run;
-      try {
-        run = run_backend(frames, stick, backend, backend == Backend::gpu ? context : nullptr, warmup);
-      } catch (const std::exception& e) {
-        std::printf("%-8s %8zu  failed: %s\n", to_string(backend), stick.surface.vertices.size(), e.what());
-        j["templates"].push_back({{"backend", to_string(backend)}, {"target_vertices", target},
-                                  {"vertices", stick.surface.vertices.size()}, {"error", e.what()}});
-        continue;
-      }
-      json row = {{"backend", to_string(backend)}, {"target_vertices", target},
-                  {"vertices", stick.surface.vertices.size()}, {"tets", stick.volume.tets.size()},
-                  {"failed_frames", run.failed}, {"median_ms", json::object()}};
-      std::printf("%-8s %8zu %7zu", to_string(backend), stick.surface.vertices.size(), stick.volume.tets.size());
-      for (const std::string& stage : stages) {
-        const auto it = run.ms.find(stage);
-        const double ms = it == run.ms.end() ? 0 : median(it->second);
-        row["median_ms"][stage] = ms;
-        std::printf(" %12.1f", ms);
-      }
-      std::printf("%s\n", run.failed ? "  (some frames failed)" : "");
-      std::fflush(stdout);
-      j["templates"].push_back(row);
-      if (target == 2200 && backend == Backend::cpu && !run.last.positions.empty()) {
-        for_clouds = std::move(run);
-        cloud_stick = stick;
-      }
-    }
-  }
-  if (for_clouds.last.positions.empty()) return j;
-  const TriangleMesh surface{for_clouds.last.positions, cloud_stick.surface.triangles};
-  const std::vector<Vec3>& cloud = for_clouds.last.cloud.points;
-  const IcpOptions options = PipelineOptions{}.icp;
-  const RigidPose start = offset_pose(cloud);
-  std::printf("sweep over cloud size (ICP alone, median ms):\n%8s %10s%s\n", "points", "cpu",
-              context ? "        gpu" : "");
-  CpuIcp cpu_icp(options);
-  cpu_icp.set_surface(surface);
-  std::unique_ptr<GpuIcp> gpu_icp;
-  if (context) {
-    gpu_icp = std::make_unique<GpuIcp>(*context, options);
-    gpu_icp->set_surface(surface);
-  }
-  for (const std::size_t every : {8u, 4u, 2u, 1u}) {
-    std::vector<Vec3> points;
-    for (std::size_t i = 0; i < cloud.size(); i += every) points.push_back(cloud[i]);
-    json row = {{"points", points.size()}};
-    row["cpu_ms"] = timed_median(repeats, [&] { cpu_icp.run(points, start); });
-    std::printf("%8zu %10.2f", points.size(), row["cpu_ms"].get<double>());
-    if (gpu_icp) {
-      row["gpu_ms"] = timed_median(repeats, [&] { gpu_icp->run(points, start); });
-      std::printf(" %10.2f", row["gpu_ms"].get<double>());
-    }
-    std::printf("\n");
-    j["clouds"].push_back(row);
-  }
-  return j;
-}
-
 void print_peers(const json& peers) {
   if (peers.contains("icp")) {
     const json& p = peers["icp"];
@@ -471,37 +116,6 @@ void print_peers(const json& peers) {
 }
 
 }  // namespace
-
-LoadedFrames load_frames(const fs::path& shot_dir, int count) {
-  LoadedFrames f{open_shot(shot_dir), {}, {}};
-  if (count > static_cast<int>(f.shot.frames.size()))
-    throw FileError(shot_dir, "has " + std::to_string(f.shot.frames.size()) + " frames, fewer than the " +
-                                  std::to_string(count) + " asked for (lower --frames/--warmup)");
-  for (int k = 0; k < count; ++k) {
-    const StereoPair pair = read_stereo_pair(f.shot, k);
-    f.left.push_back(mono(pair.left));
-    f.right.push_back(pair.right);
-  }
-  return f;
-}
-
-StickTemplate shot_template(const fs::path& shot_dir) {
-  const fs::path own = shot_dir / "truth" / "template";
-  return fs::exists(own) ? load_template(own) : build_template(make_procedural_stick(StickParams{})).stick;
-}
-
-fs::path synthesize_temporary_shot(int frames, const std::string& what) {
-  const fs::path dir = fs::temp_directory_path() / ("stickbend-" + what + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  synth::SynthOptions options;
-  options.frames = frames;
-  options.samples_per_pixel = 1;
-  std::printf("%s: synthesizing a %d-frame slap shot (1 sample per pixel) into %s\n", what.c_str(), frames,
-              dir.string().c_str());
-  std::fflush(stdout);
-  synth::synthesize_shot(options, dir);
-  return dir;
-}
 
 void add_bench_command(CLI::App& app, const std::string& device) {
   struct Args {

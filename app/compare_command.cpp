@@ -11,7 +11,7 @@
 #include <numbers>
 
 #include "analysis/bend_angles.h"
-#include "app/bench_command.h"
+#include "benchmarks/shot_frames.h"
 #include "geometry/files.h"
 #include "pipeline/frame_pipeline.h"
 #include "pipeline/parity.h"
@@ -78,9 +78,9 @@ void add_compare_command(CLI::App& app, const std::string& device) {
   cmd->callback([args, &device] {
     fs::path shot_dir = args->shot;
     const bool temporary = shot_dir.empty();
-    if (temporary) shot_dir = synthesize_temporary_shot(args->frames, "compare");
-    const LoadedFrames frames = load_frames(shot_dir, args->frames);
-    const StickTemplate stick = shot_template(shot_dir);
+    if (temporary) shot_dir = bench::synthesize_temporary_shot(args->frames, "compare");
+    const bench::LoadedFrames frames = bench::load_frames(shot_dir, args->frames);
+    const StickTemplate stick = bench::shot_template(shot_dir);
     if (temporary) fs::remove_all(shot_dir);
     gpu::DeviceOptions device_options;
     device_options.name_filter = device;

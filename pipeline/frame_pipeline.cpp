@@ -187,20 +187,8 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     const auto medial_start = Clock::now();
     const std::vector<Vec3> offsets =
         deformed_offsets(s.axial, swing_rotations(stick_.volume, predicted, s.axis.direction));
-    std::vector<MedialSample> samples(near.cloud.size());
-    for (std::size_t i = 0; i < near.cloud.size(); ++i) {
-      const SurfacePoint& q = near.surface[i];
-      const Triangle& t = stick_.surface.triangles[static_cast<std::size_t>(q.triangle)];
-      const auto v = [&](int k) { return static_cast<std::size_t>(t[static_cast<std::size_t>(k)]); };
-      const Vec3 w = barycentric(q.point, predicted[v(0)], predicted[v(1)], predicted[v(2)]);
-      const Vec3 offset = w[0] * offsets[v(0)] + w[1] * offsets[v(1)] + w[2] * offsets[v(2)];
-      MedialSample& m = samples[i];
-      m.s = w[0] * s.axial.s[v(0)] + w[1] * s.axial.s[v(1)] + w[2] * s.axial.s[v(2)];
-      m.point = near.cloud.points[i];
-      m.normal = q.normal;
-      m.depth = q.normal.dot(offset);
-      m.prior = m.point - offset;
-    }
+    const std::vector<MedialSample> samples =
+        medial_samples(near.cloud.points, near.surface, stick_.surface.triangles, predicted, s.axial, offsets);
     const MedialAxisResult medial = slice_medial_axis(samples, s.axis.length, options_.medial);
     r.ms["medial_axis"] += ms_since(medial_start);
     r.medial_slices = medial.points.size();
@@ -216,16 +204,8 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
 
     // Bend step: the constraint line onto the curve (plus each vertex's offset), the blade
     // held lightly where the predicted shape has it, so it cannot roll about the line.
-    fem::StickTargets targets;
-    for (std::int32_t v : stick_.labels.constraint_line) {
-      const auto i = static_cast<std::size_t>(v);
-      targets.line_vertices.push_back(v);
-      targets.line_curve_points.push_back(r.curve.at(s.axial.s[i]) + offsets[i]);
-    }
-    for (std::int32_t v : s.blade_constraint_vertices) {
-      targets.blade_vertices.push_back(v);
-      targets.blade_targets.push_back(predicted[static_cast<std::size_t>(v)]);
-    }
+    const fem::StickTargets targets = stick_targets(r.curve, s.axial, offsets, stick_.labels.constraint_line,
+                                                    s.blade_constraint_vertices, predicted);
     const std::vector<fem::PositionConstraint> constraints = fem::make_stick_constraints(targets, options_.weights);
     const fem::SolveResult bent = s.bend->solve(constraints, predicted);
     r.ms["fem"] += bent.milliseconds;

@@ -66,4 +66,40 @@ Vec3 barycentric(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
   return Vec3(1 - v - w, v, w);
 }
 
+std::vector<MedialSample> medial_samples(const std::vector<Vec3>& points, const std::vector<SurfacePoint>& surface,
+                                         const std::vector<Triangle>& triangles, const std::vector<Vec3>& positions,
+                                         const AxialFrame& frame, const std::vector<Vec3>& offsets) {
+  std::vector<MedialSample> samples(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const SurfacePoint& q = surface[i];
+    const Triangle& t = triangles[static_cast<std::size_t>(q.triangle)];
+    const auto v = [&](int k) { return static_cast<std::size_t>(t[static_cast<std::size_t>(k)]); };
+    const Vec3 w = barycentric(q.point, positions[v(0)], positions[v(1)], positions[v(2)]);
+    const Vec3 offset = w[0] * offsets[v(0)] + w[1] * offsets[v(1)] + w[2] * offsets[v(2)];
+    MedialSample& m = samples[i];
+    m.s = w[0] * frame.s[v(0)] + w[1] * frame.s[v(1)] + w[2] * frame.s[v(2)];
+    m.point = points[i];
+    m.normal = q.normal;
+    m.depth = q.normal.dot(offset);
+    m.prior = m.point - offset;
+  }
+  return samples;
+}
+
+fem::StickTargets stick_targets(const ShaftCurve& curve, const AxialFrame& frame, const std::vector<Vec3>& offsets,
+                                const std::vector<std::int32_t>& line_vertices,
+                                const std::vector<std::int32_t>& blade_vertices, const std::vector<Vec3>& positions) {
+  fem::StickTargets targets;
+  for (std::int32_t v : line_vertices) {
+    const auto i = static_cast<std::size_t>(v);
+    targets.line_vertices.push_back(v);
+    targets.line_curve_points.push_back(curve.at(frame.s[i]) + offsets[i]);
+  }
+  for (std::int32_t v : blade_vertices) {
+    targets.blade_vertices.push_back(v);
+    targets.blade_targets.push_back(positions[static_cast<std::size_t>(v)]);
+  }
+  return targets;
+}
+
 }  // namespace sb

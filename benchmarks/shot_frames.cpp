@@ -1,29 +1,17 @@
 #include "benchmarks/shot_frames.h"
 
-#include <opencv2/imgproc.hpp>
-
 #include <unistd.h>
 
 #include <cstdio>
 
 #include "geometry/files.h"
+#include "reconstruction/stereo.h"
 #include "stick_template/procedural.h"
 #include "synth/synthesize.h"
 
 namespace sb::bench {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-cv::Mat mono(const cv::Mat& image) {
-  if (image.channels() == 1) return image;
-  cv::Mat grey;
-  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  return grey;
-}
-
-}  // namespace
 
 LoadedFrames load_frames(const fs::path& shot_dir, int count) {
   LoadedFrames f{open_shot(shot_dir), {}, {}};
@@ -32,7 +20,7 @@ LoadedFrames load_frames(const fs::path& shot_dir, int count) {
                                   std::to_string(count) + " asked for (lower --frames/--warmup)");
   for (int k = 0; k < count; ++k) {
     const StereoPair pair = read_stereo_pair(f.shot, k);
-    f.left.push_back(mono(pair.left));
+    f.left.push_back(to_mono(pair.left));
     f.right.push_back(pair.right);
   }
   return f;

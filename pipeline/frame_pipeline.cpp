@@ -65,7 +65,7 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
   } else {
     s.motion = std::make_unique<CpuMotionMask>(options_.motion);
     s.icp = std::make_unique<CpuIcp>(options_.icp);
-    // The GPU stage's own algorithm (nearest vertex, then its one-ring) in double, not Embree's
+    // The GPU stage's own algorithm (the nearest vertices, then their one-rings) in double, not Embree's
     // exact closest point: with Embree the two backends picked different triangles for the
     // same point and their bend angles parted by a median 0.08 deg a frame on the demo shot
     // (0.03 with the same algorithm). Embree stays the independent reference in the tests.

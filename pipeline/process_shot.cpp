@@ -1,7 +1,6 @@
 #include "pipeline/process_shot.h"
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -57,13 +56,6 @@ double tip_deflection_mm(const ShaftCurve& c, double shaft_length) {
   const Vec3 tangent = c.tangent(0).normalized();
   const Vec3 d = c.at(shaft_length) - c.at(0);
   return 1000 * (d - d.dot(tangent) * tangent).norm();
-}
-
-cv::Mat mono(const cv::Mat& image) {
-  if (image.channels() == 1) return image;
-  cv::Mat grey;
-  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  return grey;
 }
 
 
@@ -377,7 +369,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
   const auto left_of = [&](int k) -> cv::Mat {
     if (k < 0 || k >= frame_count || !shot.frames[static_cast<std::size_t>(k)].usable()) return {};
     try {
-      cv::Mat left = mono(read_stereo_pair(shot, k).left);
+      cv::Mat left = to_mono(read_stereo_pair(shot, k).left);
       return is_blank(left) ? cv::Mat() : left;
     } catch (const FrameError&) {
       return {};
@@ -405,7 +397,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
       previous_left = cv::Mat();
       track.lost();
     } else {
-      const cv::Mat left = mono(pair.left);
+      const cv::Mat left = to_mono(pair.left);
       cv::Mat neighbour = previous_left;
       // After a frame that could not be read: the nearest readable frame on either side.
       for (int d = 1; neighbour.empty() && d <= kNeighbourReach; ++d) {

@@ -18,14 +18,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+}  // namespace
+
 cv::Mat to_mono(const cv::Mat& image) {
   if (image.channels() == 1) return image;
   cv::Mat grey;
   cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
   return grey;
 }
-
-}  // namespace
 
 cv::Mat compute_disparity(const cv::Mat& left_rectified, const cv::Mat& right_rectified, const SgbmOptions& o) {
   const int area = o.block_size * o.block_size;

@@ -70,6 +70,9 @@ void disparity_window(const StereoRectification& rectification, const StereoOpti
 // Every pixel the same: a capped lens, no light, a dead camera.
 bool is_blank(const cv::Mat& image);
 
+// A camera image as the stages read it: mono8 as it is, BGR (rgb8 shots) converted to grey.
+cv::Mat to_mono(const cv::Mat& image);
+
 // left/right: mono8 (or BGR, converted) images of cameras 0 and 1 at the calibration's size.
 // A blank image, or identical images (one camera's frame twice), fail the frame with the reason.
 StereoResult compute_stereo_cloud(const StereoRectification& rectification, const StereoCalibration& calibration,

@@ -113,6 +113,10 @@ void add_batch_command(CLI::App& app, const std::string& device) {
                                     ": give the shots in the order of the first run");
       job.done = report.is_object() && report.value("complete", false);
     }
+    // GNU parallel must be there before anything is written.
+    const std::string parallel_hint = " (batch needs GNU parallel: Debian's package parallel, or scripts/install-deps.sh)";
+    if (const ProgramRun check = run_program({"parallel", "--version"}, "/dev/null"); !check.succeeded())
+      throw std::runtime_error(check.describe() + parallel_hint);
     fs::create_directories(logs);
     const DirectoryLock one_batch(logs);  // a second batch into this --out would mix its jobs with ours
 
@@ -126,8 +130,8 @@ void add_batch_command(CLI::App& app, const std::string& device) {
     const fs::path list_path = logs / "jobs.tsv", job_log = logs / "joblog.tsv";
     write_file_atomically(list_path, [&](std::ostream& file) { file << list.str(); }, false);
     const auto skipped = std::count_if(jobs.begin(), jobs.end(), [](const Job& j) { return j.done; });
-    std::printf("batch: %zu shots: %zu to process, %ld complete already, %d at a time; logs in %s\n", jobs.size(),
-                to_run.size(), static_cast<long>(skipped), args->jobs, logs.string().c_str());
+    std::printf("batch: %zu %s: %zu to process, %ld complete already, %d at a time; logs in %s\n", jobs.size(),
+                jobs.size() == 1 ? "shot" : "shots", to_run.size(), static_cast<long>(skipped), args->jobs, logs.string().c_str());
     std::fflush(stdout);
 
     std::map<int, ProgramRun> runs;
@@ -149,9 +153,7 @@ void add_batch_command(CLI::App& app, const std::string& device) {
       if (args->no_final_alignment) command.push_back("--no-final-alignment");
       command.insert(command.end(), {"::::", list_path.string()});
       const ProgramRun parallel = run_program(command);
-      if (!parallel.error.empty())
-        throw std::runtime_error(parallel.error +
-                                 " (batch needs GNU parallel: Debian's package parallel, or scripts/install-deps.sh)");
+      if (!parallel.error.empty()) throw std::runtime_error(parallel.error + parallel_hint);
       runs = read_job_log(job_log);
     }
 

@@ -90,6 +90,12 @@ TEST(Batch, ThreeShotsAFailedOneAndASummaryOfTheirReports) {
   const fs::path out = dir / "out";
   const std::string shots = a.string() + " " + b.string() + " " + c.string() + " " + (dir / "not_a_shot").string();
 
+  // Without GNU parallel: a clear error before anything is written.
+  const CommandRun no_parallel = sb::testing::run_stickbend("batch " + shots + " --out " + out.string(), "env PATH=/nonexistent ");
+  EXPECT_EQ(no_parallel.exit_code, 1) << no_parallel.output;
+  EXPECT_NE(no_parallel.output.find("batch needs GNU parallel"), std::string::npos) << no_parallel.output;
+  EXPECT_FALSE(fs::exists(out));
+
   const CommandRun run = sb::testing::run_stickbend("batch " + shots + " --out " + out.string() + " --jobs 2");
   EXPECT_EQ(run.exit_code, 3) << run.output;
   EXPECT_NE(run.output.find("1 of 4 shots failed"), std::string::npos) << run.output;

@@ -39,6 +39,17 @@ struct StereoOptions {
   bool clip_to_depth_range = true;
 };
 
+// Where matching runs: a rectangle of the rectified left image and a disparity window
+// [min_disparity, min_disparity + num_disparities). The default (an empty rectangle, no
+// disparities) is the whole image over StereoOptions' depth range.
+struct StereoRegion {
+  cv::Rect rect;
+  int min_disparity = 0;
+  int num_disparities = 0;
+  bool whole_image() const { return rect.empty(); }
+  bool has_window() const { return num_disparities > 0; }
+};
+
 // Rectification maps computed once per calibration.
 struct StereoRectification {
   cv::Mat map0x, map0y, map1x, map1y;

@@ -9,7 +9,11 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
     curve_ransac.comp
     fem_rotations.comp
     fem_preconditioner.comp
-    fem_iterate.comp)
+    fem_iterate.comp
+    sgm_image.comp
+    sgm_aggregate.comp
+    sgm_disparity.comp
+    sgm_cloud.comp)
 target_include_directories(stickbend_shaders PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # Kernels that only the runtime tests dispatch; a separate library so the app does not carry them.

@@ -7,6 +7,8 @@ find_package(embree 3 REQUIRED GLOBAL)
 find_package(Open3D REQUIRED GLOBAL)
 add_library(stickbend_reconstruction STATIC
   stereo.cpp
+  sgm.cpp
+  sgm_gpu.cpp
   motion_mask.cpp
   motion_mask_gpu.cpp
   surface_correspondence.cpp

@@ -242,4 +242,17 @@ StereoOrderCheck check_stereo_order(const StereoRectification& r, const cv::Mat&
   return check;
 }
 
+std::string stereo_input_problem(const StereoCalibration& c, const cv::Mat& left, const cv::Mat& right) {
+  if (left.empty() || right.empty() || left.cols != c.image_width || left.rows != c.image_height ||
+      right.size() != left.size())
+    return "stereo: images missing or not at the calibration's size";
+  const bool blank[2] = {is_blank(left), is_blank(right)};
+  if (blank[0] || blank[1]) {
+    const char* which = blank[0] && blank[1] ? "both images are" : blank[0] ? "camera 0's image is" : "camera 1's image is";
+    return std::string("stereo: ") + which + " blank (every pixel the same): a capped lens, no light or a dead camera?";
+  }
+  if (cv::norm(left, right, cv::NORM_INF) == 0) return "stereo: the left and right images are identical (one camera's frame twice?)";
+  return {};
+}
+
 }  // namespace sb

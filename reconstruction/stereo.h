@@ -5,6 +5,7 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include <optional>
 #include <string>
 
 #include "capture/stereo_calibration.h"
@@ -72,6 +73,7 @@ struct StereoResult {
   std::size_t dropped_non_finite = 0;  // NaN/inf disparities or reprojections
   std::size_t dropped_out_of_range = 0;
   double rectify_ms = 0, sgbm_ms = 0, reproject_ms = 0, wall_ms = 0;
+  std::optional<double> gpu_ms;  // the GPU stage's, from timestamps
 };
 
 // The SGBM disparity window [min, min + num) that covers [min_depth, max_depth].
@@ -83,6 +85,10 @@ bool is_blank(const cv::Mat& image);
 
 // A camera image as the stages read it: mono8 as it is, BGR (rgb8 shots) converted to grey.
 cv::Mat to_mono(const cv::Mat& image);
+
+// Why a pair cannot be matched (empty: it can): missing or not at the calibration's size, a
+// blank image, or the same image twice.
+std::string stereo_input_problem(const StereoCalibration& calibration, const cv::Mat& left, const cv::Mat& right);
 
 // left/right: mono8 (or BGR, converted) images of cameras 0 and 1 at the calibration's size.
 // A blank image, or identical images (one camera's frame twice), fail the frame with the reason.

@@ -16,9 +16,17 @@ stickbend_add_test(curve_ransac_gpu_test
   SOURCES curve_ransac_gpu_test.cpp
   LIBS stickbend_reconstruction stickbend_template opencv_imgproc
   LABELS gpu reconstruction)
+stickbend_add_test(sgm_gpu_test
+  SOURCES sgm_gpu_test.cpp
+  LIBS stickbend_reconstruction stickbend_synth stickbend_capture opencv_imgcodecs
+  LABELS gpu reconstruction)
 stickbend_add_test(stereo_test
   SOURCES stereo_test.cpp
   LIBS stickbend_reconstruction opencv_imgcodecs
+  LABELS cpu reconstruction)
+stickbend_add_test(sgm_test
+  SOURCES sgm_test.cpp
+  LIBS stickbend_reconstruction opencv_imgcodecs opencv_imgproc
   LABELS cpu reconstruction)
 stickbend_add_test(reconstruction_pipeline_test
   SOURCES reconstruction_pipeline_test.cpp

@@ -1,0 +1,99 @@
+// Semi-global matching (Hirschmueller 2008) with a census cost, as the GPU backend's stereo:
+// the CPU reference here (plain C++) and its GPU twin (sgm_gpu.cpp, compute_shaders/sgm_*.comp)
+// compute the same function.
+//   1. Rectification: bilinear, with the weights rounded to 1/32 pixel and integer sums, so the
+//      grey levels are exact on both sides (0 outside the camera image, as cv::remap).
+//   2. Census: 31 centre-symmetric comparisons in a 9x7 window, replicated border; the cost of a
+//      disparity is the Hamming distance, the most where the right pixel is off the image.
+//   3. Four paths (left, right, down, up) with penalties P1 and P2, summed.
+//   4. Winner-take-all (ties to the smaller disparity); invalid at the window's edges (the true
+//      disparity may lie outside) and where the next best outside +-1 is not `uniqueness`
+//      percent worse; a parabola through the three sums for the subpixel part.
+//   5. Left-right check on the integer disparities (the right image's from the same sums), then
+//      a 3x3 median of the valid disparities.
+// Everything up to the parabola is integer, so both sides give the same integer disparities.
+#pragma once
+
+#include <opencv2/core/mat.hpp>
+
+#include <cstdint>
+#include <optional>
+
+#include "reconstruction/stereo.h"
+#include "runtime/buffer.h"
+#include "runtime/pipeline.h"
+
+namespace sb {
+
+struct SgmOptions {
+  // Penalties on the Hamming cost (0 to 31): libSGM's defaults for the same census.
+  std::uint32_t p1 = 10;
+  std::uint32_t p2 = 120;
+  std::uint32_t uniqueness_percent = 10;  // as SGBM's uniquenessRatio
+  std::uint32_t lr_max_diff = 1;          // as SGBM's disp12MaxDiff
+  bool median = true;
+};
+
+// Step 1 on its own: `image` mono8, maps CV_32F (StereoRectification's) of the output size.
+cv::Mat rectify_exact(const cv::Mat& image, const cv::Mat& map_x, const cv::Mat& map_y);
+
+// Where a region's matching reads and writes (compute_shaders/sgm.h's layouts): the rectangle
+// [x0, x0 + rw) x [y0, y0 + rh), the window [dmin, dmin + disparities), and the right image's
+// columns [right_x0, right_x0 + right_w) that the rectangle can match. Throws
+// std::invalid_argument for a region without a window or with more than 256 disparities.
+struct SgmGeometry {
+  int width = 0, height = 0, x0 = 0, y0 = 0, rw = 0, rh = 0, dmin = 0, disparities = 0;
+  int right_x0 = 0, right_w = 0;
+  static SgmGeometry of(const StereoRegion& region, cv::Size image_size);
+};
+
+// Steps 2 to 5 on a rectified mono8 pair over `region`, which must have a window (at most 256
+// disparities); an empty rectangle is the whole image. CV_32F at the image size, NaN outside
+// the region and where a check failed.
+cv::Mat sgm_disparity(const cv::Mat& left_rectified, const cv::Mat& right_rectified, const StereoRegion& region,
+                      const SgmOptions& options = {});
+
+// The region as matching uses it: the rectangle clipped to the image (the whole image where
+// empty) and the window of StereoOptions' depth range where the region has none.
+StereoRegion resolve_region(const StereoRegion& region, const StereoRectification& rectification,
+                            const StereoOptions& options, cv::Size image_size);
+
+// The stereo stage on SGM, CPU reference: raw camera images in, the cloud out (as
+// compute_stereo_cloud, with the same input checks).
+class CpuSgmStereo {
+ public:
+  CpuSgmStereo(const StereoRectification& rectification, const StereoCalibration& calibration,
+               StereoOptions options = {}, SgmOptions sgm = {});
+  StereoResult run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region = {});
+
+ private:
+  const StereoRectification& rectification_;
+  const StereoCalibration& calibration_;
+  StereoOptions options_;
+  SgmOptions sgm_;
+};
+
+// The GPU twin: one submission for rectification, matching and the cloud, and a read-back of
+// the cloud. The maps and camera constants are uploaded once.
+class GpuSgmStereo {
+ public:
+  GpuSgmStereo(gpu::Context& context, const StereoRectification& rectification, const StereoCalibration& calibration,
+               StereoOptions options = {}, SgmOptions sgm = {});
+  ~GpuSgmStereo();
+  // keep_disparity: also read back the disparity map (for parity tests and compare).
+  StereoResult run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region = {},
+                   bool keep_disparity = false);
+
+ private:
+  gpu::Context& context_;
+  const StereoRectification& rectification_;
+  const StereoCalibration& calibration_;
+  StereoOptions options_;
+  SgmOptions sgm_;
+  gpu::ComputePipeline image_, aggregate_, disparity_, cloud_;
+  gpu::Buffer maps_, camera_;
+  std::optional<gpu::Buffer> raw_, rectified_, census_, sums_, left_best_, subpixel_, right_best_, disparity_map_,
+      dense_, slots_, rows_, points_;
+};
+
+}  // namespace sb

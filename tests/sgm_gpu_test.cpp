@@ -1,0 +1,158 @@
+// Parity of the GPU SGM (reconstruction/sgm_gpu.cpp) with its CPU reference: on the Middlebury
+// pairs (and both against the truth beside OpenCV SGBM), and on a synthetic frame of the rig,
+// rectification and cloud included.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+#include "capture/shot.h"
+#include "middlebury.h"
+#include "pipeline/parity.h"
+#include "reconstruction/sgm.h"
+#include "runtime_gpu_test.h"
+#include "synth/synthesize.h"
+
+namespace sb {
+namespace {
+
+namespace fs = std::filesystem;
+using SgmGpu = gpu::testing::GpuTest;
+using testing::MiddleburyPair;
+
+struct DisparityParity {
+  std::size_t compared = 0;   // pixels with a disparity on either side
+  std::size_t differing = 0;  // ... not the same integer disparity on both (or only on one)
+  double largest_px = 0;      // where both have one
+};
+
+DisparityParity disparity_parity(const cv::Mat& cpu, const cv::Mat& gpu) {
+  DisparityParity p;
+  for (int v = 0; v < cpu.rows; ++v)
+    for (int u = 0; u < cpu.cols; ++u) {
+      const float c = cpu.at<float>(v, u), g = gpu.at<float>(v, u);
+      const bool cv = std::isfinite(c), gv = std::isfinite(g);
+      if (!cv && !gv) continue;
+      ++p.compared;
+      if (cv != gv || std::lround(c) != std::lround(g)) ++p.differing;
+      if (cv && gv) p.largest_px = std::max(p.largest_px, static_cast<double>(std::abs(c - g)));
+    }
+  std::cout << "sgm parity: " << p.differing << " of " << p.compared
+            << " pixels differ in integer disparity or validity; largest difference " << p.largest_px << " px\n";
+  return p;
+}
+
+void expect_parity(const DisparityParity& p) {
+  EXPECT_GT(p.compared, 0u);
+  EXPECT_LE(static_cast<double>(p.differing), parity::kStereoDisparity.bound(static_cast<double>(p.compared)));
+  EXPECT_TRUE(parity::kStereoDisparityOff.within(0, p.largest_px)) << p.largest_px;
+}
+
+// A rig whose rectification is the identity: the Middlebury pairs are rectified already.
+StereoCalibration identity_calibration(cv::Size size) {
+  StereoCalibration c;
+  c.image_width = size.width;
+  c.image_height = size.height;
+  c.K0 << 1000, 0, size.width / 2.0, 0, 1000, size.height / 2.0, 0, 0, 1;
+  c.K1 = c.K0;
+  c.T = Vec3(-0.1, 0, 0);
+  return c;
+}
+
+StereoRectification identity_rectification(const StereoCalibration& c) {
+  StereoRectification r;
+  const cv::Size size(c.image_width, c.image_height);
+  r.map0x.create(size, CV_32FC1);
+  r.map0y.create(size, CV_32FC1);
+  for (int v = 0; v < size.height; ++v)
+    for (int u = 0; u < size.width; ++u) {
+      r.map0x.at<float>(v, u) = static_cast<float>(u);
+      r.map0y.at<float>(v, u) = static_cast<float>(v);
+    }
+  r.map1x = r.map0x.clone();
+  r.map1y = r.map0y.clone();
+  const double f = c.K0(0, 0), cx = c.K0(0, 2), cy = c.K0(1, 2), b = -c.T.x();
+  r.R0 = cv::Mat::eye(3, 3, CV_64F);
+  r.P0 = (cv::Mat_<double>(3, 4) << f, 0, cx, 0, 0, f, cy, 0, 0, 0, 1, 0);
+  r.P1 = (cv::Mat_<double>(3, 4) << f, 0, cx, -f * b, 0, f, cy, 0, 0, 0, 1, 0);
+  r.Q = (cv::Mat_<double>(4, 4) << 1, 0, 0, -cx, 0, 1, 0, -cy, 0, 0, 0, f, 0, 0, 1 / b, 0);
+  r.focal_px = f;
+  r.baseline_m = b;
+  return r;
+}
+
+// Parity on both pairs, and the GPU's bad-pixel rate within 2 points of OpenCV SGBM's.
+TEST_F(SgmGpu, MiddleburyMatchesTheCpuReferenceAndTheTruth) {
+  for (const char* scene : {"cones", "teddy"}) {
+    const auto pair = testing::load_middlebury(scene);
+    if (!pair) return;
+    const StereoCalibration calibration = identity_calibration(pair->left.size());
+    const StereoRectification rectification = identity_rectification(calibration);
+    StereoOptions options;
+    options.clip_to_depth_range = false;
+    StereoRegion region;
+    region.min_disparity = 0;
+    region.num_disparities = MiddleburyPair::kDisparities;
+    GpuSgmStereo gpu_sgm(context(), rectification, calibration, options);
+    const StereoResult g = gpu_sgm.run(pair->left, pair->right, region, /*keep_disparity=*/true);
+    ASSERT_TRUE(g.ok) << g.failure;
+    const cv::Mat cpu = sgm_disparity(pair->left, pair->right, region);
+    expect_parity(disparity_parity(cpu, g.disparity));
+    SgbmOptions sgbm;
+    sgbm.num_disparities = MiddleburyPair::kDisparities;
+    const testing::BadPixels opencv =
+        testing::bad_pixels(*pair, compute_disparity(pair->left, pair->right, sgbm), "OpenCV SGBM");
+    const testing::BadPixels ours = testing::bad_pixels(*pair, g.disparity, "GPU SGM");
+    EXPECT_LE(ours.bad_rate, opencv.bad_rate + 0.02) << scene;
+    std::cout << scene << ": gpu sgm " << g.wall_ms << " ms wall, " << g.gpu_ms.value_or(-1) << " ms on the device\n";
+  }
+}
+
+// A frame of the synthetic rig: rectification, matching and the cloud against the CPU stage.
+TEST_F(SgmGpu, SyntheticFrameMatchesTheCpuStage) {
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("sgm_gpu_shot_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  synth::SynthOptions o;
+  o.frames = 1;
+  o.samples_per_pixel = 1;
+  synth::synthesize_shot(o, dir);
+  const Shot shot = open_shot(dir);
+  const StereoPair pair = read_stereo_pair(shot, 0);
+  fs::remove_all(dir);
+  const StereoRectification rectification = make_rectification(shot.calibration);
+  CpuSgmStereo cpu_sgm(rectification, shot.calibration);
+  GpuSgmStereo gpu_sgm(context(), rectification, shot.calibration);
+  // The stick's part of the image and depth band, as the pipeline's region would give.
+  StereoRegion region;
+  region.rect = cv::Rect(150, 100, 400, 400);
+  region.min_disparity = -40;
+  region.num_disparities = 96;
+  const StereoResult c = cpu_sgm.run(pair.left, pair.right, region);
+  const StereoResult g = gpu_sgm.run(pair.left, pair.right, region, /*keep_disparity=*/true);
+  ASSERT_TRUE(c.ok) << c.failure;
+  ASSERT_TRUE(g.ok) << g.failure;
+  expect_parity(disparity_parity(c.disparity, g.disparity));
+  // The cloud: the GPU's points are its disparities reprojected (in float, against double).
+  const StereoResult again = reproject_disparity(rectification, shot.calibration, g.disparity);
+  ASSERT_EQ(again.cloud.size(), g.cloud.size());
+  double largest_mm = 0;
+  std::size_t other_pixel = 0;
+  for (std::size_t i = 0; i < g.cloud.size(); ++i) {
+    largest_mm = std::max(largest_mm, 1000 * (g.cloud.points[i] - again.cloud.points[i]).norm());
+    if (!(g.cloud.pixels[i] == again.cloud.pixels[i])) ++other_pixel;
+  }
+  std::cout << "sgm cloud: " << g.cloud.size() << " points (cpu " << c.cloud.size() << "), largest difference "
+            << largest_mm << " mm, " << other_pixel << " on another pixel; cpu " << c.wall_ms << " ms, gpu "
+            << g.wall_ms << " ms wall, " << g.gpu_ms.value_or(-1) << " ms on the device\n";
+  EXPECT_TRUE(parity::kStereoPoints.within(0, largest_mm));
+  EXPECT_LE(static_cast<double>(other_pixel), parity::kStereoPixels.bound(static_cast<double>(g.cloud.size())));
+  EXPECT_GT(g.cloud.size(), 1000u);
+}
+
+}  // namespace
+}  // namespace sb

@@ -24,17 +24,15 @@ inline constexpr Tolerance kMotionMask{"motion_mask", "pixels", 0, 0, "the same 
 
 // SGM: integer up to the subpixel parabola, whose float division may round otherwise on the
 // device (2.5 ulp in Vulkan): a pixel's integer disparity or its validity may differ only at a
-// tie or on a check's edge. Bounded as a share of the pixels with a disparity on either side.
-inline constexpr Tolerance kStereoDisparity{"stereo_disparity", "pixels", 0, 5e-3,
+// tie or on a check's edge. The share of the pixels with a disparity on either side.
+inline constexpr Tolerance kStereoDisparity{"stereo_disparity", "share", 5e-3, 0,
                                             "the same integer function: 99.5% the same integer disparity"};
-inline constexpr Tolerance kStereoDisparityOff{"stereo_disparity_off", "px", 1.0, 0,
-                                               "the rest within a pixel"};
+inline constexpr Tolerance kStereoDisparityOff{"stereo_disparity_off", "px", 1.0, 0, "the rest within a pixel"};
 // The cloud from the same disparities: reprojected in float on the device against double, about
-// 1e-7 of 3 m; the left pixel is the rectification map's source, rounded, against the point
-// projected through camera 0 (the same point, so another pixel only at a rounding edge).
+// 1e-7 of 3 m. Its left pixel is the rectification map's source, rounded, against the point
+// projected through camera 0: the same position, so another pixel only at a rounding edge.
 inline constexpr Tolerance kStereoPoints{"stereo_points", "mm", 0.01, 0, "float against double at 3 m: 1e-6 m"};
-inline constexpr Tolerance kStereoPixels{"stereo_pixels", "points", 0, 1e-3,
-                                         "another rounding of the same pixel position"};
+inline constexpr Tolerance kStereoPixels{"stereo_pixels", "share", 1e-3, 0, "another rounding of the same position"};
 
 // The closest point, its distance and normal where both pick the same triangle: both finish it
 // in double (the device transforms the point as the host does; measured 6e-16 m apart).

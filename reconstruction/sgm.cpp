@@ -202,6 +202,21 @@ cv::Mat sgm_disparity(const cv::Mat& left_rectified, const cv::Mat& right_rectif
   return out;
 }
 
+DisparityComparison compare_disparities(const cv::Mat& reference, const cv::Mat& other) {
+  CV_Assert(reference.type() == CV_32FC1 && other.type() == CV_32FC1 && reference.size() == other.size());
+  DisparityComparison p;
+  for (int v = 0; v < reference.rows; ++v)
+    for (int u = 0; u < reference.cols; ++u) {
+      const float a = reference.at<float>(v, u), b = other.at<float>(v, u);
+      const bool a_valid = std::isfinite(a), b_valid = std::isfinite(b);
+      if (!a_valid && !b_valid) continue;
+      ++p.compared;
+      if (a_valid != b_valid || std::lround(a) != std::lround(b)) ++p.differing;
+      if (a_valid && b_valid) p.largest_px = std::max(p.largest_px, static_cast<double>(std::abs(a - b)));
+    }
+  return p;
+}
+
 StereoRegion resolve_region(const StereoRegion& region, const StereoRectification& rectification,
                             const StereoOptions& options, cv::Size image_size) {
   StereoRegion resolved = region;

@@ -53,6 +53,16 @@ struct SgmGeometry {
 cv::Mat sgm_disparity(const cv::Mat& left_rectified, const cv::Mat& right_rectified, const StereoRegion& region,
                       const SgmOptions& options = {});
 
+// Two disparity maps (CV_32F, NaN where none) of the same pair, as the parity tests and
+// `compare` measure them.
+struct DisparityComparison {
+  std::size_t compared = 0;   // pixels with a disparity on either side
+  std::size_t differing = 0;  // ... without the same integer disparity on both
+  double largest_px = 0;      // the largest difference where both have one
+  double share() const { return compared ? static_cast<double>(differing) / static_cast<double>(compared) : 1.0; }
+};
+DisparityComparison compare_disparities(const cv::Mat& reference, const cv::Mat& other);
+
 // The region as matching uses it: the rectangle clipped to the image (the whole image where
 // empty) and the window of StereoOptions' depth range where the region has none.
 StereoRegion resolve_region(const StereoRegion& region, const StereoRectification& rectification,

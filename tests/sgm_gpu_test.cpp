@@ -25,31 +25,11 @@ namespace fs = std::filesystem;
 using SgmGpu = gpu::testing::GpuTest;
 using testing::MiddleburyPair;
 
-struct DisparityParity {
-  std::size_t compared = 0;   // pixels with a disparity on either side
-  std::size_t differing = 0;  // ... not the same integer disparity on both (or only on one)
-  double largest_px = 0;      // where both have one
-};
-
-DisparityParity disparity_parity(const cv::Mat& cpu, const cv::Mat& gpu) {
-  DisparityParity p;
-  for (int v = 0; v < cpu.rows; ++v)
-    for (int u = 0; u < cpu.cols; ++u) {
-      const float c = cpu.at<float>(v, u), g = gpu.at<float>(v, u);
-      const bool cv = std::isfinite(c), gv = std::isfinite(g);
-      if (!cv && !gv) continue;
-      ++p.compared;
-      if (cv != gv || std::lround(c) != std::lround(g)) ++p.differing;
-      if (cv && gv) p.largest_px = std::max(p.largest_px, static_cast<double>(std::abs(c - g)));
-    }
+void expect_parity(const DisparityComparison& p) {
   std::cout << "sgm parity: " << p.differing << " of " << p.compared
             << " pixels differ in integer disparity or validity; largest difference " << p.largest_px << " px\n";
-  return p;
-}
-
-void expect_parity(const DisparityParity& p) {
   EXPECT_GT(p.compared, 0u);
-  EXPECT_LE(static_cast<double>(p.differing), parity::kStereoDisparity.bound(static_cast<double>(p.compared)));
+  EXPECT_TRUE(parity::kStereoDisparity.within(0, p.share()));
   EXPECT_TRUE(parity::kStereoDisparityOff.within(0, p.largest_px)) << p.largest_px;
 }
 
@@ -102,7 +82,7 @@ TEST_F(SgmGpu, MiddleburyMatchesTheCpuReferenceAndTheTruth) {
     const StereoResult g = gpu_sgm.run(pair->left, pair->right, region, /*keep_disparity=*/true);
     ASSERT_TRUE(g.ok) << g.failure;
     const cv::Mat cpu = sgm_disparity(pair->left, pair->right, region);
-    expect_parity(disparity_parity(cpu, g.disparity));
+    expect_parity(compare_disparities(cpu, g.disparity));
     SgbmOptions sgbm;
     sgbm.num_disparities = MiddleburyPair::kDisparities;
     const testing::BadPixels opencv =
@@ -136,7 +116,7 @@ TEST_F(SgmGpu, SyntheticFrameMatchesTheCpuStage) {
   const StereoResult g = gpu_sgm.run(pair.left, pair.right, region, /*keep_disparity=*/true);
   ASSERT_TRUE(c.ok) << c.failure;
   ASSERT_TRUE(g.ok) << g.failure;
-  expect_parity(disparity_parity(c.disparity, g.disparity));
+  expect_parity(compare_disparities(c.disparity, g.disparity));
   // The cloud: the GPU's points are its disparities reprojected (in float, against double).
   const StereoResult again = reproject_disparity(rectification, shot.calibration, g.disparity);
   ASSERT_EQ(again.cloud.size(), g.cloud.size());
@@ -150,7 +130,7 @@ TEST_F(SgmGpu, SyntheticFrameMatchesTheCpuStage) {
             << largest_mm << " mm, " << other_pixel << " on another pixel; cpu " << c.wall_ms << " ms, gpu "
             << g.wall_ms << " ms wall, " << g.gpu_ms.value_or(-1) << " ms on the device\n";
   EXPECT_TRUE(parity::kStereoPoints.within(0, largest_mm));
-  EXPECT_LE(static_cast<double>(other_pixel), parity::kStereoPixels.bound(static_cast<double>(g.cloud.size())));
+  EXPECT_TRUE(parity::kStereoPixels.within(0, static_cast<double>(other_pixel) / static_cast<double>(g.cloud.size())));
   EXPECT_GT(g.cloud.size(), 1000u);
 }
 

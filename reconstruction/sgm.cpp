@@ -226,9 +226,21 @@ StereoRegion resolve_region(const StereoRegion& region, const StereoRectificatio
   return resolved;
 }
 
+void check_sgm_window(const StereoRectification& rectification, const StereoOptions& options) {
+  int min_disparity = 0, disparities = 0;
+  disparity_window(rectification, options, min_disparity, disparities);
+  if (disparities > static_cast<int>(SGM_MAX_DISPARITIES))
+    throw std::invalid_argument("sgm: the depth range " + std::to_string(options.min_depth_m) + " to " +
+                                std::to_string(options.max_depth_m) + " m needs " + std::to_string(disparities) +
+                                " disparities on this rig, SGM matches at most " + std::to_string(SGM_MAX_DISPARITIES) +
+                                ": narrow the depth range, or use OpenCV SGBM (--stereo sgbm)");
+}
+
 CpuSgmStereo::CpuSgmStereo(const StereoRectification& rectification, const StereoCalibration& calibration,
                            StereoOptions options, SgmOptions sgm)
-    : rectification_(rectification), calibration_(calibration), options_(options), sgm_(sgm) {}
+    : rectification_(rectification), calibration_(calibration), options_(options), sgm_(sgm) {
+  check_sgm_window(rectification, options);
+}
 
 StereoResult CpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region) {
   const auto start = std::chrono::steady_clock::now();

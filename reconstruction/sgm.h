@@ -65,16 +65,20 @@ DisparityComparison compare_disparities(const cv::Mat& reference, const cv::Mat&
 
 // The region as matching uses it: the rectangle clipped to the image (the whole image where
 // empty) and the window of StereoOptions' depth range where the region has none.
+// check_sgm_window throws std::invalid_argument where that window has more than 256.
 StereoRegion resolve_region(const StereoRegion& region, const StereoRectification& rectification,
                             const StereoOptions& options, cv::Size image_size);
+void check_sgm_window(const StereoRectification& rectification, const StereoOptions& options);
 
 // The stereo stage on SGM, CPU reference: raw camera images in, the cloud out (as
 // compute_stereo_cloud, with the same input checks).
-class CpuSgmStereo {
+class CpuSgmStereo final : public StereoStage {
  public:
+  // Throws std::invalid_argument where the depth range needs more than 256 disparities.
   CpuSgmStereo(const StereoRectification& rectification, const StereoCalibration& calibration,
                StereoOptions options = {}, SgmOptions sgm = {});
-  StereoResult run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region = {});
+  StereoResult run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region = {}) override;
+  std::string name() const override { return "sgm-cpu"; }
 
  private:
   const StereoRectification& rectification_;
@@ -84,15 +88,15 @@ class CpuSgmStereo {
 };
 
 // The GPU twin: one submission for rectification, matching and the cloud, and a read-back of
-// the cloud. The maps and camera constants are uploaded once.
-class GpuSgmStereo {
+// the cloud (and of the disparity map where `read_back_disparity`: parity tests and compare).
+// The maps and camera constants are uploaded once.
+class GpuSgmStereo final : public StereoStage {
  public:
   GpuSgmStereo(gpu::Context& context, const StereoRectification& rectification, const StereoCalibration& calibration,
-               StereoOptions options = {}, SgmOptions sgm = {});
-  ~GpuSgmStereo();
-  // keep_disparity: also read back the disparity map (for parity tests and compare).
-  StereoResult run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region = {},
-                   bool keep_disparity = false);
+               StereoOptions options = {}, SgmOptions sgm = {}, bool read_back_disparity = false);
+  ~GpuSgmStereo() override;
+  StereoResult run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region = {}) override;
+  std::string name() const override { return "sgm-gpu"; }
 
  private:
   gpu::Context& context_;
@@ -100,6 +104,7 @@ class GpuSgmStereo {
   const StereoCalibration& calibration_;
   StereoOptions options_;
   SgmOptions sgm_;
+  bool read_back_disparity_;
   gpu::ComputePipeline image_, aggregate_, disparity_, cloud_;
   gpu::Buffer maps_, camera_;
   std::optional<gpu::Buffer> raw_, rectified_, census_, sums_, left_best_, subpixel_, right_best_, disparity_map_,

@@ -72,12 +72,14 @@ std::uint32_t aggregate_workgroup(const gpu::Context& context) {
 }  // namespace
 
 GpuSgmStereo::GpuSgmStereo(gpu::Context& context, const StereoRectification& rectification,
-                           const StereoCalibration& calibration, StereoOptions options, SgmOptions sgm)
+                           const StereoCalibration& calibration, StereoOptions options, SgmOptions sgm,
+                           bool read_back_disparity)
     : context_(context),
       rectification_(rectification),
       calibration_(calibration),
       options_(options),
       sgm_(sgm),
+      read_back_disparity_(read_back_disparity),
       image_(context, {shaders::sgm_image(), 4, sizeof(SgmPush), 64}),
       aggregate_(context, {shaders::sgm_aggregate(), 2, sizeof(SgmPush), aggregate_workgroup(context)}),
       disparity_(context, {shaders::sgm_disparity(), 5, sizeof(SgmPush), 64}),
@@ -85,14 +87,14 @@ GpuSgmStereo::GpuSgmStereo(gpu::Context& context, const StereoRectification& rec
       maps_(context, 4 * rectification.map0x.total() * sizeof(float)),
       camera_(context, SGM_CAMERA_FLOATS * sizeof(float)) {
   if (4 * (SGM_CENSUS_BITS + sgm.p2) >= 65536u) throw std::invalid_argument("sgm: P2 too large for 16-bit sums");
+  check_sgm_window(rectification, options);
   maps_.upload<float>(maps_of(rectification));
   camera_.upload<float>(camera_of(rectification, options));
 }
 
 GpuSgmStereo::~GpuSgmStereo() = default;
 
-StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region,
-                               bool keep_disparity) {
+StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region) {
   const auto start = std::chrono::steady_clock::now();
   StereoResult result;
   if (const std::string problem = stereo_input_problem(calibration_, left, right); !problem.empty()) {
@@ -181,7 +183,7 @@ StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const 
   std::vector<std::uint32_t> total(1, 0u);
   batch.download(rows, total, 2 * std::size_t{rh});
   std::vector<float> region_disparity;
-  if (keep_disparity) {
+  if (read_back_disparity_) {
     region_disparity.resize(region_pixels);
     batch.download(disparity, region_disparity);
   }
@@ -200,7 +202,7 @@ StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const 
     const std::uint32_t pixel = cloud[4 * i + 3];
     result.cloud.pixels.push_back({static_cast<int>(pixel & 0xffffu), static_cast<int>(pixel >> 16)});
   }
-  if (keep_disparity) {
+  if (read_back_disparity_) {
     result.disparity = cv::Mat(size, CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
     for (std::uint32_t y = 0; y < rh; ++y)
       std::memcpy(result.disparity.ptr<float>(g.y0 + static_cast<int>(y)) + g.x0, &region_disparity[std::size_t{y} * rw],

@@ -100,6 +100,29 @@ StereoResult compute_stereo_cloud(const StereoRectification& rectification, cons
 StereoResult reproject_disparity(const StereoRectification& rectification, const StereoCalibration& calibration,
                                  const cv::Mat& disparity, const StereoOptions& options = {});
 
+// The stereo stage: a frame's raw camera images in, its cloud out, matched over a region (the
+// default: the whole image over the depth range). SgbmStereo (OpenCV), CpuSgmStereo and
+// GpuSgmStereo (reconstruction/sgm.h) implement it.
+class StereoStage {
+ public:
+  virtual ~StereoStage() = default;
+  virtual StereoResult run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region) = 0;
+  virtual std::string name() const = 0;  // report.json's "stereo"
+};
+
+class SgbmStereo final : public StereoStage {
+ public:
+  SgbmStereo(const StereoRectification& rectification, const StereoCalibration& calibration, StereoOptions options = {})
+      : rectification_(rectification), calibration_(calibration), options_(std::move(options)) {}
+  StereoResult run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region) override;
+  std::string name() const override { return "opencv-sgbm"; }
+
+ private:
+  const StereoRectification& rectification_;
+  const StereoCalibration& calibration_;
+  StereoOptions options_;
+};
+
 // Whether a pair is in the calibration's order. The calibration's rectification lines up the
 // rows of the pair in its own order only: ORB features are matched across the rectified pair
 // as given and exchanged, and the order with several times more matches along a row wins;

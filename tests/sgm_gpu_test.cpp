@@ -78,8 +78,8 @@ TEST_F(SgmGpu, MiddleburyMatchesTheCpuReferenceAndTheTruth) {
     StereoRegion region;
     region.min_disparity = 0;
     region.num_disparities = MiddleburyPair::kDisparities;
-    GpuSgmStereo gpu_sgm(context(), rectification, calibration, options);
-    const StereoResult g = gpu_sgm.run(pair->left, pair->right, region, /*keep_disparity=*/true);
+    GpuSgmStereo gpu_sgm(context(), rectification, calibration, options, {}, /*read_back_disparity=*/true);
+    const StereoResult g = gpu_sgm.run(pair->left, pair->right, region);
     ASSERT_TRUE(g.ok) << g.failure;
     const cv::Mat cpu = sgm_disparity(pair->left, pair->right, region);
     expect_parity(compare_disparities(cpu, g.disparity));
@@ -106,14 +106,14 @@ TEST_F(SgmGpu, SyntheticFrameMatchesTheCpuStage) {
   fs::remove_all(dir);
   const StereoRectification rectification = make_rectification(shot.calibration);
   CpuSgmStereo cpu_sgm(rectification, shot.calibration);
-  GpuSgmStereo gpu_sgm(context(), rectification, shot.calibration);
+  GpuSgmStereo gpu_sgm(context(), rectification, shot.calibration, {}, {}, /*read_back_disparity=*/true);
   // The stick's part of the image and depth band, as the pipeline's region would give.
   StereoRegion region;
   region.rect = cv::Rect(150, 100, 400, 400);
   region.min_disparity = -40;
   region.num_disparities = 96;
   const StereoResult c = cpu_sgm.run(pair.left, pair.right, region);
-  const StereoResult g = gpu_sgm.run(pair.left, pair.right, region, /*keep_disparity=*/true);
+  const StereoResult g = gpu_sgm.run(pair.left, pair.right, region);
   ASSERT_TRUE(c.ok) << c.failure;
   ASSERT_TRUE(g.ok) << g.failure;
   expect_parity(compare_disparities(c.disparity, g.disparity));

@@ -1,5 +1,10 @@
-# Tests of the per-frame reconstruction stages (reconstruction/): GPU parity on the same input
-# (skips without a Vulkan device), Middlebury stereo, and accuracy on a synthetic shot (CPU only).
+# Tests of the per-frame reconstruction stages (reconstruction/): each CPU reference against
+# known answers on small inputs, GPU parity on the same input (skips without a Vulkan device),
+# Middlebury stereo, and accuracy on a synthetic shot (CPU only).
+stickbend_add_test(motion_mask_test
+  SOURCES motion_mask_test.cpp
+  LIBS stickbend_reconstruction stickbend_template opencv_imgproc
+  LABELS cpu reconstruction)
 stickbend_add_test(motion_mask_gpu_test
   SOURCES motion_mask_gpu_test.cpp
   LIBS stickbend_reconstruction stickbend_template opencv_imgproc

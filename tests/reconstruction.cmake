@@ -5,6 +5,10 @@ stickbend_add_test(motion_mask_test
   SOURCES motion_mask_test.cpp
   LIBS stickbend_reconstruction stickbend_template opencv_imgproc
   LABELS cpu reconstruction)
+stickbend_add_test(surface_correspondence_test
+  SOURCES surface_correspondence_test.cpp
+  LIBS stickbend_reconstruction stickbend_template opencv_imgproc
+  LABELS cpu reconstruction)
 stickbend_add_test(motion_mask_gpu_test
   SOURCES motion_mask_gpu_test.cpp
   LIBS stickbend_reconstruction stickbend_template opencv_imgproc

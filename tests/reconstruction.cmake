@@ -13,6 +13,10 @@ stickbend_add_test(icp_test
   SOURCES icp_test.cpp
   LIBS stickbend_reconstruction stickbend_template opencv_imgproc
   LABELS cpu reconstruction)
+stickbend_add_test(curve_ransac_test
+  SOURCES curve_ransac_test.cpp
+  LIBS stickbend_reconstruction stickbend_template opencv_imgproc
+  LABELS cpu reconstruction)
 stickbend_add_test(motion_mask_gpu_test
   SOURCES motion_mask_gpu_test.cpp
   LIBS stickbend_reconstruction stickbend_template opencv_imgproc

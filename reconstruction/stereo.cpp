@@ -138,37 +138,67 @@ StereoResult reproject_disparity(const StereoRectification& r, const StereoCalib
   return result;
 }
 
-StereoResult compute_stereo_cloud(const StereoRectification& r, const StereoCalibration& c, const cv::Mat& left,
-                                  const cv::Mat& right, const StereoOptions& o) {
-  const auto start = Clock::now();
+std::string stereo_input_problem(const StereoCalibration& c, const cv::Mat& left, const cv::Mat& right) {
   if (left.empty() || right.empty() || left.cols != c.image_width || left.rows != c.image_height ||
-      right.size() != left.size()) {
-    StereoResult failed;
-    failed.failure = "stereo: images missing or not at the calibration's size";
-    return failed;
-  }
+      right.size() != left.size())
+    return "stereo: images missing or not at the calibration's size";
   const bool blank[2] = {is_blank(left), is_blank(right)};
   if (blank[0] || blank[1]) {
-    StereoResult failed;
     const char* which = blank[0] && blank[1] ? "both images are" : blank[0] ? "camera 0's image is" : "camera 1's image is";
-    failed.failure = std::string("stereo: ") + which + " blank (every pixel the same): a capped lens, no light or a dead camera?";
-    return failed;
+    return std::string("stereo: ") + which + " blank (every pixel the same): a capped lens, no light or a dead camera?";
   }
-  if (cv::norm(left, right, cv::NORM_INF) == 0) {
+  if (cv::norm(left, right, cv::NORM_INF) == 0)
+    return "stereo: the left and right images are identical (one camera's frame twice?)";
+  return {};
+}
+
+StereoResult compute_stereo_cloud(const StereoRectification& r, const StereoCalibration& c, const cv::Mat& left,
+                                  const cv::Mat& right, const StereoOptions& o, const StereoRegion& region) {
+  const auto start = Clock::now();
+  if (std::string problem = stereo_input_problem(c, left, right); !problem.empty()) {
     StereoResult failed;
-    failed.failure = "stereo: the left and right images are identical (one camera's frame twice?)";
+    failed.failure = std::move(problem);
     return failed;
   }
+  SgbmOptions sgbm = o.sgbm;
+  if (region.has_window()) {
+    sgbm.min_disparity = region.min_disparity;
+    sgbm.num_disparities = (region.num_disparities + 15) / 16 * 16;  // SGBM takes multiples of 16
+  } else {
+    disparity_window(r, o, sgbm.min_disparity, sgbm.num_disparities);
+  }
+  const cv::Rect image(0, 0, left.cols, left.rows);
+  const cv::Rect rect = region.whole_image() ? image : region.rect & image;
+  if (rect.empty()) {
+    StereoResult failed;
+    failed.failure = "stereo: the region to match lies outside the image";
+    return failed;
+  }
+  // SGBM leaves a crop's first (min + num) columns unmatched, and its last -min where min < 0:
+  // the right image's match of a pixel lies that far to its left (or right).
+  const int m = o.region_margin_px;
+  const int left_reach = std::max(0, sgbm.min_disparity + sgbm.num_disparities);
+  const int right_reach = std::max(0, -sgbm.min_disparity);
+  const cv::Rect crop = cv::Rect(cv::Point(rect.x - left_reach - m, rect.y - m),
+                                 cv::Point(rect.br().x + right_reach + m, rect.br().y + m)) &
+                        image;
+  // Remapping through the maps' crop rectifies the crop alone: each entry names its own pixel's source.
   cv::Mat left_rect, right_rect;
-  cv::remap(to_mono(left), left_rect, r.map0x, r.map0y, cv::INTER_LINEAR);
-  cv::remap(to_mono(right), right_rect, r.map1x, r.map1y, cv::INTER_LINEAR);
+  cv::remap(to_mono(left), left_rect, r.map0x(crop), r.map0y(crop), cv::INTER_LINEAR);
+  cv::remap(to_mono(right), right_rect, r.map1x(crop), r.map1y(crop), cv::INTER_LINEAR);
   const double rectify_ms = ms_since(start);
   const auto sgbm_start = Clock::now();
-  SgbmOptions sgbm = o.sgbm;
-  disparity_window(r, o, sgbm.min_disparity, sgbm.num_disparities);
-  const cv::Mat disparity = compute_disparity(left_rect, right_rect, sgbm);
+  const cv::Mat matched = compute_disparity(left_rect, right_rect, sgbm);
+  cv::Mat disparity;
+  if (rect == image) {
+    disparity = matched;
+  } else {
+    disparity = cv::Mat(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+    matched(rect - crop.tl()).copyTo(disparity(rect));
+  }
   const double sgbm_ms = ms_since(sgbm_start);
   StereoResult result = reproject_disparity(r, c, disparity, o);
+  result.rect = rect;
   result.min_disparity = sgbm.min_disparity;
   result.num_disparities = sgbm.num_disparities;
   result.rectify_ms = rectify_ms;

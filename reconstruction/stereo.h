@@ -6,6 +6,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include <string>
+#include <vector>
 
 #include "capture/stereo_calibration.h"
 #include "geometry/types.h"
@@ -37,6 +38,11 @@ struct StereoOptions {
   SgbmOptions sgbm;  // min_disparity / num_disparities are overwritten from the depth range
   // Points outside the depth range after reprojection are dropped too.
   bool clip_to_depth_range = true;
+  // With a StereoRegion: context matched around its rectangle and cut off afterwards. SGBM's
+  // cost paths start afresh at the crop's edges, so the disparities they reach differ from the
+  // whole image's until the paths forget where they started: with 16 px, 99.7% of the moving
+  // pixels' disparities are the whole image's on a synthetic shot (0 px: 99.4%, 64 px: 99.9%).
+  int region_margin_px = 16;
 };
 
 // Where matching runs: a rectangle of the rectified left image and a disparity window
@@ -67,6 +73,7 @@ struct StereoResult {
   std::string failure;     // why the frame produced no cloud
   PointCloud cloud;        // camera-0 frame, meters; pixels = left (unrectified) image pixels
   cv::Mat disparity;       // CV_32F, rectified left geometry, NaN = invalid
+  cv::Rect rect;           // rectified left pixels matched (the whole image without a region)
   int min_disparity = 0, num_disparities = 0;
   std::size_t valid_disparities = 0;
   std::size_t dropped_non_finite = 0;  // NaN/inf disparities or reprojections
@@ -81,13 +88,25 @@ void disparity_window(const StereoRectification& rectification, const StereoOpti
 // Every pixel the same: a capped lens, no light, a dead camera.
 bool is_blank(const cv::Mat& image);
 
+// Why a pair cannot give a cloud: not at the calibration's size, a blank image, the same image
+// twice; empty if it can. compute_stereo_cloud checks it first; the pipeline too, before the
+// motion mask, which a blank image would fail with a less telling reason.
+std::string stereo_input_problem(const StereoCalibration& calibration, const cv::Mat& left, const cv::Mat& right);
+
 // A camera image as the stages read it: mono8 as it is, BGR (rgb8 shots) converted to grey.
 cv::Mat to_mono(const cv::Mat& image);
 
 // left/right: mono8 (or BGR, converted) images of cameras 0 and 1 at the calibration's size.
 // A blank image, or identical images (one camera's frame twice), fail the frame with the reason.
+// With a region, SGBM matches a crop of both rectified images to the same columns (disparities,
+// differences of x, stay as they are) over the region's window: the rectangle, widened by
+// StereoOptions::region_margin_px, and further left by the window's largest disparity, which
+// the rectangle's left column matches against (right by the most negative one, where the window
+// has any). The disparity map stays full size, NaN outside the rectangle; the points keep their
+// left-image pixels.
 StereoResult compute_stereo_cloud(const StereoRectification& rectification, const StereoCalibration& calibration,
-                                  const cv::Mat& left, const cv::Mat& right, const StereoOptions& options = {});
+                                  const cv::Mat& left, const cv::Mat& right, const StereoOptions& options = {},
+                                  const StereoRegion& region = {});
 
 // Reprojection on its own (exposed so bad disparities can be tested): disparity in rectified
 // left geometry, CV_32F, NaN/inf/<= 0 entries dropped.

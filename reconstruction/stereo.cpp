@@ -138,6 +138,65 @@ StereoResult reproject_disparity(const StereoRectification& r, const StereoCalib
   return result;
 }
 
+cv::Point2d rectified_left_pixel(const StereoRectification& r, const Vec3& point) {
+  const cv::Matx33d R0(r.R0);
+  const cv::Matx34d P0(r.P0);
+  const cv::Vec3d x = R0 * cv::Vec3d(point.x(), point.y(), point.z());
+  const cv::Vec3d h = P0 * cv::Vec4d(x[0], x[1], x[2], 1.0);
+  return {h[0] / h[2], h[1] / h[2]};
+}
+
+StereoRegion stereo_region(const StereoRectification& r, const StereoOptions& stereo, const cv::Mat& motion_mask,
+                           const std::vector<Vec3>& last_shape, const StereoRegionOptions& o) {
+  const cv::Rect image(0, 0, r.map0x.cols, r.map0x.rows);
+  // The bounding rectangle of a dilation by a square is the bounding rectangle grown by its
+  // half-width: no image is dilated.
+  const auto grown = [](const cv::Rect& box, int by) {
+    return cv::Rect(box.x - by, box.y - by, box.width + 2 * by, box.height + 2 * by);
+  };
+  cv::Rect covered;
+  if (!motion_mask.empty()) {
+    cv::Mat rectified;
+    cv::remap(motion_mask, rectified, r.map0x, r.map0y, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+    const int n = o.noise_px;
+    cv::erode(rectified, rectified, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * n + 1, 2 * n + 1)));
+    const cv::Rect moving = cv::boundingRect(rectified);
+    // The erosion took noise_px off each side of what it kept.
+    if (!moving.empty()) covered = grown(moving, n + o.dilation_px);
+  }
+  StereoRegion region;
+  if (!last_shape.empty()) {
+    const cv::Matx33d R0(r.R0);
+    double nearest = std::numeric_limits<double>::infinity(), farthest = -nearest;
+    double u0 = nearest, v0 = nearest, u1 = farthest, v1 = farthest;
+    for (const Vec3& p : last_shape) {
+      const double depth = (R0 * cv::Vec3d(p.x(), p.y(), p.z()))[2];
+      nearest = std::min(nearest, depth);
+      farthest = std::max(farthest, depth);
+      if (depth <= 0) continue;
+      const cv::Point2d q = rectified_left_pixel(r, p);
+      u0 = std::min(u0, q.x), v0 = std::min(v0, q.y), u1 = std::max(u1, q.x), v1 = std::max(v1, q.y);
+    }
+    if (u0 <= u1) {
+      // Clamped to just outside the image first: a vertex near the camera plane projects anywhere.
+      const auto at = [](double x, int size) {
+        return static_cast<int>(std::floor(std::clamp(x, -1.0, static_cast<double>(size))));
+      };
+      covered |= grown(cv::Rect(cv::Point(at(u0, image.width), at(v0, image.height)),
+                                cv::Point(at(u1, image.width) + 1, at(v1, image.height) + 1)),
+                       o.dilation_px);
+    }
+    StereoOptions band = stereo;
+    band.min_depth_m = std::max(stereo.min_depth_m, nearest - o.depth_margin_m);
+    band.max_depth_m = std::min(stereo.max_depth_m, farthest + o.depth_margin_m);
+    // A shape outside the depth range leaves the full window.
+    if (band.min_depth_m < band.max_depth_m)
+      disparity_window(r, band, region.min_disparity, region.num_disparities);
+  }
+  region.rect = covered & image;
+  return region;
+}
+
 std::string stereo_input_problem(const StereoCalibration& c, const cv::Mat& left, const cv::Mat& right) {
   if (left.empty() || right.empty() || left.cols != c.image_width || left.rows != c.image_height ||
       right.size() != left.size())

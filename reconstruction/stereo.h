@@ -85,6 +85,36 @@ struct StereoResult {
 void disparity_window(const StereoRectification& rectification, const StereoOptions& options, int& min_disparity,
                       int& num_disparities);
 
+// The pixel of a camera-0 point in the rectified left image (P0 applied to R0 x).
+cv::Point2d rectified_left_pixel(const StereoRectification& rectification, const Vec3& point);
+
+struct StereoRegionOptions {
+  // Moving blobs narrower than 2 noise_px + 1 px either way are left out (an erosion): sensor
+  // noise over the mask's threshold marks lone pixels, 3 x 3 after the mask's own max filter,
+  // scattered over the whole view, which would stretch the rectangle to the image's corners
+  // (on a synthetic shot at one sample a pixel, 48% of the image with it, 73% without). The
+  // stick's and the player's blobs are wider.
+  int noise_px = 2;
+  // The mask's and the shape's rectangles grow by this much: the mask, remapped with nearest
+  // neighbours, is off by up to a pixel; SGBM's 5 px block reaches 2 px further; and a shape
+  // vertex is not the stick's edge (the shaft is about 3 cm, some 10 px, across at 2.7 m).
+  int dilation_px = 8;
+  // The last shape's rectified depth band grows by this much each way: a blade at 30 m/s moves
+  // 11 cm a frame, toward or away from the cameras; twice that leaves room for a frame lost
+  // (the track then keeps the older shape) and for the bend springing back.
+  double depth_margin_m = 0.25;
+};
+
+// Where the stick can be this frame: the bounding rectangle of the motion mask (unrectified
+// left image, CV_8U, non-zero = moving) remapped into the rectified left image, less its noise,
+// and of the last shape (template vertices, camera 0, m) projected there, each dilated; the
+// disparity window of the shape's rectified depth band, clipped to the options' depth range.
+// An empty shape (the first frame of a track) gives the full window; an empty mask and shape,
+// the whole image.
+StereoRegion stereo_region(const StereoRectification& rectification, const StereoOptions& stereo,
+                           const cv::Mat& motion_mask, const std::vector<Vec3>& last_shape,
+                           const StereoRegionOptions& options = {});
+
 // Every pixel the same: a capped lens, no light, a dead camera.
 bool is_blank(const cv::Mat& image);
 

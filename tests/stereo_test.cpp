@@ -106,5 +106,52 @@ TEST(Stereo, NanDisparitiesAreDroppedOrFailTheFrame) {
   EXPECT_FALSE(empty.failure.empty());
 }
 
+// The region covers the mask's blob and the shape's projection, each dilated, not a lone noisy
+// pixel's 3 x 3, and the window the shape's depth band with its margin; without a shape the
+// window is the full one, and without anything to cover the image is whole.
+TEST(Stereo, RegionCoversTheMaskAndTheShape) {
+  const StereoCalibration c = toy_calibration();
+  const StereoRectification r = make_rectification(c);
+  StereoOptions o;
+  o.min_depth_m = 1;
+  o.max_depth_m = 100;
+  cv::Mat mask(48, 64, CV_8U, cv::Scalar(0));
+  const cv::Rect blob(40, 30, 8, 6);
+  mask(blob).setTo(255);
+  mask(cv::Rect(60, 2, 3, 3)).setTo(255);
+  // A shaft 5 to 6 m away across the left half of the view.
+  const std::vector<Vec3> shape = {{-0.9, -0.3, 5.0}, {-0.5, -0.2, 5.5}, {-0.2, -0.1, 6.0}};
+  const StereoRegionOptions ro;
+  const StereoRegion region = stereo_region(r, o, mask, shape, ro);
+  ASSERT_FALSE(region.whole_image());
+  // The toy rectification barely moves a pixel: the blob stays within the dilation's reach.
+  const cv::Rect blob_grown(blob.x - ro.dilation_px + 1, blob.y - ro.dilation_px + 1,
+                            blob.width + 2 * ro.dilation_px - 2, blob.height + 2 * ro.dilation_px - 2);
+  EXPECT_EQ(region.rect & blob_grown, blob_grown & cv::Rect(0, 0, 64, 48)) << region.rect;
+  for (const Vec3& x : shape) {
+    const cv::Point2d q = rectified_left_pixel(r, x);
+    EXPECT_TRUE(region.rect.contains(cv::Point(static_cast<int>(q.x), static_cast<int>(q.y)))) << q << region.rect;
+  }
+  EXPECT_LT(region.rect.area(), 64 * 48) << "the region leaves out what neither the mask nor the shape covers";
+  EXPECT_FALSE(region.rect.contains(cv::Point(61, 3))) << region.rect;
+  ASSERT_TRUE(region.has_window());
+  EXPECT_EQ(region.num_disparities % 16, 0);
+  const double shift = r.P0.at<double>(0, 2) - r.P1.at<double>(0, 2);
+  for (const double z : {5.0 - ro.depth_margin_m, 6.0 + ro.depth_margin_m}) {
+    const double disparity = r.focal_px * std::abs(r.baseline_m) / z + shift;
+    EXPECT_GE(disparity, region.min_disparity) << z;
+    EXPECT_LT(disparity, region.min_disparity + region.num_disparities) << z;
+  }
+  int full_min = 0, full_num = 0;
+  disparity_window(r, o, full_min, full_num);
+  EXPECT_LT(region.num_disparities, full_num);
+  // The first frame of a track: the mask's rectangle, the full window.
+  const StereoRegion first = stereo_region(r, o, mask, {}, ro);
+  EXPECT_FALSE(first.has_window());
+  EXPECT_TRUE(first.rect.contains(blob.tl()) && first.rect.contains(blob.br() - cv::Point(1, 1))) << first.rect;
+  EXPECT_FALSE(first.rect.contains(cv::Point(61, 3))) << first.rect;
+  EXPECT_TRUE(stereo_region(r, o, cv::Mat(48, 64, CV_8U, cv::Scalar(0)), {}, ro).whole_image());
+}
+
 }  // namespace
 }  // namespace sb

@@ -128,15 +128,30 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     throw std::invalid_argument("the track's shape has " + std::to_string(track.shape.size()) +
                                 " vertices, the template " + std::to_string(stick_.surface.vertices.size()));
 
-  // Stereo cloud, then the points on moving pixels.
-  const StereoResult stereo = compute_stereo_cloud(s.rectification, calibration_, left, right, options_.stereo);
-  r.ms["stereo"] = stereo.wall_ms;
-  r.stereo_points = stereo.cloud.size();
-  if (!stereo.ok) return fail("stereo", stereo.failure);
+  // The motion mask first: with the last shape it says where stereo matches. Bad images
+  // fail as stereo's, which names them, before the mask sees them.
+  const auto stereo_start = Clock::now();
+  if (const std::string problem = stereo_input_problem(calibration_, left, right); !problem.empty()) {
+    r.ms["stereo"] = ms_since(stereo_start);
+    return fail("stereo", problem);
+  }
+  const double check_ms = ms_since(stereo_start);
   const MotionMaskResult mask = s.motion->run(neighbour_left, left);
   r.ms["motion_mask"] = mask.wall_ms;
   gpu_time("motion_mask", mask.gpu_ms);
   if (!mask.ok) return fail("motion mask", mask.failure);
+  const auto region_start = Clock::now();
+  const StereoRegion region = options_.restrict_stereo ? stereo_region(s.rectification, options_.stereo, mask.mask,
+                                                                       track.shape, options_.stereo_region)
+                                                       : StereoRegion{};
+  const double region_ms = ms_since(region_start);
+  const StereoResult stereo =
+      compute_stereo_cloud(s.rectification, calibration_, left, right, options_.stereo, region);
+  r.ms["stereo"] = check_ms + region_ms + stereo.wall_ms;
+  r.stereo_points = stereo.cloud.size();
+  r.stereo_rect = stereo.rect;
+  r.stereo_disparities = stereo.num_disparities;
+  if (!stereo.ok) return fail("stereo", stereo.failure);
   const PruneResult moving = prune_by_mask(stereo.cloud, mask.mask);
   r.ms["motion_mask"] += moving.wall_ms;
   r.moving_points = moving.cloud.size();

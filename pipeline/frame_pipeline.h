@@ -43,6 +43,11 @@ Backend backend_from_string(const std::string& name);  // throws std::invalid_ar
 
 struct PipelineOptions {
   StereoOptions stereo;
+  // Stereo matches only where the stick can be (stereo_region: the motion mask and the last
+  // shape, the shape's depth band); off, the whole image over the whole depth range, as a
+  // reference for the tests and the bench.
+  bool restrict_stereo = true;
+  StereoRegionOptions stereo_region;
   MotionMaskOptions motion;
   GlobalAlignmentOptions global;
   // Frame to frame on the moving cloud, which holds the player too: the true pose leaves
@@ -90,6 +95,8 @@ struct FrameResult {
 
   bool global_alignment = false;  // this frame (re)started the track
   std::size_t stereo_points = 0, moving_points = 0, kept_points = 0;
+  cv::Rect stereo_rect;         // rectified left pixels stereo matched
+  int stereo_disparities = 0;   // the disparity window's size
   RigidPose motion;             // ICP's rigid move of the previous shape onto this frame
   double icp_fitness = 0, icp_rmse = 0;
   int icp_iterations = 0;

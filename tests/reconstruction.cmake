@@ -20,6 +20,10 @@ stickbend_add_test(stereo_test
   SOURCES stereo_test.cpp
   LIBS stickbend_reconstruction opencv_imgcodecs
   LABELS cpu reconstruction)
+stickbend_add_test(stereo_region_test
+  SOURCES stereo_region_test.cpp
+  LIBS stickbend_pipeline stickbend_reconstruction stickbend_synth stickbend_capture
+  LABELS cpu reconstruction)
 stickbend_add_test(reconstruction_pipeline_test
   SOURCES reconstruction_pipeline_test.cpp
   LIBS stickbend_reconstruction stickbend_synth stickbend_capture opencv_video opencv_imgproc

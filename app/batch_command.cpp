@@ -60,7 +60,7 @@ std::map<int, ProgramRun> read_job_log(const fs::path& path) {
 void add_batch_command(CLI::App& app, const std::string& device) {
   struct Args {
     std::vector<std::string> shots;
-    std::string out, template_dir, backend = "cpu", group_by = "preset";
+    std::string out, template_dir, backend = "cpu", group_by = "preset", stereo = "auto";
     int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     bool procedural = false, resume = false, gpu_fem = false, no_final_alignment = false;
   };
@@ -86,6 +86,9 @@ void add_batch_command(CLI::App& app, const std::string& device) {
       ->check(CLI::IsMember({"cpu", "gpu"}))
       ->capture_default_str();
   cmd->add_flag("--gpu-fem", args->gpu_fem, "as for process");
+  cmd->add_option("--stereo", args->stereo, "as for process")
+      ->check(CLI::IsMember({"auto", "sgbm", "sgm"}))
+      ->capture_default_str();
   cmd->add_flag("--no-final-alignment", args->no_final_alignment, "as for process");
   cmd->add_option("--group-by", args->group_by, "the label that groups the maxima in summary.png")->capture_default_str();
   cmd->callback([args, &device] {
@@ -150,6 +153,7 @@ void add_batch_command(CLI::App& app, const std::string& device) {
       if (!args->template_dir.empty()) command.insert(command.end(), {"--template", fs::absolute(args->template_dir).string()});
       if (args->resume) command.push_back("--resume");
       if (args->gpu_fem) command.push_back("--gpu-fem");
+      command.insert(command.end(), {"--stereo", args->stereo});
       if (args->no_final_alignment) command.push_back("--no-final-alignment");
       command.insert(command.end(), {"::::", list_path.string()});
       const ProgramRun parallel = run_program(command);

@@ -73,8 +73,8 @@ void print_runs(const std::vector<BackendRun>& runs) {
     std::printf("\n");
   }
   for (const BackendRun& r : runs) {
-    std::printf("%s on %s (bend solver %s): %d measured frames, %d failed\n", to_string(r.backend), r.device.c_str(),
-                r.bend_solver.c_str(), r.measured, r.failed);
+    std::printf("%s on %s (stereo %s, bend solver %s): %d measured frames, %d failed\n", to_string(r.backend),
+                r.device.c_str(), r.stereo.c_str(), r.bend_solver.c_str(), r.measured, r.failed);
     for (const std::string& f : r.failures) std::printf("  %s\n", f.c_str());
   }
 }
@@ -92,6 +92,16 @@ void print_peers(const json& peers) {
                   e["pose_error_to_fitted"]["translation_mm"].get<double>(),
                   e["pose_error_to_fitted"]["rotation_deg"].get<double>());
     }
+  }
+  if (peers.contains("stereo")) {
+    const json& p = peers["stereo"];
+    const json& g = p["region"];
+    std::printf("peer stereo (frame %d, region %dx%d, %d of %d disparities):", p["frame"].get<int>(),
+                g["width"].get<int>(), g["height"].get<int>(), g["disparities"].get<int>(),
+                p["full_disparities"].get<int>());
+    for (const char* key : {"sgbm_full", "sgbm_region", "sgm_cpu_region", "sgm_gpu_region", "sgm_gpu_full"})
+      if (p.contains(key)) std::printf(" %s %.1f ms", key, p[key]["ms"].get<double>());
+    std::printf("\n");
   }
   if (peers.contains("flow")) {
     const json& p = peers["flow"];
@@ -119,7 +129,7 @@ void print_peers(const json& peers) {
 
 void add_bench_command(CLI::App& app, const std::string& device) {
   struct Args {
-    std::string shot, backend = "both", json_path;
+    std::string shot, backend = "both", json_path, stereo = "auto";
     int frames = 8, warmup = 2, repeats = 3, gpu_fem_iterations = 200;
     bool no_peers = false, sweep = false;
   };
@@ -135,6 +145,9 @@ void add_bench_command(CLI::App& app, const std::string& device) {
   cmd->add_option("--repeats", args->repeats, "runs of each peer measurement (median)")->check(CLI::Range(1, 100))->capture_default_str();
   cmd->add_option("--gpu-fem-iterations", args->gpu_fem_iterations, "cap on the GPU FEM peer's linear iterations")
       ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  cmd->add_option("--stereo", args->stereo, "the backends' stereo: auto, sgbm or sgm (as for process)")
+      ->check(CLI::IsMember({"auto", "sgbm", "sgm"}))
       ->capture_default_str();
   cmd->add_flag("--no-peers", args->no_peers, "skip Open3D ICP, OpenCV DIS and the FEM peers");
   cmd->add_flag("--sweep", args->sweep,
@@ -167,8 +180,11 @@ void add_bench_command(CLI::App& app, const std::string& device) {
     std::fflush(stdout);
 
     std::vector<BackendRun> runs;
-    if (args->backend != "gpu") runs.push_back(run_backend(frames, stick, Backend::cpu, nullptr, args->warmup));
-    if (context) runs.push_back(run_backend(frames, stick, Backend::gpu, context.get(), args->warmup));
+    PipelineOptions pipeline_options;
+    pipeline_options.stereo_method = stereo_method_from_string(args->stereo);
+    if (args->backend != "gpu")
+      runs.push_back(run_backend(frames, stick, Backend::cpu, nullptr, args->warmup, pipeline_options));
+    if (context) runs.push_back(run_backend(frames, stick, Backend::gpu, context.get(), args->warmup, pipeline_options));
     print_runs(runs);
 
     json j = {{"format", "stickbend-bench"},
@@ -195,10 +211,12 @@ void add_bench_command(CLI::App& app, const std::string& device) {
       const BackendRun* cpu = nullptr;
       for (const BackendRun& r : runs)
         if (r.backend == Backend::cpu && !r.last.positions.empty()) cpu = &r;
-      if (cpu)
+      if (cpu) {
         peers["icp"] = icp_peer(*cpu, stick, context.get(), args->repeats);
-      else
-        std::printf("peer ICP skipped: needs a good measured frame on the cpu backend\n");
+        peers["stereo"] = stereo_peer(*cpu, frames, context.get(), args->repeats);
+      } else {
+        std::printf("peers ICP and stereo skipped: need a good measured frame on the cpu backend\n");
+      }
       peers["flow"] = flow_peer(frames, context.get(), args->repeats);
       peers["fem"] = fem_peer(stick, context.get(), args->gpu_fem_iterations);
       print_peers(peers);

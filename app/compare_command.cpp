@@ -92,11 +92,16 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     }
     const PipelineOptions options;
 
-    StageDifference mask{parity::kMotionMask}, prune{parity::kClosestPoint}, icp_t{parity::kIcpTranslation},
+    StageDifference stereo{parity::kStereoDisparity}, stereo_points{parity::kStereoPoints}, mask{parity::kMotionMask},
+        prune{parity::kClosestPoint}, icp_t{parity::kIcpTranslation},
         icp_r{parity::kIcpRotation}, curve{parity::kCurveInliers}, angles{parity::kBendAngles}, shape{parity::kShape};
 
     FramePipeline cpu(stick, frames.shot.calibration, Backend::cpu, nullptr, options);
     FramePipeline gpu_pipeline(stick, frames.shot.calibration, Backend::gpu, context.get(), options);
+    const StereoRectification rectification = make_rectification(frames.shot.calibration);
+    CpuSgmStereo cpu_stereo(rectification, frames.shot.calibration, options.stereo, options.sgm);
+    GpuSgmStereo gpu_stereo(*context, rectification, frames.shot.calibration, options.stereo, options.sgm,
+                            /*read_back_disparity=*/true);
     CpuMotionMask cpu_mask(options.motion);
     GpuMotionMask gpu_mask(*context, options.motion);
     CpuSurfaceCorrespondence cpu_closest;  // the CPU backend's own stage: same algorithm, double
@@ -124,6 +129,25 @@ void add_compare_command(CLI::App& app, const std::string& device) {
       if (!a.ok) failures.push_back("frame " + std::to_string(k) + " cpu: " + a.failure);
       if (!b.ok) failures.push_back("frame " + std::to_string(k) + " gpu: " + b.failure);
       if (a.ok) {
+        // Stereo: SGM over the region the CPU pipeline matched; the GPU's cloud against its own
+        // disparities reprojected on the host.
+        StereoRegion region;
+        region.rect = a.stereo_rect;
+        region.min_disparity = a.stereo_min_disparity;
+        region.num_disparities = a.stereo_disparities;
+        const StereoResult sa = cpu_stereo.run(frames.left[k], frames.right[k], region);
+        const StereoResult sb = gpu_stereo.run(frames.left[k], frames.right[k], region);
+        if (sa.ok && sb.ok) {
+          stereo.add(0, compare_disparities(sa.disparity, sb.disparity).share());
+          const StereoResult again = reproject_disparity(rectification, frames.shot.calibration, sb.disparity, options.stereo);
+          if (again.cloud.size() != sb.cloud.size())
+            stereo_points.add(0, std::numeric_limits<double>::infinity());
+          else
+            for (std::size_t i = 0; i < sb.cloud.size(); ++i)
+              stereo_points.add(0, 1000 * (sb.cloud.points[i] - again.cloud.points[i]).norm());
+        } else {
+          stereo.add(0, std::numeric_limits<double>::infinity());
+        }
         // Second pruning: the CPU's kept cloud against the CPU's shape.
         cpu_closest.set_surface(with_positions(stick.surface, a.positions));
         gpu_closest.set_surface(with_positions(stick.surface, a.positions));
@@ -169,7 +193,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     std::printf("%-16s %6s %12s %12s %12s %13s %8s  %s\n", "stage", "unit", "max", "rms", "tolerance", "within", "", "why");
     json rows = json::array();
     bool all_ok = true;
-    for (const StageDifference* d : {&mask, &prune, &icp_t, &icp_r, &curve, &angles, &shape}) {
+    for (const StageDifference* d : {&stereo, &stereo_points, &mask, &prune, &icp_t, &icp_r, &curve, &angles, &shape}) {
       const std::string within = std::to_string(d->within) + "/" + std::to_string(d->count);
       const parity::Tolerance& t = d->tolerance;
       std::printf("%-16s %6s %12.4g %12.4g %12.4g %13s %8s  %s\n", std::string(t.name).c_str(), std::string(t.unit).c_str(),

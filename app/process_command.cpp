@@ -47,7 +47,7 @@ const CLI::Validator kFinitePositive(
 
 void add_process_command(CLI::App& app, const std::string& device) {
   struct Args {
-    std::string shot, template_dir, out, backend = "cpu", frames, markers;
+    std::string shot, template_dir, out, backend = "cpu", frames, markers, stereo = "auto";
     bool procedural = false, resume = false, no_final_alignment = false, gpu_fem = false;
     fem::StickConstraintWeights weights = PipelineOptions{}.weights;
   };
@@ -75,6 +75,12 @@ void add_process_command(CLI::App& app, const std::string& device) {
   cmd->add_flag("--resume", args->resume,
                 "continue an interrupted run in the same --out (where it holds none, start one: batch and Slurm "
                 "tasks resume every unfinished shot so)");
+  cmd->add_option("--stereo", args->stereo,
+                  "stereo matcher: sgbm (OpenCV), sgm (ours; on the gpu backend the GPU stage, on the cpu backend "
+                  "its plain C++ reference), or auto: sgm on the gpu backend unless the device is a CPU (lavapipe), "
+                  "sgbm otherwise")
+      ->check(CLI::IsMember({"auto", "sgbm", "sgm"}))
+      ->capture_default_str();
   cmd->add_flag("--gpu-fem", args->gpu_fem,
                 "gpu backend: bend step on the GPU solver too (on lavapipe about twice the CPU bend step's time)");
   cmd->add_option("--line-weight", args->weights.line,
@@ -101,6 +107,7 @@ void add_process_command(CLI::App& app, const std::string& device) {
     options.resume = args->resume;
     options.pipeline.final_alignment = !args->no_final_alignment;
     options.pipeline.gpu_bend_solver = args->gpu_fem;
+    options.pipeline.stereo_method = stereo_method_from_string(args->stereo);
     options.pipeline.weights = args->weights;
     const StickTemplate stick =
         args->procedural ? build_template(make_procedural_stick(StickParams{})).stick : load_template(args->template_dir);
@@ -117,8 +124,8 @@ void add_process_command(CLI::App& app, const std::string& device) {
 }
 
 void print_process_summary(const ProcessSummary& s, const std::string& out) {
-  std::printf("processed %d frames (%d resumed) on %s (%s, bend solver %s) in %.1f s; %d failed\n", s.frames,
-              s.resumed_frames, s.backend.c_str(), s.device.c_str(), s.bend_solver.c_str(), s.seconds, s.failed_frames);
+  std::printf("processed %d frames (%d resumed) on %s (%s, stereo %s, bend solver %s) in %.1f s; %d failed\n", s.frames,
+              s.resumed_frames, s.backend.c_str(), s.device.c_str(), s.stereo.c_str(), s.bend_solver.c_str(), s.seconds, s.failed_frames);
   for (const std::string& f : s.failures) std::printf("  %s\n", f.c_str());
   std::printf("maximum bend A-B %.2f deg (frame %d), A-C %.2f deg (frame %d)\n", s.max_angle_ab_deg,
               s.max_angle_ab_frame, s.max_angle_ac_deg, s.max_angle_ac_frame);

@@ -8,12 +8,13 @@ namespace sb::bench {
 using nlohmann::json;
 
 BackendRun run_backend(const LoadedFrames& frames, const StickTemplate& stick, Backend backend, gpu::Context* context,
-                       int warmup) {
+                       int warmup, const PipelineOptions& options) {
   BackendRun run;
   run.backend = backend;
   if (context) run.device = context->device_name();
-  FramePipeline pipeline(stick, frames.shot.calibration, backend, context);
+  FramePipeline pipeline(stick, frames.shot.calibration, backend, context, options);
   run.bend_solver = pipeline.bend_solver_name();
+  run.stereo = pipeline.stereo_name();
   Track track;
   const int count = static_cast<int>(frames.left.size());
   for (int k = 0; k < count; ++k) {
@@ -34,7 +35,10 @@ BackendRun run_backend(const LoadedFrames& frames, const StickTemplate& stick, B
       }
     }
     track.advance(r);
-    if (r.ok && k >= warmup) run.last = std::move(r);
+    if (r.ok && k >= warmup) {
+      run.last = std::move(r);
+      run.last_frame = k;
+    }
   }
   return run;
 }
@@ -53,7 +57,7 @@ json stage_json(const BackendRun& run) {
   json counters = json::object();
   for (const auto& [name, values] : run.counters)
     counters[name] = {{"median", median(values)}, {"p90", percentile(values, 0.9)}, {"frames", values.size()}};
-  return {{"backend", to_string(run.backend)}, {"device", run.device},     {"bend_solver", run.bend_solver},
+  return {{"backend", to_string(run.backend)}, {"device", run.device},     {"bend_solver", run.bend_solver}, {"stereo", run.stereo},
           {"measured_frames", run.measured},   {"failed_frames", run.failed}, {"failures", run.failures},
           {"stages", stages},                  {"counters", counters}};
 }

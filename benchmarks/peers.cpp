@@ -13,6 +13,7 @@
 #include <numbers>
 
 #include "benchmarks/stats.h"
+#include "reconstruction/sgm.h"
 #include "fem_gpu/bend_solver.h"
 #include "fem_gpu/corotational_gpu.h"
 #include "fem_gpu/synthetic_frames.h"
@@ -122,6 +123,45 @@ json icp_peer(const BackendRun& cpu, const StickTemplate& stick, gpu::Context* c
                  {"rmse_mm", q.rmse_mm},
                  {"open3d_inlier_rmse_mm", 1000 * r.inlier_rmse_},
                  {"pose_error_to_fitted", pose_error_json(pose, centroid(cloud))}};
+  return j;
+}
+
+json stereo_peer(const BackendRun& cpu, const LoadedFrames& frames, gpu::Context* context, int repeats) {
+  const auto k = static_cast<std::size_t>(cpu.last_frame);
+  const cv::Mat &left = frames.left[k], &right = frames.right[k];
+  const StereoCalibration& calibration = frames.shot.calibration;
+  const StereoRectification rectification = make_rectification(calibration);
+  StereoRegion region;
+  region.rect = cpu.last.stereo_rect;
+  region.min_disparity = cpu.last.stereo_min_disparity;
+  region.num_disparities = cpu.last.stereo_disparities;
+  const StereoOptions options = PipelineOptions{}.stereo;
+  int full_min = 0, full_count = 0;
+  disparity_window(rectification, options, full_min, full_count);
+  json j = {{"frame", cpu.last_frame},
+            {"width", left.cols},
+            {"height", left.rows},
+            {"full_disparities", full_count},
+            {"region", {{"x", region.rect.x}, {"y", region.rect.y}, {"width", region.rect.width},
+                        {"height", region.rect.height}, {"min_disparity", region.min_disparity},
+                        {"disparities", region.num_disparities}}}};
+  const auto time = [&](StereoStage& stage, const StereoRegion& where, const char* key) {
+    StereoResult r;
+    const double ms = timed_median(repeats, [&] { r = stage.run(left, right, where); });
+    json entry = {{"ms", ms}, {"points", r.cloud.size()}, {"ok", r.ok}};
+    if (r.gpu_ms) entry["gpu_ms"] = *r.gpu_ms;
+    j[key] = entry;
+  };
+  SgbmStereo sgbm(rectification, calibration, options);
+  time(sgbm, StereoRegion{}, "sgbm_full");
+  time(sgbm, region, "sgbm_region");
+  CpuSgmStereo cpu_sgm(rectification, calibration, options);
+  time(cpu_sgm, region, "sgm_cpu_region");
+  if (context) {
+    GpuSgmStereo gpu_sgm(*context, rectification, calibration, options);
+    time(gpu_sgm, region, "sgm_gpu_region");
+    time(gpu_sgm, StereoRegion{}, "sgm_gpu_full");
+  }
   return j;
 }
 

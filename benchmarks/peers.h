@@ -1,6 +1,6 @@
 // The peers `bench` measures beside the pipeline's own stages, on the same data: Open3D's ICP
-// against ours, OpenCV's DIS optical flow against our motion mask, and the GPU FEM solver
-// against the CPU reference (Eigen SimplicialLDLT). Each returns its entry of the bench JSON's
+// against ours, OpenCV SGBM against our SGM, OpenCV's DIS optical flow against our motion mask,
+// and the GPU FEM solver against the CPU reference (Eigen SimplicialLDLT). Each returns its entry of the bench JSON's
 // `peers` (benchmarks/README.md).
 #pragma once
 
@@ -22,6 +22,11 @@ RigidPose offset_pose(const std::vector<Vec3>& cloud);
 // RegistrationICP: `cpu`'s last measured frame's kept cloud against the shape fitted to it,
 // started from offset_pose, with the same distance cut-off and iteration cap.
 nlohmann::json icp_peer(const BackendRun& cpu, const StickTemplate& stick, gpu::Context* context, int repeats);
+
+// Stereo on `cpu`'s last measured frame: OpenCV SGBM over the whole image and over the region
+// the pipeline matched (the stick's rectangle and depth band), and SGM over that region, the CPU
+// reference and (with a context) the GPU stage.
+nlohmann::json stereo_peer(const BackendRun& cpu, const LoadedFrames& frames, gpu::Context* context, int repeats);
 
 // Our motion mask (CPU, GPU) against OpenCV's DIS optical flow (PRESET_FAST) on the last two
 // left images: DIS gives more (a flow field) but a mask needs only |difference|.

@@ -13,9 +13,9 @@
 #define SB_SGM_H
 #include "interface.h"
 
-// Census: 9x7 centre-symmetric pairs, 31 bits; a pair whose right pixel lies outside the right
-// image costs the most.
-SB_CONSTANT(SGM_CENSUS_BITS, 31)
+// Census: 5x5, each neighbour against the centre, 24 bits; a pair whose right pixel lies outside
+// the right image costs the most.
+SB_CONSTANT(SGM_CENSUS_BITS, 24)
 SB_CONSTANT(SGM_MAX_DISPARITIES, 256)
 // Bilinear weights in 1/32 pixel, as integers: the rectified grey levels are exact on both sides.
 SB_CONSTANT(SGM_WEIGHT_BITS, 5)

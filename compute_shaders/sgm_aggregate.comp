@@ -51,7 +51,7 @@ void main() {
         word |= l << (16u * half_index);
       }
       const uint idx = (ly * pc.rw + lx) * pc.pairs + p;
-      // Each half stays below 2^16 (4 (31 + P2)), so the packed words add without carries.
+      // Each half stays below 2^16 (4 (SGM_CENSUS_BITS + P2)), so the packed words add without carries.
       sums[idx] = pc.path == SGM_PATH_LEFT_TO_RIGHT ? word : sums[idx] + word;
     }
     path_min[now][lid] = minimum;

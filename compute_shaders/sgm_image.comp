@@ -43,11 +43,12 @@ void census_of(uint item) {
   const uint rest = item - image * row_pixels;
   const int x = int(rest % pc.width), y = int(pc.y0 + rest / pc.width);
   const uint base = image * pc.width * pc.height;
+  const uint centre = rectified_at(base, x, y);
   uint bits = 0u, bit = 0u;
-  for (int dy = -3; dy <= 0; ++dy)
-    for (int dx = -4; dx <= 4; ++dx) {
-      if (dy == 0 && dx >= 0) break;
-      if (rectified_at(base, x + dx, y + dy) > rectified_at(base, x - dx, y - dy)) bits |= 1u << bit;
+  for (int dy = -2; dy <= 2; ++dy)
+    for (int dx = -2; dx <= 2; ++dx) {
+      if (dx == 0 && dy == 0) continue;
+      if (rectified_at(base, x + dx, y + dy) > centre) bits |= 1u << bit;
       ++bit;
     }
   census[base + uint(y) * pc.width + uint(x)] = bits;

@@ -35,6 +35,7 @@ struct FramePipeline::Stages {
   AxialFrame axial;
   ShaftAxis axis;
   std::vector<std::int32_t> blade_constraint_vertices;  // blade vertices off the constraint line
+  std::unique_ptr<StereoStage> stereo;
   std::unique_ptr<MotionMaskStage> motion;
   std::unique_ptr<IcpStage> icp;
   std::unique_ptr<SurfaceCorrespondenceStage> closest;
@@ -57,6 +58,15 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
   for (std::int32_t v : stick.labels.constraint_line) on_line[static_cast<std::size_t>(v)] = true;
   for (std::int32_t v : stick.labels.blade_vertices)
     if (!on_line[static_cast<std::size_t>(v)]) s.blade_constraint_vertices.push_back(v);
+  StereoMethod stereo = options_.stereo_method;
+  if (stereo == StereoMethod::automatic)
+    stereo = backend == Backend::gpu && context->device().type != "cpu" ? StereoMethod::sgm : StereoMethod::sgbm;
+  if (stereo == StereoMethod::sgbm)
+    s.stereo = std::make_unique<SgbmStereo>(s.rectification, calibration, options_.stereo);
+  else if (backend == Backend::gpu)
+    s.stereo = std::make_unique<GpuSgmStereo>(*context, s.rectification, calibration, options_.stereo, options_.sgm);
+  else
+    s.stereo = std::make_unique<CpuSgmStereo>(s.rectification, calibration, options_.stereo, options_.sgm);
   if (backend == Backend::gpu) {
     s.motion = std::make_unique<GpuMotionMask>(*context, options_.motion);
     s.icp = std::make_unique<GpuIcp>(*context, options_.icp);
@@ -81,6 +91,15 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
 FramePipeline::~FramePipeline() = default;
 
 std::string FramePipeline::bend_solver_name() const { return stages_->bend->name(); }
+
+std::string FramePipeline::stereo_name() const { return stages_->stereo->name(); }
+
+StereoMethod stereo_method_from_string(const std::string& name) {
+  if (name == "auto") return StereoMethod::automatic;
+  if (name == "sgbm") return StereoMethod::sgbm;
+  if (name == "sgm") return StereoMethod::sgm;
+  throw std::invalid_argument("unknown stereo method '" + name + "' (expected auto, sgbm or sgm)");
+}
 
 void Track::good(std::vector<Vec3> positions, const RigidPose& frame_motion) {
   shape = std::move(positions);
@@ -128,15 +147,31 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     throw std::invalid_argument("the track's shape has " + std::to_string(track.shape.size()) +
                                 " vertices, the template " + std::to_string(stick_.surface.vertices.size()));
 
-  // Stereo cloud, then the points on moving pixels.
-  const StereoResult stereo = compute_stereo_cloud(s.rectification, calibration_, left, right, options_.stereo);
-  r.ms["stereo"] = stereo.wall_ms;
-  r.stereo_points = stereo.cloud.size();
-  if (!stereo.ok) return fail("stereo", stereo.failure);
+  // The motion mask first: with the last shape it says where stereo matches. Bad images
+  // fail as stereo's, which names them, before the mask sees them.
+  const auto stereo_start = Clock::now();
+  if (const std::string problem = stereo_input_problem(calibration_, left, right); !problem.empty()) {
+    r.ms["stereo"] = ms_since(stereo_start);
+    return fail("stereo", problem);
+  }
+  const double check_ms = ms_since(stereo_start);
   const MotionMaskResult mask = s.motion->run(neighbour_left, left);
   r.ms["motion_mask"] = mask.wall_ms;
   gpu_time("motion_mask", mask.gpu_ms);
   if (!mask.ok) return fail("motion mask", mask.failure);
+  const auto region_start = Clock::now();
+  const StereoRegion region = options_.restrict_stereo ? stereo_region(s.rectification, options_.stereo, mask.mask,
+                                                                       track.shape, options_.stereo_region)
+                                                       : StereoRegion{};
+  const double region_ms = ms_since(region_start);
+  const StereoResult stereo = s.stereo->run(left, right, region);
+  gpu_time("stereo", stereo.gpu_ms);
+  r.ms["stereo"] = check_ms + region_ms + stereo.wall_ms;
+  r.stereo_points = stereo.cloud.size();
+  r.stereo_rect = stereo.rect;
+  r.stereo_min_disparity = stereo.min_disparity;
+  r.stereo_disparities = stereo.num_disparities;
+  if (!stereo.ok) return fail("stereo", stereo.failure);
   const PruneResult moving = prune_by_mask(stereo.cloud, mask.mask);
   r.ms["motion_mask"] += moving.wall_ms;
   r.moving_points = moving.cloud.size();

@@ -4,7 +4,8 @@
 // bend step and a final rigid alignment. The same sequence runs on either backend: `cpu` uses
 // the CPU references, `gpu` the compute-shader stages (motion mask, ICP with all its iterations
 // and the final alignment, the second pruning's closest points, curve scoring; the bend solve
-// where PipelineOptions::gpu_bend_solver asks), each one submission; stereo (OpenCV SGBM), the
+// where PipelineOptions::gpu_bend_solver asks; stereo where PipelineOptions::stereo_method
+// gives SGM), each one submission; the
 // global alignment (Open3D), the bend search and the medial axis are CPU on both.
 #pragma once
 
@@ -27,6 +28,7 @@
 #include "reconstruction/icp.h"
 #include "reconstruction/medial_axis.h"
 #include "reconstruction/motion_mask.h"
+#include "reconstruction/sgm.h"
 #include "reconstruction/stereo.h"
 #include "reconstruction/surface_correspondence.h"
 #include "stick_template/stick_template.h"
@@ -41,8 +43,21 @@ enum class Backend { cpu, gpu };
 const char* to_string(Backend backend);
 Backend backend_from_string(const std::string& name);  // throws std::invalid_argument
 
+// Which stereo matcher runs. automatic: SGM on the gpu backend on a device that is not a CPU
+// (lavapipe runs it at about a second a frame against SGBM's tens of milliseconds), OpenCV SGBM
+// otherwise; sgm on the cpu backend is the plain C++ reference.
+enum class StereoMethod { automatic, sgbm, sgm };
+StereoMethod stereo_method_from_string(const std::string& name);  // throws std::invalid_argument
+
 struct PipelineOptions {
   StereoOptions stereo;
+  StereoMethod stereo_method = StereoMethod::automatic;
+  SgmOptions sgm;
+  // Stereo matches only where the stick can be (stereo_region: the motion mask and the last
+  // shape, the shape's depth band); off, the whole image over the whole depth range, as a
+  // reference for the tests and the bench.
+  bool restrict_stereo = true;
+  StereoRegionOptions stereo_region;
   MotionMaskOptions motion;
   GlobalAlignmentOptions global;
   // Frame to frame on the moving cloud, which holds the player too: the true pose leaves
@@ -90,6 +105,8 @@ struct FrameResult {
 
   bool global_alignment = false;  // this frame (re)started the track
   std::size_t stereo_points = 0, moving_points = 0, kept_points = 0;
+  cv::Rect stereo_rect;         // rectified left pixels stereo matched
+  int stereo_min_disparity = 0, stereo_disparities = 0;  // the disparity window
   RigidPose motion;             // ICP's rigid move of the previous shape onto this frame
   double icp_fitness = 0, icp_rmse = 0;
   int icp_iterations = 0;
@@ -133,6 +150,7 @@ class FramePipeline {
 
   Backend backend() const { return backend_; }
   std::string bend_solver_name() const;
+  std::string stereo_name() const;  // StereoStage::name of the matcher that runs
 
  private:
   struct Stages;

@@ -29,10 +29,9 @@ inline constexpr Tolerance kStereoDisparity{"stereo_disparity", "share", 5e-3, 0
                                             "the same integer function: 99.5% the same integer disparity"};
 inline constexpr Tolerance kStereoDisparityOff{"stereo_disparity_off", "px", 1.0, 0, "the rest within a pixel"};
 // The cloud from the same disparities: reprojected in float on the device against double, about
-// 1e-7 of 3 m. Its left pixel is the rectification map's source, rounded, against the point
-// projected through camera 0: the same position, so another pixel only at a rounding edge.
+// 1e-7 of 3 m. Its left pixel is the rectification map's source rounded, on both sides.
 inline constexpr Tolerance kStereoPoints{"stereo_points", "mm", 0.01, 0, "float against double at 3 m: 1e-6 m"};
-inline constexpr Tolerance kStereoPixels{"stereo_pixels", "share", 1e-3, 0, "another rounding of the same position"};
+inline constexpr Tolerance kStereoPixels{"stereo_pixels", "share", 0, 0, "the same map entry, rounded the same way"};
 
 // The closest point, its distance and normal where both pick the same triangle: both finish it
 // in double (the device transforms the point as the host does; measured 6e-16 m apart).

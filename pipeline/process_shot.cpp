@@ -138,6 +138,8 @@ json frame_json(int frame, double time_s, const FrameResult& r) {
             {"failure", r.failure},
             {"global_alignment", r.global_alignment},
             {"stereo_points", r.stereo_points},
+            {"stereo_rect", {r.stereo_rect.x, r.stereo_rect.y, r.stereo_rect.width, r.stereo_rect.height}},
+            {"stereo_disparities", r.stereo_disparities},
             {"moving_points", r.moving_points},
             {"points_kept", r.kept_points},
             {"icp_fitness", r.icp_fitness},
@@ -301,6 +303,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
   summary.backend = to_string(options.backend);
   summary.device = context ? context->device_name() : "cpu";
   summary.bend_solver = pipeline.bend_solver_name();
+  summary.stereo = pipeline.stereo_name();
 
   // The result directory: a new one, or the one an interrupted run left (--resume); one writer.
   const DirectoryLock lock(out);
@@ -346,6 +349,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
                  {"backend", summary.backend},
                  {"device", summary.device},
                  {"bend_solver", summary.bend_solver},
+                 {"stereo", summary.stereo},
                  {"template_vertices", stick.surface.vertices.size()},
                  {"template_tets", stick.volume.tets.size()},
                  {"frame_range", {first, end}},

@@ -29,7 +29,7 @@ struct ProcessOptions {
 };
 
 struct ProcessSummary {
-  std::string backend, device, bend_solver;
+  std::string backend, device, bend_solver, stereo;
   int frames = 0, failed_frames = 0, resumed_frames = 0;
   double max_angle_ab_deg = 0, max_angle_ac_deg = 0;
   int max_angle_ab_frame = -1, max_angle_ac_frame = -1;

@@ -41,7 +41,8 @@ cv::Mat rectify_exact(const cv::Mat& image, const cv::Mat& map_x, const cv::Mat&
 
 namespace {
 
-// 9x7 census, centre-symmetric: each pair (p, mirror of p) gives one bit, 31 in all.
+// 5x5 census: each neighbour against the centre, 24 bits. The shaft is 8 to 10 px across, so a
+// wider window straddles both its edges.
 std::vector<std::uint32_t> census(const cv::Mat& image) {
   std::vector<std::uint32_t> out(image.total());
   const auto at = [&](int x, int y) {
@@ -50,10 +51,11 @@ std::vector<std::uint32_t> census(const cv::Mat& image) {
   for (int y = 0; y < image.rows; ++y)
     for (int x = 0; x < image.cols; ++x) {
       std::uint32_t bits = 0, bit = 0;
-      for (int dy = -3; dy <= 0; ++dy)
-        for (int dx = -4; dx <= 4; ++dx) {
-          if (dy == 0 && dx >= 0) break;
-          if (at(x + dx, y + dy) > at(x - dx, y - dy)) bits |= 1u << bit;
+      const std::uint8_t centre = at(x, y);
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+          if (dx == 0 && dy == 0) continue;
+          if (at(x + dx, y + dy) > centre) bits |= 1u << bit;
           ++bit;
         }
       out[static_cast<std::size_t>(y) * image.cols + x] = bits;
@@ -101,7 +103,7 @@ cv::Mat sgm_disparity(const cv::Mat& left_rectified, const cv::Mat& right_rectif
     const std::size_t row = static_cast<std::size_t>(y) * g.width;
     return static_cast<std::uint32_t>(std::popcount(census_left[row + x] ^ census_right[row + xr]));
   };
-  // Cost sums per region pixel and disparity: at most 4 (31 + P2), 16 bits as on the GPU.
+  // Cost sums per region pixel and disparity: at most 4 (SGM_CENSUS_BITS + P2), 16 bits as on the GPU.
   if (4 * (SGM_CENSUS_BITS + o.p2) >= 65536u) throw std::invalid_argument("sgm: P2 too large for 16-bit sums");
   std::vector<std::uint32_t> sums(static_cast<std::size_t>(g.rw) * g.rh * D, 0);
   const auto sum_at = [&](int x, int y, int k) -> std::uint32_t& {
@@ -257,6 +259,7 @@ StereoResult CpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const 
   const cv::Mat disparity = sgm_disparity(left_rect, right_rect, resolved, sgm_);
   const double match_ms = ms_since(match_start);
   StereoResult result = reproject_disparity(rectification_, calibration_, disparity, options_);
+  result.rect = resolved.rect;
   result.min_disparity = resolved.min_disparity;
   result.num_disparities = resolved.num_disparities;
   result.rectify_ms = rectify_ms;

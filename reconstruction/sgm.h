@@ -3,8 +3,9 @@
 // compute the same function.
 //   1. Rectification: bilinear, with the weights rounded to 1/32 pixel and integer sums, so the
 //      grey levels are exact on both sides (0 outside the camera image, as cv::remap).
-//   2. Census: 31 centre-symmetric comparisons in a 9x7 window, replicated border; the cost of a
-//      disparity is the Hamming distance, the most where the right pixel is off the image.
+//   2. Census: each pixel of a 5x5 window against the centre (24 bits), replicated border; the
+//      cost of a disparity is the Hamming distance, the most where the right pixel is off the
+//      image.
 //   3. Four paths (left, right, down, up) with penalties P1 and P2, summed.
 //   4. Winner-take-all (ties to the smaller disparity); invalid at the window's edges (the true
 //      disparity may lie outside) and where the next best outside +-1 is not `uniqueness`
@@ -26,9 +27,12 @@
 namespace sb {
 
 struct SgmOptions {
-  // Penalties on the Hamming cost (0 to 31): libSGM's defaults for the same census.
-  std::uint32_t p1 = 10;
-  std::uint32_t p2 = 120;
+  // Penalties on the Hamming cost (0 to 24). Low, for the shaft: 8 to 10 px across, its
+  // disparity jumps from the background's on both sides, which a high P2 smooths away (on a
+  // synthetic frame, points within 2 mm of the truth: 3,807 at 4/32, 2,080 at libSGM's 10/120,
+  // 2,910 for OpenCV SGBM).
+  std::uint32_t p1 = 4;
+  std::uint32_t p2 = 32;
   std::uint32_t uniqueness_percent = 10;  // as SGBM's uniquenessRatio
   std::uint32_t lr_max_diff = 1;          // as SGBM's disp12MaxDiff
   bool median = true;

@@ -104,6 +104,7 @@ StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const 
   const cv::Size size(calibration_.image_width, calibration_.image_height);
   const StereoRegion resolved = resolve_region(region, rectification_, options_, size);
   const SgmGeometry g = SgmGeometry::of(resolved, size);
+  result.rect = resolved.rect;
   result.min_disparity = g.dmin;
   result.num_disparities = g.disparities;
   const auto W = static_cast<std::uint32_t>(g.width), H = static_cast<std::uint32_t>(g.height);

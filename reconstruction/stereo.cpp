@@ -84,51 +84,37 @@ StereoResult reproject_disparity(const StereoRectification& r, const StereoCalib
     result.failure = "no disparity map (empty or not CV_32F)";
     return result;
   }
-  cv::Mat xyz;
-  cv::reprojectImageTo3D(disparity, xyz, r.Q, false, CV_32F);
   Eigen::Matrix3d R0;
   cv::cv2eigen(r.R0, R0);
+  Eigen::Matrix4d Q;
+  cv::cv2eigen(r.Q, Q);
   const Eigen::Matrix3d rect_to_cam0 = R0.transpose();
-  std::vector<Vec3> points;
-  points.reserve(static_cast<std::size_t>(disparity.total()) / 4);
+  // Only the valid disparities, each once: a full-size reprojection and a projection of every
+  // point back through camera 0 were most of stereo's time.
   for (int v = 0; v < disparity.rows; ++v) {
     const float* d = disparity.ptr<float>(v);
-    const cv::Vec3f* p = xyz.ptr<cv::Vec3f>(v);
     for (int u = 0; u < disparity.cols; ++u) {
       if (!std::isfinite(d[u])) {
         ++result.dropped_non_finite;
         continue;
       }
       ++result.valid_disparities;
-      const cv::Vec3f& x = p[u];
-      if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2]) || x[2] <= 0.0f) {
+      const Eigen::Vector4d x = Q * Eigen::Vector4d(u, v, d[u], 1.0);
+      const Vec3 rectified = x.head<3>() / x.w();
+      if (!rectified.allFinite() || rectified.z() <= 0) {
         ++result.dropped_non_finite;
         continue;
       }
-      const Vec3 cam0 = rect_to_cam0 * Vec3(x[0], x[1], x[2]);
+      const Vec3 cam0 = rect_to_cam0 * rectified;
       if (o.clip_to_depth_range && (cam0.z() < o.min_depth_m || cam0.z() > o.max_depth_m)) {
         ++result.dropped_out_of_range;
         continue;
       }
-      points.push_back(cam0);
-    }
-  }
-  result.cloud.points = std::move(points);
-  // The left-image pixel of each point: project through camera 0's own intrinsics and distortion.
-  if (!result.cloud.points.empty()) {
-    std::vector<cv::Point3d> object(result.cloud.points.size());
-    for (std::size_t i = 0; i < object.size(); ++i) {
-      const Vec3& x = result.cloud.points[i];
-      object[i] = {x.x(), x.y(), x.z()};
-    }
-    cv::Mat K0;
-    cv::eigen2cv(c.K0, K0);
-    std::vector<cv::Point2d> image;
-    cv::projectPoints(object, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K0, c.D0, image);
-    result.cloud.pixels.resize(image.size());
-    for (std::size_t i = 0; i < image.size(); ++i) {
-      const int u = static_cast<int>(std::lround(image[i].x)), v = static_cast<int>(std::lround(image[i].y));
-      result.cloud.pixels[i] = {std::clamp(u, 0, c.image_width - 1), std::clamp(v, 0, c.image_height - 1)};
+      result.cloud.points.push_back(cam0);
+      // The left-image pixel: the one the rectification sampled this pixel from, rounded.
+      const int su = static_cast<int>(std::floor(r.map0x.at<float>(v, u) + 0.5f));
+      const int sv = static_cast<int>(std::floor(r.map0y.at<float>(v, u) + 0.5f));
+      result.cloud.pixels.push_back({std::clamp(su, 0, c.image_width - 1), std::clamp(sv, 0, c.image_height - 1)});
     }
   }
   result.ok = !result.cloud.points.empty();
@@ -138,37 +124,126 @@ StereoResult reproject_disparity(const StereoRectification& r, const StereoCalib
   return result;
 }
 
-StereoResult compute_stereo_cloud(const StereoRectification& r, const StereoCalibration& c, const cv::Mat& left,
-                                  const cv::Mat& right, const StereoOptions& o) {
-  const auto start = Clock::now();
-  if (left.empty() || right.empty() || left.cols != c.image_width || left.rows != c.image_height ||
-      right.size() != left.size()) {
-    StereoResult failed;
-    failed.failure = "stereo: images missing or not at the calibration's size";
-    return failed;
+cv::Point2d rectified_left_pixel(const StereoRectification& r, const Vec3& point) {
+  const cv::Matx33d R0(r.R0);
+  const cv::Matx34d P0(r.P0);
+  const cv::Vec3d x = R0 * cv::Vec3d(point.x(), point.y(), point.z());
+  const cv::Vec3d h = P0 * cv::Vec4d(x[0], x[1], x[2], 1.0);
+  return {h[0] / h[2], h[1] / h[2]};
+}
+
+StereoRegion stereo_region(const StereoRectification& r, const StereoOptions& stereo, const cv::Mat& motion_mask,
+                           const std::vector<Vec3>& last_shape, const StereoRegionOptions& o) {
+  const cv::Rect image(0, 0, r.map0x.cols, r.map0x.rows);
+  // The bounding rectangle of a dilation by a square is the bounding rectangle grown by its
+  // half-width: no image is dilated.
+  const auto grown = [](const cv::Rect& box, int by) {
+    return cv::Rect(box.x - by, box.y - by, box.width + 2 * by, box.height + 2 * by);
+  };
+  cv::Rect covered;
+  if (!motion_mask.empty()) {
+    cv::Mat rectified;
+    cv::remap(motion_mask, rectified, r.map0x, r.map0y, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(0));
+    const int n = o.noise_px;
+    cv::erode(rectified, rectified, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * n + 1, 2 * n + 1)));
+    const cv::Rect moving = cv::boundingRect(rectified);
+    // The erosion took noise_px off each side of what it kept.
+    if (!moving.empty()) covered = grown(moving, n + o.dilation_px);
   }
+  StereoRegion region;
+  if (!last_shape.empty()) {
+    const cv::Matx33d R0(r.R0);
+    double nearest = std::numeric_limits<double>::infinity(), farthest = -nearest;
+    double u0 = nearest, v0 = nearest, u1 = farthest, v1 = farthest;
+    for (const Vec3& p : last_shape) {
+      const double depth = (R0 * cv::Vec3d(p.x(), p.y(), p.z()))[2];
+      nearest = std::min(nearest, depth);
+      farthest = std::max(farthest, depth);
+      if (depth <= 0) continue;
+      const cv::Point2d q = rectified_left_pixel(r, p);
+      u0 = std::min(u0, q.x), v0 = std::min(v0, q.y), u1 = std::max(u1, q.x), v1 = std::max(v1, q.y);
+    }
+    if (u0 <= u1) {
+      // Clamped to just outside the image first: a vertex near the camera plane projects anywhere.
+      const auto at = [](double x, int size) {
+        return static_cast<int>(std::floor(std::clamp(x, -1.0, static_cast<double>(size))));
+      };
+      covered |= grown(cv::Rect(cv::Point(at(u0, image.width), at(v0, image.height)),
+                                cv::Point(at(u1, image.width) + 1, at(v1, image.height) + 1)),
+                       o.dilation_px);
+    }
+    StereoOptions band = stereo;
+    band.min_depth_m = std::max(stereo.min_depth_m, nearest - o.depth_margin_m);
+    band.max_depth_m = std::min(stereo.max_depth_m, farthest + o.depth_margin_m);
+    // A shape outside the depth range leaves the full window.
+    if (band.min_depth_m < band.max_depth_m)
+      disparity_window(r, band, region.min_disparity, region.num_disparities);
+  }
+  region.rect = covered & image;
+  return region;
+}
+
+std::string stereo_input_problem(const StereoCalibration& c, const cv::Mat& left, const cv::Mat& right) {
+  if (left.empty() || right.empty() || left.cols != c.image_width || left.rows != c.image_height ||
+      right.size() != left.size())
+    return "stereo: images missing or not at the calibration's size";
   const bool blank[2] = {is_blank(left), is_blank(right)};
   if (blank[0] || blank[1]) {
-    StereoResult failed;
     const char* which = blank[0] && blank[1] ? "both images are" : blank[0] ? "camera 0's image is" : "camera 1's image is";
-    failed.failure = std::string("stereo: ") + which + " blank (every pixel the same): a capped lens, no light or a dead camera?";
-    return failed;
+    return std::string("stereo: ") + which + " blank (every pixel the same): a capped lens, no light or a dead camera?";
   }
-  if (cv::norm(left, right, cv::NORM_INF) == 0) {
+  if (cv::norm(left, right, cv::NORM_INF) == 0)
+    return "stereo: the left and right images are identical (one camera's frame twice?)";
+  return {};
+}
+
+StereoResult compute_stereo_cloud(const StereoRectification& r, const StereoCalibration& c, const cv::Mat& left,
+                                  const cv::Mat& right, const StereoOptions& o, const StereoRegion& region) {
+  const auto start = Clock::now();
+  if (std::string problem = stereo_input_problem(c, left, right); !problem.empty()) {
     StereoResult failed;
-    failed.failure = "stereo: the left and right images are identical (one camera's frame twice?)";
+    failed.failure = std::move(problem);
     return failed;
   }
+  SgbmOptions sgbm = o.sgbm;
+  if (region.has_window()) {
+    sgbm.min_disparity = region.min_disparity;
+    sgbm.num_disparities = (region.num_disparities + 15) / 16 * 16;  // SGBM takes multiples of 16
+  } else {
+    disparity_window(r, o, sgbm.min_disparity, sgbm.num_disparities);
+  }
+  const cv::Rect image(0, 0, left.cols, left.rows);
+  const cv::Rect rect = region.whole_image() ? image : region.rect & image;
+  if (rect.empty()) {
+    StereoResult failed;
+    failed.failure = "stereo: the region to match lies outside the image";
+    return failed;
+  }
+  // SGBM leaves a crop's first (min + num) columns unmatched, and its last -min where min < 0:
+  // the right image's match of a pixel lies that far to its left (or right).
+  const int m = o.region_margin_px;
+  const int left_reach = std::max(0, sgbm.min_disparity + sgbm.num_disparities);
+  const int right_reach = std::max(0, -sgbm.min_disparity);
+  const cv::Rect crop = cv::Rect(cv::Point(rect.x - left_reach - m, rect.y - m),
+                                 cv::Point(rect.br().x + right_reach + m, rect.br().y + m)) &
+                        image;
+  // Remapping through the maps' crop rectifies the crop alone: each entry names its own pixel's source.
   cv::Mat left_rect, right_rect;
-  cv::remap(to_mono(left), left_rect, r.map0x, r.map0y, cv::INTER_LINEAR);
-  cv::remap(to_mono(right), right_rect, r.map1x, r.map1y, cv::INTER_LINEAR);
+  cv::remap(to_mono(left), left_rect, r.map0x(crop), r.map0y(crop), cv::INTER_LINEAR);
+  cv::remap(to_mono(right), right_rect, r.map1x(crop), r.map1y(crop), cv::INTER_LINEAR);
   const double rectify_ms = ms_since(start);
   const auto sgbm_start = Clock::now();
-  SgbmOptions sgbm = o.sgbm;
-  disparity_window(r, o, sgbm.min_disparity, sgbm.num_disparities);
-  const cv::Mat disparity = compute_disparity(left_rect, right_rect, sgbm);
+  const cv::Mat matched = compute_disparity(left_rect, right_rect, sgbm);
+  cv::Mat disparity;
+  if (rect == image) {
+    disparity = matched;
+  } else {
+    disparity = cv::Mat(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+    matched(rect - crop.tl()).copyTo(disparity(rect));
+  }
   const double sgbm_ms = ms_since(sgbm_start);
   StereoResult result = reproject_disparity(r, c, disparity, o);
+  result.rect = rect;
   result.min_disparity = sgbm.min_disparity;
   result.num_disparities = sgbm.num_disparities;
   result.rectify_ms = rectify_ms;
@@ -242,17 +317,8 @@ StereoOrderCheck check_stereo_order(const StereoRectification& r, const cv::Mat&
   return check;
 }
 
-std::string stereo_input_problem(const StereoCalibration& c, const cv::Mat& left, const cv::Mat& right) {
-  if (left.empty() || right.empty() || left.cols != c.image_width || left.rows != c.image_height ||
-      right.size() != left.size())
-    return "stereo: images missing or not at the calibration's size";
-  const bool blank[2] = {is_blank(left), is_blank(right)};
-  if (blank[0] || blank[1]) {
-    const char* which = blank[0] && blank[1] ? "both images are" : blank[0] ? "camera 0's image is" : "camera 1's image is";
-    return std::string("stereo: ") + which + " blank (every pixel the same): a capped lens, no light or a dead camera?";
-  }
-  if (cv::norm(left, right, cv::NORM_INF) == 0) return "stereo: the left and right images are identical (one camera's frame twice?)";
-  return {};
+StereoResult SgbmStereo::run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region) {
+  return compute_stereo_cloud(rectification_, calibration_, left, right, options_, region);
 }
 
 }  // namespace sb

@@ -1,12 +1,14 @@
-// Stereo point cloud of one frame: rectify from the calibration, OpenCV StereoSGBM (3-way),
-// reproject into camera-0 coordinates. Every point keeps the left-image (unrectified camera-0)
-// pixel it projects to, so image-space masks apply to it.
+// Stereo point cloud of one frame: rectify from the calibration, match (OpenCV StereoSGBM 3-way
+// here; SGM in reconstruction/sgm.h), reproject into camera-0 coordinates. Every point keeps
+// the left-image (unrectified camera-0) pixel its rectified pixel was sampled from, so
+// image-space masks apply to it.
 #pragma once
 
 #include <opencv2/core/mat.hpp>
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "capture/stereo_calibration.h"
 #include "geometry/types.h"
@@ -38,6 +40,11 @@ struct StereoOptions {
   SgbmOptions sgbm;  // min_disparity / num_disparities are overwritten from the depth range
   // Points outside the depth range after reprojection are dropped too.
   bool clip_to_depth_range = true;
+  // With a StereoRegion: context matched around its rectangle and cut off afterwards. SGBM's
+  // cost paths start afresh at the crop's edges, so the disparities they reach differ from the
+  // whole image's until the paths forget where they started: with 16 px, 99.7% of the moving
+  // pixels' disparities are the whole image's on a synthetic shot (0 px: 99.4%, 64 px: 99.9%).
+  int region_margin_px = 16;
 };
 
 // Where matching runs: a rectangle of the rectified left image and a disparity window
@@ -68,6 +75,7 @@ struct StereoResult {
   std::string failure;     // why the frame produced no cloud
   PointCloud cloud;        // camera-0 frame, meters; pixels = left (unrectified) image pixels
   cv::Mat disparity;       // CV_32F, rectified left geometry, NaN = invalid
+  cv::Rect rect;           // rectified left pixels matched (the whole image without a region)
   int min_disparity = 0, num_disparities = 0;
   std::size_t valid_disparities = 0;
   std::size_t dropped_non_finite = 0;  // NaN/inf disparities or reprojections
@@ -80,20 +88,58 @@ struct StereoResult {
 void disparity_window(const StereoRectification& rectification, const StereoOptions& options, int& min_disparity,
                       int& num_disparities);
 
+// The pixel of a camera-0 point in the rectified left image (P0 applied to R0 x).
+cv::Point2d rectified_left_pixel(const StereoRectification& rectification, const Vec3& point);
+
+struct StereoRegionOptions {
+  // Moving blobs narrower than 2 noise_px + 1 px either way are left out (an erosion): sensor
+  // noise over the mask's threshold marks lone pixels, 3 x 3 after the mask's own max filter,
+  // scattered over the whole view, which would stretch the rectangle to the image's corners
+  // (on a synthetic shot at one sample a pixel, 48% of the image with it, 73% without). The
+  // stick's and the player's blobs are wider.
+  int noise_px = 2;
+  // The mask's and the shape's rectangles grow by this much: the mask, remapped with nearest
+  // neighbours, is off by up to a pixel; SGBM's 5 px block reaches 2 px further; and a shape
+  // vertex is not the stick's edge (the shaft is about 3 cm, some 10 px, across at 2.7 m).
+  int dilation_px = 8;
+  // The last shape's rectified depth band grows by this much each way: a blade at 30 m/s moves
+  // 11 cm a frame, toward or away from the cameras; twice that leaves room for a frame lost
+  // (the track then keeps the older shape) and for the bend springing back.
+  double depth_margin_m = 0.25;
+};
+
+// Where the stick can be this frame: the bounding rectangle of the motion mask (unrectified
+// left image, CV_8U, non-zero = moving) remapped into the rectified left image, less its noise,
+// and of the last shape (template vertices, camera 0, m) projected there, each dilated; the
+// disparity window of the shape's rectified depth band, clipped to the options' depth range.
+// An empty shape (the first frame of a track) gives the full window; an empty mask and shape,
+// the whole image.
+StereoRegion stereo_region(const StereoRectification& rectification, const StereoOptions& stereo,
+                           const cv::Mat& motion_mask, const std::vector<Vec3>& last_shape,
+                           const StereoRegionOptions& options = {});
+
 // Every pixel the same: a capped lens, no light, a dead camera.
 bool is_blank(const cv::Mat& image);
+
+// Why a pair cannot give a cloud: not at the calibration's size, a blank image, the same image
+// twice; empty if it can. compute_stereo_cloud checks it first; the pipeline too, before the
+// motion mask, which a blank image would fail with a less telling reason.
+std::string stereo_input_problem(const StereoCalibration& calibration, const cv::Mat& left, const cv::Mat& right);
 
 // A camera image as the stages read it: mono8 as it is, BGR (rgb8 shots) converted to grey.
 cv::Mat to_mono(const cv::Mat& image);
 
-// Why a pair cannot be matched (empty: it can): missing or not at the calibration's size, a
-// blank image, or the same image twice.
-std::string stereo_input_problem(const StereoCalibration& calibration, const cv::Mat& left, const cv::Mat& right);
-
 // left/right: mono8 (or BGR, converted) images of cameras 0 and 1 at the calibration's size.
 // A blank image, or identical images (one camera's frame twice), fail the frame with the reason.
+// With a region, SGBM matches a crop of both rectified images to the same columns (disparities,
+// differences of x, stay as they are) over the region's window: the rectangle, widened by
+// StereoOptions::region_margin_px, and further left by the window's largest disparity, which
+// the rectangle's left column matches against (right by the most negative one, where the window
+// has any). The disparity map stays full size, NaN outside the rectangle; the points keep their
+// left-image pixels.
 StereoResult compute_stereo_cloud(const StereoRectification& rectification, const StereoCalibration& calibration,
-                                  const cv::Mat& left, const cv::Mat& right, const StereoOptions& options = {});
+                                  const cv::Mat& left, const cv::Mat& right, const StereoOptions& options = {},
+                                  const StereoRegion& region = {});
 
 // Reprojection on its own (exposed so bad disparities can be tested): disparity in rectified
 // left geometry, CV_32F, NaN/inf/<= 0 entries dropped.

@@ -92,6 +92,13 @@ TEST(Bench, WritesTheDocumentedJsonWithMeasuredTimes) {
     EXPECT_TRUE(std::isfinite(icp.at(k).at("rmse_mm").get<double>()));
   }
   EXPECT_GT(j["peers"].at("flow").at("opencv_dis_fast_ms").get<double>(), 0);
+  // Stereo: SGBM whole and restricted, SGM's reference and GPU stage on the region, same frame.
+  for (const char* key : {"sgbm_full", "sgbm_region", "sgm_cpu_region", "sgm_gpu_region", "sgm_gpu_full"}) {
+    const json& stereo = j["peers"].at("stereo").at(key);
+    EXPECT_GT(stereo.at("ms").get<double>(), 0) << key;
+    EXPECT_TRUE(stereo.at("ok").get<bool>()) << key;
+    EXPECT_GT(stereo.at("points").get<std::size_t>(), 1000u) << key;
+  }
   EXPECT_GT(j["peers"].at("fem").at("cpu_ldlt").at("ms").get<double>(), 0);
   EXPECT_LE(j["peers"]["fem"].at("gpu").at("linear_iterations").get<int>(), 50 + 100)
       << "capped (plus at most one spectrum estimate)";
@@ -111,6 +118,7 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
   std::set<std::string> names;
   // Each row checks against the parity table the tests use (pipeline/parity.h).
   const std::map<std::string, sb::parity::Tolerance> table = {
+      {"stereo_disparity", sb::parity::kStereoDisparity}, {"stereo_points", sb::parity::kStereoPoints},
       {"motion_mask", sb::parity::kMotionMask}, {"prune_distance", sb::parity::kClosestPoint},
       {"icp_translation", sb::parity::kIcpTranslation}, {"icp_rotation", sb::parity::kIcpRotation},
       {"curve_inliers", sb::parity::kCurveInliers}, {"bend_angles", sb::parity::kBendAngles}, {"shape", sb::parity::kShape}};
@@ -128,8 +136,8 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
     EXPECT_EQ(row.at("within").get<std::size_t>(), row["count"].get<std::size_t>())
         << name << ": every difference is within a tolerance its maximum is";
   }
-  EXPECT_EQ(names, (std::set<std::string>{"motion_mask", "prune_distance", "icp_translation", "icp_rotation",
-                                          "curve_inliers", "bend_angles", "shape"}));
+  EXPECT_EQ(names, (std::set<std::string>{"stereo_disparity", "stereo_points", "motion_mask", "prune_distance",
+                                          "icp_translation", "icp_rotation", "curve_inliers", "bend_angles", "shape"}));
 }
 
 TEST(Bench, BadInputIsReportedNotCrashed) {

@@ -8,6 +8,7 @@ stickbend_add_test(pipeline_tests
   # 33, 30 and 22 s alone
   SLOW Process.CpuBackendMatchesTheTruth 120
        ProcessGpu.SameAnglesAsTheCpuBackend 120
+       ProcessGpu.GpuStereoFollowsTheTruth 120
        Process.ResumeContinuesWhereTheRunStopped 90)
 stickbend_add_test(pipeline_shaft_curve_tests
   SOURCES pipeline_shaft_curve_test.cpp

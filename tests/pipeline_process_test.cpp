@@ -145,6 +145,29 @@ TEST_F(ProcessGpu, SameAnglesAsTheCpuBackend) {
   EXPECT_LE(worst, 0.1);
 }
 
+// The GPU backend with its own stereo (SGM on the device; `auto` keeps OpenCV SGBM on lavapipe)
+// answers to the truth as the CPU backend does.
+TEST_F(ProcessGpu, GpuStereoFollowsTheTruth) {
+  ProcessOptions o;
+  o.backend = Backend::gpu;
+  o.context = &context();
+  o.pipeline.stereo_method = StereoMethod::sgm;
+  const fs::path out = scratch() / "gpu_sgm";
+  const ProcessSummary s = process_shot(short_shot().dir, short_shot().stick, out, o);
+  std::cout << "gpu (" << s.device << ", stereo " << s.stereo << "): median stereo " << s.median_ms.at("stereo")
+            << " ms, total " << s.median_ms.at("total") << " ms per frame\n";
+  EXPECT_EQ(s.stereo, "sgm-gpu");
+  EXPECT_EQ(read_json(out / "report.json").at("stereo").get<std::string>(), "sgm-gpu");
+  EXPECT_EQ(s.failed_frames, 0);
+  const ShotEvaluation e = evaluate_reconstruction(out, short_shot().dir);
+  std::cout << "max bend error A-B " << e.max_angle_ab_error_deg << ", A-C " << e.max_angle_ac_error_deg
+            << " deg; mean shaft RMS " << e.mean_shaft_rms_mm << " mm\n";
+  // The accuracy asked of both backends: 1.0 degree and 5 mm.
+  EXPECT_LE(std::abs(e.max_angle_ab_error_deg), 1.0);
+  EXPECT_LE(std::abs(e.max_angle_ac_error_deg), 1.0);
+  EXPECT_LE(e.mean_shaft_rms_mm, 5.0);
+}
+
 TEST(Process, ResumeContinuesWhereTheRunStopped) {
   const fs::path out = scratch() / "resumed";
   // Interrupted after its fourth frame, as a kill would leave it (report.json written each frame).

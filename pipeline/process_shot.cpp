@@ -139,6 +139,7 @@ json frame_json(int frame, double time_s, const FrameResult& r) {
             {"global_alignment", r.global_alignment},
             {"stereo_points", r.stereo_points},
             {"stereo_rect", {r.stereo_rect.x, r.stereo_rect.y, r.stereo_rect.width, r.stereo_rect.height}},
+            {"stereo_min_disparity", r.stereo_min_disparity},
             {"stereo_disparities", r.stereo_disparities},
             {"moving_points", r.moving_points},
             {"points_kept", r.kept_points},

@@ -263,7 +263,7 @@ StereoResult CpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const 
   result.min_disparity = resolved.min_disparity;
   result.num_disparities = resolved.num_disparities;
   result.rectify_ms = rectify_ms;
-  result.sgbm_ms = match_ms;
+  result.match_ms = match_ms;
   result.wall_ms = ms_since(start);
   return result;
 }

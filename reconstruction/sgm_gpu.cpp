@@ -189,7 +189,7 @@ StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const 
     batch.download(disparity, region_disparity);
   }
   const gpu::BatchTimings timings = batch.submit();
-  result.sgbm_ms = timings.wall_ms;
+  result.match_ms = timings.wall_ms;
 
   const auto read_start = std::chrono::steady_clock::now();
   const std::vector<std::uint32_t> cloud = total[0] > 0 ? points.download<std::uint32_t>(4 * std::size_t{total[0]})

@@ -241,13 +241,13 @@ StereoResult compute_stereo_cloud(const StereoRectification& r, const StereoCali
     disparity = cv::Mat(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
     matched(rect - crop.tl()).copyTo(disparity(rect));
   }
-  const double sgbm_ms = ms_since(sgbm_start);
+  const double match_ms = ms_since(sgbm_start);
   StereoResult result = reproject_disparity(r, c, disparity, o);
   result.rect = rect;
   result.min_disparity = sgbm.min_disparity;
   result.num_disparities = sgbm.num_disparities;
   result.rectify_ms = rectify_ms;
-  result.sgbm_ms = sgbm_ms;
+  result.match_ms = match_ms;
   result.wall_ms = ms_since(start);
   return result;
 }

@@ -80,7 +80,7 @@ struct StereoResult {
   std::size_t valid_disparities = 0;
   std::size_t dropped_non_finite = 0;  // NaN/inf disparities or reprojections
   std::size_t dropped_out_of_range = 0;
-  double rectify_ms = 0, sgbm_ms = 0, reproject_ms = 0, wall_ms = 0;
+  double rectify_ms = 0, match_ms = 0, reproject_ms = 0, wall_ms = 0;
   std::optional<double> gpu_ms;  // the GPU stage's, from timestamps
 };
 

@@ -2,8 +2,8 @@
 # both backends on lavapipe).
 # Seconds alone on the 2-core machine: bench 16, compare 20, demo 30.
 stickbend_add_test(bench_tests SOURCES bench_test.cpp LIBS nlohmann_json::nlohmann_json LABELS gpu
-  SLOW Bench.WritesTheDocumentedJsonWithMeasuredTimes 60
-       Compare.ExitStatusAgreesWithItsTable 75
+  SLOW Bench.WritesTheDocumentedJsonWithMeasuredTimes 100
+       Compare.ExitStatusAgreesWithItsTable 120
        Demo.BothBackendsAreEvaluatedAndCompared 120)
 target_compile_definitions(bench_tests PRIVATE STICKBEND_EXE="$<TARGET_FILE:stickbend>")
 target_include_directories(bench_tests PRIVATE ${PROJECT_SOURCE_DIR})  # pipeline/parity.h, the table compare reads

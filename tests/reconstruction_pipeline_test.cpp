@@ -104,7 +104,7 @@ TEST(ReconstructionPipeline, StereoCloudLiesOnTheTruthStick) {
   const double median_mm = 1000 * near[near.size() / 2];
   std::cout << "stereo frame 2: " << r.cloud.size() << " points (disparities " << r.min_disparity << " + "
             << r.num_disparities << "), " << near.size() << " within 1 cm of the stick, median distance " << median_mm
-            << " mm; rectify " << r.rectify_ms << " ms, sgbm " << r.sgbm_ms << " ms, reproject " << r.reproject_ms
+            << " mm; rectify " << r.rectify_ms << " ms, match " << r.match_ms << " ms, reproject " << r.reproject_ms
             << " ms\n";
   EXPECT_LT(median_mm, 3.0);
   // Pixels are the left image's: the stick pixels land on the truth mesh's projection.

@@ -176,7 +176,7 @@ StereoRegion stereo_region(const StereoRectification& r, const StereoOptions& st
     band.min_depth_m = std::max(stereo.min_depth_m, nearest - o.depth_margin_m);
     band.max_depth_m = std::min(stereo.max_depth_m, farthest + o.depth_margin_m);
     // A shape outside the depth range leaves the full window.
-    if (band.min_depth_m < band.max_depth_m)
+    if (o.depth_band && band.min_depth_m < band.max_depth_m)
       disparity_window(r, band, region.min_disparity, region.num_disparities);
   }
   region.rect = covered & image;

@@ -144,7 +144,8 @@ TEST(StereoRegion, RestrictedMatchesTheWholeImageOnTheStick) {
     const StereoPair previous = read_stereo_pair(d.shot, f - 1), pair = read_stereo_pair(d.shot, f);
     const MotionMaskResult mask = motion.run(previous.left, pair.left);
     ASSERT_TRUE(mask.ok) << mask.failure;
-    const StereoRegion region = stereo_region(r, options, mask.mask, truth_mesh(f - 1).vertices);
+    const StereoRegion region =
+        stereo_region(r, options, mask.mask, truth_mesh(f - 1).vertices, StereoRegionOptions{.depth_band = true});
     ASSERT_FALSE(region.whole_image());
     ASSERT_TRUE(region.has_window());
     StereoRegion crop = region;
@@ -211,12 +212,12 @@ TEST(StereoRegion, ThePipelineMatchesTheRegionOfTheMaskAndTheTrack) {
   const StereoRegion region = stereo_region(d.rectification, StereoOptions{}, mask.mask, track.shape);
   const FrameResult r = restricted.run(pair.left, pair.right, previous.left, track);
   ASSERT_TRUE(r.ok) << r.failure;
-  EXPECT_EQ(r.stereo_rect, region.rect);
-  EXPECT_EQ(r.stereo_disparities, region.num_disparities);
-  const FrameResult w = whole.run(pair.left, pair.right, previous.left, track);
-  ASSERT_TRUE(w.ok) << w.failure;
   int full_min = 0, full_num = 0;
   disparity_window(d.rectification, StereoOptions{}, full_min, full_num);
+  EXPECT_EQ(r.stereo_rect, region.rect);
+  EXPECT_EQ(r.stereo_disparities, region.has_window() ? region.num_disparities : full_num);
+  const FrameResult w = whole.run(pair.left, pair.right, previous.left, track);
+  ASSERT_TRUE(w.ok) << w.failure;
   EXPECT_EQ(w.stereo_rect, cv::Rect(0, 0, d.shot.calibration.image_width, d.shot.calibration.image_height));
   EXPECT_EQ(w.stereo_disparities, full_num);
   // The first frame of a track: the mask's rectangle over the full window.

@@ -121,7 +121,7 @@ TEST(Stereo, RegionCoversTheMaskAndTheShape) {
   mask(cv::Rect(60, 2, 3, 3)).setTo(255);
   // A shaft 5 to 6 m away across the left half of the view.
   const std::vector<Vec3> shape = {{-0.9, -0.3, 5.0}, {-0.5, -0.2, 5.5}, {-0.2, -0.1, 6.0}};
-  const StereoRegionOptions ro;
+  const StereoRegionOptions ro{.depth_band = true};
   const StereoRegion region = stereo_region(r, o, mask, shape, ro);
   ASSERT_FALSE(region.whole_image());
   // The toy rectification barely moves a pixel: the blob stays within the dilation's reach.
@@ -148,6 +148,8 @@ TEST(Stereo, RegionCoversTheMaskAndTheShape) {
   // The first frame of a track: the mask's rectangle, the full window.
   const StereoRegion first = stereo_region(r, o, mask, {}, ro);
   EXPECT_FALSE(first.has_window());
+  // The default: the rectangle, not the band.
+  EXPECT_FALSE(stereo_region(r, o, mask, shape).has_window());
   EXPECT_TRUE(first.rect.contains(blob.tl()) && first.rect.contains(blob.br() - cv::Point(1, 1))) << first.rect;
   EXPECT_FALSE(first.rect.contains(cv::Point(61, 3))) << first.rect;
   EXPECT_TRUE(stereo_region(r, o, cv::Mat(48, 64, CV_8U, cv::Scalar(0)), {}, ro).whole_image());

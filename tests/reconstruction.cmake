@@ -48,7 +48,8 @@ stickbend_add_test(sgm_test
 stickbend_add_test(stereo_region_test
   SOURCES stereo_region_test.cpp
   LIBS stickbend_pipeline stickbend_reconstruction stickbend_synth stickbend_capture
-  LABELS cpu reconstruction)
+  LABELS cpu reconstruction
+  TIMEOUT 60)  # each about 12 s alone (the shot is made in both)
 stickbend_add_test(reconstruction_pipeline_test
   SOURCES reconstruction_pipeline_test.cpp
   LIBS stickbend_reconstruction stickbend_synth stickbend_capture opencv_video opencv_imgproc

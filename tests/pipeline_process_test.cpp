@@ -152,7 +152,6 @@ TEST_F(ProcessGpu, GpuStereoFollowsTheTruth) {
   o.backend = Backend::gpu;
   o.context = &context();
   o.pipeline.stereo_method = StereoMethod::sgm;
-  o.end_frame = 6;  // on lavapipe SGM takes about 2 s a frame
   const fs::path out = scratch() / "gpu_sgm";
   const ProcessSummary s = process_shot(short_shot().dir, short_shot().stick, out, o);
   std::cout << "gpu (" << s.device << ", stereo " << s.stereo << "): median stereo " << s.median_ms.at("stereo")

@@ -106,11 +106,12 @@ struct StereoRegionOptions {
   // 11 cm a frame, toward or away from the cameras; twice that leaves room for a frame lost
   // (the track then keeps the older shape) and for the bend springing back.
   double depth_margin_m = 0.25;
-  // Narrow the window to that band. Off: matching over a narrower window changes SGBM's path
-  // costs (each step's penalty counts from the cheapest disparity in the window), and on the
-  // six 60-frame shots it moved slap seed 41's peak A-B from -0.97 to -1.11 deg off the truth
-  // and its shaft RMS from 3.07 to 3.99 mm (the crop alone: 99.7% the same disparities).
-  bool depth_band = false;
+  // Narrow the window to that band. A narrower window changes SGBM's path costs (each step's
+  // penalty counts from the cheapest disparity in the window), and the release frames react
+  // either way: on slap seed 41 (60 frames) the band took the peak A-B error from -0.97 to
+  // -1.11 deg and the shaft RMS from 3.07 to 3.99 mm; on the process test's seed 7 the full
+  // window took the shaft RMS from 3.88 to 5.32 mm.
+  bool depth_band = true;
 };
 
 // Where the stick can be this frame: the bounding rectangle of the motion mask (unrectified

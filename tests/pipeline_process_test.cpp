@@ -152,9 +152,8 @@ TEST_F(ProcessGpu, GpuStereoFollowsTheTruth) {
   o.backend = Backend::gpu;
   o.context = &context();
   o.pipeline.stereo_method = StereoMethod::sgm;
-  // The depth band's narrower window keeps this under a minute on lavapipe (measured with it:
-  // A-B -0.43, A-C -0.66 deg, 2.55 mm; without, as by default: -0.14, -0.27 deg, 3.05 mm).
-  o.pipeline.stereo_region.depth_band = true;
+  // With the depth band (the default) about a minute on lavapipe: A-B -0.43, A-C -0.66 deg,
+  // 2.55 mm; with the full window 110 s under load (-0.14, -0.27 deg, 3.05 mm).
   const fs::path out = scratch() / "gpu_sgm";
   const ProcessSummary s = process_shot(short_shot().dir, short_shot().stick, out, o);
   std::cout << "gpu (" << s.device << ", stereo " << s.stereo << "): median stereo " << s.median_ms.at("stereo")

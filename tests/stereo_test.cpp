@@ -148,8 +148,6 @@ TEST(Stereo, RegionCoversTheMaskAndTheShape) {
   // The first frame of a track: the mask's rectangle, the full window.
   const StereoRegion first = stereo_region(r, o, mask, {}, ro);
   EXPECT_FALSE(first.has_window());
-  // The default: the rectangle, not the band.
-  EXPECT_FALSE(stereo_region(r, o, mask, shape).has_window());
   EXPECT_TRUE(first.rect.contains(blob.tl()) && first.rect.contains(blob.br() - cv::Point(1, 1))) << first.rect;
   EXPECT_FALSE(first.rect.contains(cv::Point(61, 3))) << first.rect;
   EXPECT_TRUE(stereo_region(r, o, cv::Mat(48, 64, CV_8U, cv::Scalar(0)), {}, ro).whole_image());

@@ -13,7 +13,8 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
     sgm_image.comp
     sgm_aggregate.comp
     sgm_disparity.comp
-    sgm_cloud.comp)
+    sgm_cloud.comp
+    sgm_resident.comp)
 target_include_directories(stickbend_shaders PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 
 # Kernels that only the runtime tests dispatch; a separate library so the app does not carry them.

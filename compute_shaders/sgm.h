@@ -56,14 +56,32 @@ SB_CONSTANT(SGM_MODE_FILTER, 2)        // items: rw rh
 SB_CONSTANT(SGM_CLOUD_BINDING_DISPARITY, 0)
 SB_CONSTANT(SGM_CLOUD_BINDING_MAPS, 1)
 SB_CONSTANT(SGM_CLOUD_BINDING_CAMERA, 2)  // float: SGM_CAMERA_* below
-SB_CONSTANT(SGM_CLOUD_BINDING_DENSE, 3)   // vec4 per region pixel: camera-0 point, w = 1 kept
+SB_CONSTANT(SGM_CLOUD_BINDING_DENSE, 3)   // vec4 per region pixel: camera-0 point, w: SGM_POINT_*
 SB_CONSTANT(SGM_CLOUD_BINDING_SLOTS, 4)   // uint per region pixel: its index among its row's points
-SB_CONSTANT(SGM_CLOUD_BINDING_ROWS, 5)    // uint: rh counts, rh offsets, then the total
+// uint: rh counts of written points, rh offsets, their total, then rh counts of valid points
+// (written or not) and their total: SGM_ROWS_* (rh) below.
+SB_CONSTANT(SGM_CLOUD_BINDING_ROWS, 5)
 SB_CONSTANT(SGM_CLOUD_BINDING_CLOUD, 6)   // uvec4 per point: xyz's float bits, the left pixel u | v << 16
+// uint words of the motion mask (byte k of word w: left pixel 4w + k; 0 static), where
+// SgmPush::gate is 1: only the points of moving pixels are written.
+SB_CONSTANT(SGM_CLOUD_BINDING_MASK, 7)
+SB_CONSTANT(SGM_POINT_NONE, 0)
+SB_CONSTANT(SGM_POINT_WRITTEN, 1)
+SB_CONSTANT(SGM_POINT_GATED, 2)  // valid, but its pixel is static
 SB_CONSTANT(SGM_MODE_POINTS, 0)  // items: rw rh
 SB_CONSTANT(SGM_MODE_ROWS, 1)    // items: rh
 SB_CONSTANT(SGM_MODE_OFFSETS, 2) // items: 1
 SB_CONSTANT(SGM_MODE_WRITE, 3)   // items: rw rh
+#define SGM_ROWS_TOTAL(rh) (2u * (rh))
+#define SGM_ROWS_VALID(rh) (2u * (rh) + 1u)
+#define SGM_ROWS_VALID_TOTAL(rh) (3u * (rh) + 1u)
+#define SGM_ROWS_WORDS(rh) (3u * (rh) + 2u)
+
+// sgm_resident.comp: the written points as the GPU point stages read them (DeviceCloud: dvec4,
+// xyz from the float point exactly, w 0). items: rw rh, those past the total return.
+SB_CONSTANT(SGM_RESIDENT_BINDING_ROWS, 0)
+SB_CONSTANT(SGM_RESIDENT_BINDING_CLOUD, 1)
+SB_CONSTANT(SGM_RESIDENT_BINDING_POINTS, 2)
 
 // The camera constants: Q's entries that reprojection uses (rectified X = u + Q03, Y = v + Q13,
 // Z = Q23, W = Q32 d + Q33), rectified-to-camera-0 rotation R0^T row-major, the depth range.
@@ -96,6 +114,7 @@ SB_PUSH_CONSTANTS_BEGIN(SgmPush)
   uint lr_max_diff;  // left-right check: largest difference of the integer disparities
   uint median;       // 1: 3x3 median of the valid disparities
   uint path;         // SGM_PATH_*
+  uint gate;         // 1: sgm_cloud.comp writes only the points of moving pixels
   uint item_count;
 SB_PUSH_CONSTANTS_END(SgmPush)
 

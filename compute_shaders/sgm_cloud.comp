@@ -4,6 +4,8 @@
 // the left camera pixel it came from (the rectification map's source, rounded); then compacted
 // in row-major order, as the CPU's reprojection lists its points: each row numbers its points,
 // one invocation sums the rows, and every point goes to its row's offset plus its number.
+// Gated (SgmPush::gate), only the points of moving pixels are written: the cloud the motion
+// mask would keep of the whole one, in the same order.
 #include "grid.glsl"
 #include "sgm.h"
 
@@ -14,6 +16,18 @@ layout(std430, binding = SGM_CLOUD_BINDING_DENSE) buffer Dense { vec4 dense[]; }
 layout(std430, binding = SGM_CLOUD_BINDING_SLOTS) buffer Slots { uint slots[]; };
 layout(std430, binding = SGM_CLOUD_BINDING_ROWS) buffer Rows { uint rows[]; };
 layout(std430, binding = SGM_CLOUD_BINDING_CLOUD) writeonly buffer Cloud { uvec4 cloud[]; };
+layout(std430, binding = SGM_CLOUD_BINDING_MASK) readonly buffer Mask { uint mask[]; };
+
+uvec2 source_pixel(uint lx, uint ly) {
+  const vec2 source = maps[(pc.y0 + ly) * pc.width + pc.x0 + lx];
+  return uvec2(clamp(int(floor(source.x + 0.5)), 0, int(pc.width) - 1),
+               clamp(int(floor(source.y + 0.5)), 0, int(pc.height) - 1));
+}
+
+bool moving(uvec2 pixel) {
+  const uint i = pixel.y * pc.width + pixel.x;
+  return ((mask[i >> 2u] >> (8u * (i & 3u))) & 0xffu) != 0u;
+}
 
 void point_of(uint item) {
   const uint lx = item % pc.rw, ly = item / pc.rw;
@@ -31,37 +45,39 @@ void point_of(uint item) {
   if (any(isinf(p)) || any(isnan(p)) || !(p.z > 0.0)) return;
   if (camera[SGM_CAMERA_MAX_DEPTH] > 0.0 && (p.z < camera[SGM_CAMERA_MIN_DEPTH] || p.z > camera[SGM_CAMERA_MAX_DEPTH]))
     return;
-  dense[item] = vec4(p, 1.0);
+  const bool written = pc.gate == 0u || moving(source_pixel(lx, ly));
+  dense[item] = vec4(p, float(written ? SGM_POINT_WRITTEN : SGM_POINT_GATED));
 }
 
 void number_row(uint ly) {
-  uint n = 0u;
+  uint n = 0u, valid = 0u;
   for (uint lx = 0u; lx < pc.rw; ++lx) {
     const uint i = ly * pc.rw + lx;
     slots[i] = n;
-    if (dense[i].w != 0.0) ++n;
+    if (dense[i].w == float(SGM_POINT_WRITTEN)) ++n;
+    if (dense[i].w != float(SGM_POINT_NONE)) ++valid;
   }
   rows[ly] = n;
+  rows[SGM_ROWS_VALID(pc.rh) + ly] = valid;
 }
 
 void offsets() {
-  uint total = 0u;
+  uint total = 0u, valid = 0u;
   for (uint ly = 0u; ly < pc.rh; ++ly) {
     rows[pc.rh + ly] = total;
     total += rows[ly];
+    valid += rows[SGM_ROWS_VALID(pc.rh) + ly];
   }
-  rows[2u * pc.rh] = total;
+  rows[SGM_ROWS_TOTAL(pc.rh)] = total;
+  rows[SGM_ROWS_VALID_TOTAL(pc.rh)] = valid;
 }
 
 void write_point(uint item) {
   const vec4 p = dense[item];
-  if (p.w == 0.0) return;
+  if (p.w != float(SGM_POINT_WRITTEN)) return;
   const uint lx = item % pc.rw, ly = item / pc.rw;
-  const uint u = pc.x0 + lx, v = pc.y0 + ly;
-  const vec2 source = maps[v * pc.width + u];
-  const uint su = uint(clamp(int(floor(source.x + 0.5)), 0, int(pc.width) - 1));
-  const uint sv = uint(clamp(int(floor(source.y + 0.5)), 0, int(pc.height) - 1));
-  cloud[rows[pc.rh + ly] + slots[item]] = uvec4(floatBitsToUint(p.xyz), su | (sv << 16u));
+  const uvec2 source = source_pixel(lx, ly);
+  cloud[rows[pc.rh + ly] + slots[item]] = uvec4(floatBitsToUint(p.xyz), source.x | (source.y << 16u));
 }
 
 void main() {

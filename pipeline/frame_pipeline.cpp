@@ -8,6 +8,7 @@
 #include "fem_gpu/corotational_gpu.h"
 #include "geometry/stats.h"
 #include "pipeline/shaft_offsets.h"
+#include "reconstruction/device_cloud.h"
 #include "runtime/context.h"
 
 namespace sb {
@@ -41,6 +42,11 @@ struct FramePipeline::Stages {
   std::unique_ptr<SurfaceCorrespondenceStage> closest;
   std::unique_ptr<CurveRansacStage> curve;
   std::unique_ptr<fem::BendSolver> bend;
+  // The gpu backend's moving cloud on the device, which ICP and the second prunings read; the
+  // GPU SGM writes it there, gated by the GPU motion mask (then both are set here too).
+  std::unique_ptr<DeviceCloud> moving_points;
+  GpuSgmStereo* gpu_sgm = nullptr;
+  GpuMotionMask* gpu_motion = nullptr;
 };
 
 FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration& calibration, Backend backend,
@@ -63,12 +69,17 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
     stereo = backend == Backend::gpu && context->device().type != "cpu" ? StereoMethod::sgm : StereoMethod::sgbm;
   if (stereo == StereoMethod::sgbm)
     s.stereo = std::make_unique<SgbmStereo>(s.rectification, calibration, options_.stereo);
-  else if (backend == Backend::gpu)
-    s.stereo = std::make_unique<GpuSgmStereo>(*context, s.rectification, calibration, options_.stereo, options_.sgm);
-  else
+  else if (backend == Backend::gpu) {
+    auto sgm = std::make_unique<GpuSgmStereo>(*context, s.rectification, calibration, options_.stereo, options_.sgm);
+    s.gpu_sgm = sgm.get();
+    s.stereo = std::move(sgm);
+  } else
     s.stereo = std::make_unique<CpuSgmStereo>(s.rectification, calibration, options_.stereo, options_.sgm);
   if (backend == Backend::gpu) {
-    s.motion = std::make_unique<GpuMotionMask>(*context, options_.motion);
+    auto motion = std::make_unique<GpuMotionMask>(*context, options_.motion);
+    s.gpu_motion = motion.get();
+    s.motion = std::move(motion);
+    s.moving_points = std::make_unique<DeviceCloud>(*context);
     s.icp = std::make_unique<GpuIcp>(*context, options_.icp);
     s.closest = std::make_unique<GpuSurfaceCorrespondence>(*context);
     s.curve = std::make_unique<GpuCurveRansac>(*context, options_.curve);
@@ -164,16 +175,25 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
                                                                        track.shape, options_.stereo_region)
                                                        : StereoRegion{};
   const double region_ms = ms_since(region_start);
-  const StereoResult stereo = s.stereo->run(left, right, region);
+  // On the device the mask gates the cloud as it is made, and it stays there for ICP.
+  StereoResult stereo = s.gpu_sgm ? s.gpu_sgm->run_moving(left, right, region, s.gpu_motion->device_mask(),
+                                                          *s.moving_points)
+                                  : s.stereo->run(left, right, region);
   gpu_time("stereo", stereo.gpu_ms);
   r.ms["stereo"] = check_ms + region_ms + stereo.wall_ms;
-  r.stereo_points = stereo.cloud.size();
+  r.stereo_points = stereo.cloud.size() + stereo.gated_points;
   r.stereo_rect = stereo.rect;
   r.stereo_min_disparity = stereo.min_disparity;
   r.stereo_disparities = stereo.num_disparities;
   if (!stereo.ok) return fail("stereo", stereo.failure);
-  const PruneResult moving = prune_by_mask(stereo.cloud, mask.mask);
-  r.ms["motion_mask"] += moving.wall_ms;
+  PruneResult moving;
+  if (s.gpu_sgm) {
+    moving.cloud = std::move(stereo.cloud);
+  } else {
+    moving = prune_by_mask(stereo.cloud, mask.mask);
+    r.ms["motion_mask"] += moving.wall_ms;
+    if (s.moving_points) s.moving_points->set(moving.cloud.points);
+  }
   r.moving_points = moving.cloud.size();
 
   // The shape this frame starts from: the template aligned from scratch, or the last shape
@@ -191,7 +211,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     for (const Vec3& x : stick_.surface.vertices) predicted.push_back(g.pose.apply(x));
   } else {
     s.icp->set_surface(with_positions(stick_.surface, track.shape));
-    const IcpResult icp = s.icp->run(moving.cloud.points, track.motion);
+    const IcpResult icp = s.icp->run(moving.cloud.points, track.motion, s.moving_points.get());
     r.ms["icp"] = icp.wall_ms;
     gpu_time("icp", icp.gpu_ms);
     r.icp_fitness = icp.fitness;
@@ -211,7 +231,8 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   for (int pass = 0; pass < std::max(1, options_.passes); ++pass) {
     // Second pruning: keep what lies on the predicted shape (drops gloves, arms, puck).
     s.closest->set_surface(with_positions(stick_.surface, predicted));
-    const SurfacePruneResult near = SurfacePrune(*s.closest, options_.prune).run(moving.cloud, RigidPose{});
+    const SurfacePruneResult near =
+        SurfacePrune(*s.closest, options_.prune).run(moving.cloud, RigidPose{}, s.moving_points.get());
     r.ms["prune"] += near.wall_ms;
     gpu_time("prune", near.gpu_ms);
     r.kept_points = near.cloud.size();

@@ -5,8 +5,9 @@
 // the CPU references, `gpu` the compute-shader stages (motion mask, ICP with all its iterations
 // and the final alignment, the second pruning's closest points, curve scoring; the bend solve
 // where PipelineOptions::gpu_bend_solver asks; stereo where PipelineOptions::stereo_method
-// gives SGM), each one submission; the
-// global alignment (Open3D), the bend search and the medial axis are CPU on both.
+// gives SGM, gated there by the motion mask), each one submission, with the moving cloud kept
+// on the device for ICP and the second prunings (DeviceCloud); the global alignment (Open3D),
+// the bend search and the medial axis are CPU on both.
 #pragma once
 
 #include <opencv2/core/mat.hpp>

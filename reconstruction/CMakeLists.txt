@@ -9,6 +9,7 @@ add_library(stickbend_reconstruction STATIC
   stereo.cpp
   sgm.cpp
   sgm_gpu.cpp
+  device_cloud.cpp
   motion_mask.cpp
   motion_mask_gpu.cpp
   surface_correspondence.cpp

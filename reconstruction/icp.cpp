@@ -54,7 +54,7 @@ IcpResult icp_finished(IcpResult result, const IcpSums& sums, const IcpOptions& 
 
 }  // namespace detail
 
-IcpResult CpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial) {
+IcpResult CpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial, DeviceCloud*) {
   const auto start = Clock::now();
   const IcpOptions& o = options();
   detail::IcpStart started = detail::icp_start(input, initial, o, start);

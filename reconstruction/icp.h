@@ -20,6 +20,8 @@
 
 namespace sb {
 
+class DeviceCloud;
+
 struct IcpOptions {
   int max_iterations = 30;
   double max_distance = 0.02;            // Tukey cut-off and inlier distance (m)
@@ -56,8 +58,9 @@ class IcpStage {
   virtual ~IcpStage() = default;
   virtual void set_surface(const TriangleMesh& surface) = 0;
   // cloud: camera frame (non-finite points are left out); initial: template -> camera (the
-  // previous frame's pose).
-  virtual IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial) = 0;
+  // previous frame's pose). resident: the same points on the device, which a GPU stage reads
+  // instead of uploading them (where it holds no non-finite point); the CPU ignores it.
+  virtual IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial, DeviceCloud* resident = nullptr) = 0;
   const IcpOptions& options() const { return options_; }
 
  private:
@@ -68,7 +71,7 @@ class CpuIcp final : public IcpStage {
  public:
   explicit CpuIcp(IcpOptions options = {}) : IcpStage(options) {}
   void set_surface(const TriangleMesh& surface) override { closest_.set_surface(surface); }
-  IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial) override;
+  IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial, DeviceCloud* resident = nullptr) override;
 
  private:
   IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre);
@@ -79,7 +82,7 @@ class GpuIcp final : public IcpStage {
  public:
   explicit GpuIcp(gpu::Context& context, IcpOptions options = {});
   void set_surface(const TriangleMesh& surface) override { surface_.set(surface); }
-  IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial) override;
+  IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial, DeviceCloud* resident = nullptr) override;
 
  private:
   gpu::Context& context_;

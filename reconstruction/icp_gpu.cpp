@@ -4,6 +4,7 @@
 
 #include "compute_shaders/icp.h"
 #include "embedded_shaders.h"
+#include "reconstruction/device_cloud.h"
 #include "reconstruction/icp.h"
 #include "reconstruction/internal.h"
 #include "runtime/batch.h"
@@ -19,7 +20,7 @@ GpuIcp::GpuIcp(gpu::Context& context, IcpOptions options)
       update_(context, {shaders::icp_update(), 2, sizeof(IcpPush), ICP_WORKGROUP}),
       surface_(context) {}
 
-IcpResult GpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial) {
+IcpResult GpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial, DeviceCloud* resident) {
   const auto start = Clock::now();
   detail::IcpStart started = detail::icp_start(input, initial, options(), start);
   if (!started.result.failure.empty()) return started.result;
@@ -29,7 +30,9 @@ IcpResult GpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial) 
   const IcpOptions& o = options();
   if (cloud.size() >= std::numeric_limits<std::int32_t>::max() / 2) throw std::invalid_argument("gpu icp: too many points");
 
-  const std::vector<double> points = detail::to_dvec4s(cloud);
+  // The resident copy holds every input point: it is this cloud only where none was left out.
+  if (resident && resident->size() != input.size()) throw std::logic_error("GpuIcp: the resident cloud is another cloud");
+  const bool bind_resident = resident && cloud.size() == input.size();
   std::vector<double> state(ICP_STATE_DOUBLES, 0.0);
   const std::vector<double> pose = detail::pose_doubles(initial);
   std::copy(pose.begin(), pose.end(), state.begin() + ICP_STATE_POSE);
@@ -38,14 +41,19 @@ IcpResult GpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial) 
   state[ICP_STATE_TRANSLATION_TOLERANCE] = o.translation_tolerance;
   state[ICP_STATE_ROTATION_TOLERANCE] = o.rotation_tolerance;
   const auto groups = static_cast<std::uint32_t>((cloud.size() + ICP_WORKGROUP - 1) / ICP_WORKGROUP);
-  gpu::Buffer& point_buffer = gpu::ensure_capacity(context_, points_, points.size() * sizeof(double));
+  gpu::Buffer& point_buffer =
+      bind_resident ? resident->buffer() : gpu::ensure_capacity(context_, points_, 4 * cloud.size() * sizeof(double));
   gpu::Buffer& state_buffer = gpu::ensure_capacity(context_, state_, state.size() * sizeof(double));
   gpu::Buffer& partial_buffer = gpu::ensure_capacity(context_, partials_, std::size_t{groups} * ICP_TERMS * sizeof(double));
 
   // Every iteration recorded; those after convergence (or a failure) leave the state as it is.
   gpu::Batch batch(context_);
   surface_.upload_positions(batch);
-  batch.upload<double>(point_buffer, points).upload<double>(state_buffer, state);
+  if (bind_resident)
+    resident->upload(batch);
+  else
+    batch.upload<double>(point_buffer, detail::to_dvec4s(cloud));
+  batch.upload<double>(state_buffer, state);
   const auto step = [&](std::uint32_t mode, const char* label) {
     const IcpPush push{static_cast<std::uint32_t>(cloud.size()), static_cast<std::uint32_t>(surface_.vertex_count()),
                        groups, mode};

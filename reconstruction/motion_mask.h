@@ -58,6 +58,9 @@ class GpuMotionMask final : public MotionMaskStage {
  public:
   explicit GpuMotionMask(gpu::Context& context, MotionMaskOptions options = {}, std::uint32_t workgroup_size = 64);
   MotionMaskResult run(const cv::Mat& previous, const cv::Mat& current) override;
+  // The last run's mask on the device, for the GPU stages that follow: uint words, byte k of
+  // word w the mask of pixel 4w + k.
+  gpu::Buffer& device_mask();
 
  private:
   MotionMaskOptions options_;

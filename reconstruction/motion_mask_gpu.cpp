@@ -1,5 +1,6 @@
 #include <chrono>
 #include <cstring>
+#include <stdexcept>
 #include <vector>
 
 #include "compute_shaders/motion_mask.h"
@@ -52,6 +53,11 @@ MotionMaskResult GpuMotionMask::run(const cv::Mat& previous, const cv::Mat& curr
   if (timings.gpu_timestamps) result.gpu_ms = timings.total_gpu_ms();
   result.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return result;
+}
+
+gpu::Buffer& GpuMotionMask::device_mask() {
+  if (!mask_) throw std::logic_error("GpuMotionMask: no mask before the first run");
+  return *mask_;
 }
 
 }  // namespace sb

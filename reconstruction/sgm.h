@@ -26,6 +26,8 @@
 
 namespace sb {
 
+class DeviceCloud;
+
 struct SgmOptions {
   // Penalties on the Hamming cost (0 to 24). Low, for the shaft: 8 to 10 px across, its
   // disparity jumps from the background's on both sides, which a high P2 smooths away (on a
@@ -100,9 +102,17 @@ class GpuSgmStereo final : public StereoStage {
                StereoOptions options = {}, SgmOptions sgm = {}, bool read_back_disparity = false);
   ~GpuSgmStereo() override;
   StereoResult run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region = {}) override;
+  // The moving part of the cloud only, as prune_by_mask would keep it of run()'s, and those
+  // points also left on the device in `resident` for the stages that follow there.
+  // motion_mask: GpuMotionMask::device_mask() of this frame's left image. Needs shaderFloat64.
+  StereoResult run_moving(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region,
+                          gpu::Buffer& motion_mask, DeviceCloud& resident);
   std::string name() const override { return "sgm-gpu"; }
 
  private:
+  StereoResult match(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region,
+                     gpu::Buffer* motion_mask, DeviceCloud* resident);
+
   gpu::Context& context_;
   const StereoRectification& rectification_;
   const StereoCalibration& calibration_;
@@ -110,6 +120,7 @@ class GpuSgmStereo final : public StereoStage {
   SgmOptions sgm_;
   bool read_back_disparity_;
   gpu::ComputePipeline image_, aggregate_, disparity_, cloud_;
+  std::optional<gpu::ComputePipeline> resident_;  // made by the first run_moving
   gpu::Buffer maps_, camera_;
   std::optional<gpu::Buffer> raw_, rectified_, census_, sums_, left_best_, subpixel_, right_best_, disparity_map_,
       dense_, slots_, rows_, points_;

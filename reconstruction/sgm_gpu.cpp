@@ -11,6 +11,8 @@
 #include "compute_shaders/sgm.h"
 #include "embedded_shaders.h"
 #include "geometry/stats.h"
+#include "reconstruction/device_cloud.h"
+#include "reconstruction/internal.h"
 #include "reconstruction/sgm.h"
 #include "runtime/batch.h"
 #include "runtime/context.h"
@@ -83,7 +85,7 @@ GpuSgmStereo::GpuSgmStereo(gpu::Context& context, const StereoRectification& rec
       image_(context, {shaders::sgm_image(), 4, sizeof(SgmPush), 64}),
       aggregate_(context, {shaders::sgm_aggregate(), 2, sizeof(SgmPush), aggregate_workgroup(context)}),
       disparity_(context, {shaders::sgm_disparity(), 5, sizeof(SgmPush), 64}),
-      cloud_(context, {shaders::sgm_cloud(), 7, sizeof(SgmPush), 64}),
+      cloud_(context, {shaders::sgm_cloud(), 8, sizeof(SgmPush), 64}),
       maps_(context, 4 * rectification.map0x.total() * sizeof(float)),
       camera_(context, SGM_CAMERA_FLOATS * sizeof(float)) {
   if (4 * (SGM_CENSUS_BITS + sgm.p2) >= 65536u) throw std::invalid_argument("sgm: P2 too large for 16-bit sums");
@@ -95,6 +97,22 @@ GpuSgmStereo::GpuSgmStereo(gpu::Context& context, const StereoRectification& rec
 GpuSgmStereo::~GpuSgmStereo() = default;
 
 StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region) {
+  return match(left, right, region, nullptr, nullptr);
+}
+
+StereoResult GpuSgmStereo::run_moving(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region,
+                                      gpu::Buffer& motion_mask, DeviceCloud& resident) {
+  if (motion_mask.size_bytes() < (left.total() + 3) / 4 * sizeof(std::uint32_t))
+    throw std::invalid_argument("gpu sgm: the motion mask is smaller than the image");
+  if (!resident_) {
+    detail::require_float64(context_, "the resident cloud");
+    resident_.emplace(context_, gpu::PipelineDesc{shaders::sgm_resident(), 3, sizeof(SgmPush), 64});
+  }
+  return match(left, right, region, &motion_mask, &resident);
+}
+
+StereoResult GpuSgmStereo::match(const cv::Mat& left, const cv::Mat& right, const StereoRegion& region,
+                                 gpu::Buffer* motion_mask, DeviceCloud* resident) {
   const auto start = std::chrono::steady_clock::now();
   StereoResult result;
   if (const std::string problem = stereo_input_problem(calibration_, left, right); !problem.empty()) {
@@ -131,7 +149,7 @@ StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const 
   gpu::Buffer& disparity = gpu::ensure_capacity(context_, disparity_map_, region_pixels * sizeof(float));
   gpu::Buffer& dense = gpu::ensure_capacity(context_, dense_, region_pixels * 4 * sizeof(float));
   gpu::Buffer& slots = gpu::ensure_capacity(context_, slots_, region_pixels * sizeof(std::uint32_t));
-  gpu::Buffer& rows = gpu::ensure_capacity(context_, rows_, (2 * std::size_t{rh} + 1) * sizeof(std::uint32_t));
+  gpu::Buffer& rows = gpu::ensure_capacity(context_, rows_, SGM_ROWS_WORDS(std::size_t{rh}) * sizeof(std::uint32_t));
   gpu::Buffer& points = gpu::ensure_capacity(context_, points_, region_pixels * 4 * sizeof(std::uint32_t));
 
   SgmPush push{};
@@ -151,6 +169,7 @@ StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const 
   push.uniqueness = sgm_.uniqueness_percent;
   push.lr_max_diff = sgm_.lr_max_diff;
   push.median = sgm_.median ? 1u : 0u;
+  push.gate = motion_mask ? 1u : 0u;
 
   gpu::Batch batch(context_);
   batch.upload<std::uint32_t>(raw_buffer, raw);
@@ -175,14 +194,18 @@ StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const 
            std::size_t(g.right_w) * rh, "sgm_select_right");
   run_mode(disparity_, {sums, left_best, subpixel, right_best, disparity}, SGM_MODE_FILTER, region_pixels,
            "sgm_filter");
+  // Ungated, the mask's binding is never read: any buffer serves.
+  gpu::Buffer& mask = motion_mask ? *motion_mask : rows;
   const std::initializer_list<std::reference_wrapper<gpu::Buffer>> cloud_buffers = {
-      disparity, maps_, camera_, dense, slots, rows, points};
+      disparity, maps_, camera_, dense, slots, rows, points, mask};
   run_mode(cloud_, cloud_buffers, SGM_MODE_POINTS, region_pixels, "sgm_points");
   run_mode(cloud_, cloud_buffers, SGM_MODE_ROWS, rh, "sgm_rows");
   run_mode(cloud_, cloud_buffers, SGM_MODE_OFFSETS, 1, "sgm_offsets");
   run_mode(cloud_, cloud_buffers, SGM_MODE_WRITE, region_pixels, "sgm_write");
-  std::vector<std::uint32_t> total(1, 0u);
-  batch.download(rows, total, 2 * std::size_t{rh});
+  if (resident)
+    run_mode(*resident_, {rows, points, resident->reserve(region_pixels)}, 0, region_pixels, "sgm_resident");
+  std::vector<std::uint32_t> total(1, 0u), valid(1, 0u);
+  batch.download(rows, total, SGM_ROWS_TOTAL(std::size_t{rh})).download(rows, valid, SGM_ROWS_VALID_TOTAL(std::size_t{rh}));
   std::vector<float> region_disparity;
   if (read_back_disparity_) {
     region_disparity.resize(region_pixels);
@@ -209,6 +232,8 @@ StereoResult GpuSgmStereo::run(const cv::Mat& left, const cv::Mat& right, const 
       std::memcpy(result.disparity.ptr<float>(g.y0 + static_cast<int>(y)) + g.x0, &region_disparity[std::size_t{y} * rw],
                   rw * sizeof(float));
   }
+  result.gated_points = valid[0] - total[0];
+  if (resident) resident->written(total[0]);
   result.reproject_ms = ms_since(read_start);
   result.ok = !result.cloud.points.empty();
   if (!result.ok) result.failure = "stereo: no valid disparity in the depth range";

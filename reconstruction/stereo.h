@@ -78,6 +78,7 @@ struct StereoResult {
   cv::Rect rect;           // rectified left pixels matched (the whole image without a region)
   int min_disparity = 0, num_disparities = 0;
   std::size_t valid_disparities = 0;
+  std::size_t gated_points = 0;  // points left out for a static pixel (GpuSgmStereo::run_moving)
   std::size_t dropped_non_finite = 0;  // NaN/inf disparities or reprojections
   std::size_t dropped_out_of_range = 0;
   double rectify_ms = 0, match_ms = 0, reproject_ms = 0, wall_ms = 0;

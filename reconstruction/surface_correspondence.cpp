@@ -164,7 +164,8 @@ SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p) const {
   return closest_on_rings(model_, nearest, p);
 }
 
-CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose) {
+CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose,
+                                                   DeviceCloud*) {
   const auto start = Clock::now();
   CorrespondenceResult result;
   const RigidPose to_template = pose.inverse();
@@ -239,7 +240,7 @@ void EmbreeClosestPoint::set_surface(const TriangleMesh& surface) {
   scene_ = std::move(s);
 }
 
-CorrespondenceResult EmbreeClosestPoint::run(const std::vector<Vec3>& points, const RigidPose& pose) {
+CorrespondenceResult EmbreeClosestPoint::run(const std::vector<Vec3>& points, const RigidPose& pose, DeviceCloud*) {
   const auto start = Clock::now();
   if (!scene_) throw std::logic_error("EmbreeClosestPoint: set_surface first");
   CorrespondenceResult result;
@@ -266,7 +267,7 @@ CorrespondenceResult EmbreeClosestPoint::run(const std::vector<Vec3>& points, co
 
 // ---- Second pruning ------------------------------------------------------------------------
 
-SurfacePruneResult SurfacePrune::run(const PointCloud& cloud, const RigidPose& pose) {
+SurfacePruneResult SurfacePrune::run(const PointCloud& cloud, const RigidPose& pose, DeviceCloud* resident) {
   const auto start = Clock::now();
   SurfacePruneResult result;
   if (cloud.points.empty()) {
@@ -274,7 +275,7 @@ SurfacePruneResult SurfacePrune::run(const PointCloud& cloud, const RigidPose& p
     result.wall_ms = ms_since(start);
     return result;
   }
-  CorrespondenceResult closest = closest_.run(cloud.points, pose);
+  CorrespondenceResult closest = closest_.run(cloud.points, pose, resident);
   result.gpu_ms = closest.gpu_ms;
   result.distances.resize(cloud.size());
   for (std::size_t i = 0; i < cloud.size(); ++i) {

@@ -25,6 +25,7 @@ namespace sb {
 namespace gpu {
 class Batch;
 }
+class DeviceCloud;
 
 // A triangle mesh with its vertex-to-triangle adjacency (CSR).
 struct SurfaceModel {
@@ -70,7 +71,10 @@ class SurfaceCorrespondenceStage {
  public:
   virtual ~SurfaceCorrespondenceStage() = default;
   virtual void set_surface(const TriangleMesh& surface) = 0;
-  virtual CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose) = 0;
+  // resident: the same points on the device, which a GPU stage reads instead of uploading them;
+  // the CPU stages ignore it.
+  virtual CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose,
+                                   DeviceCloud* resident = nullptr) = 0;
 };
 
 class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
@@ -78,7 +82,8 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
   CpuSurfaceCorrespondence();
   ~CpuSurfaceCorrespondence() override;
   void set_surface(const TriangleMesh& surface) override;
-  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose) override;
+  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose,
+                           DeviceCloud* resident = nullptr) override;
   // One point, template frame (used by the CPU ICP).
   SurfacePoint closest(const Vec3& template_point) const;
 
@@ -93,7 +98,8 @@ class EmbreeClosestPoint final : public SurfaceCorrespondenceStage {
   EmbreeClosestPoint();
   ~EmbreeClosestPoint() override;
   void set_surface(const TriangleMesh& surface) override;
-  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose) override;
+  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose,
+                           DeviceCloud* resident = nullptr) override;
 
  private:
   struct Scene;
@@ -130,7 +136,8 @@ class GpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
  public:
   explicit GpuSurfaceCorrespondence(gpu::Context& context, std::uint32_t workgroup_size = 64);
   void set_surface(const TriangleMesh& surface) override { surface_.set(surface); }
-  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose) override;
+  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose,
+                           DeviceCloud* resident = nullptr) override;
 
  private:
   gpu::Context& context_;
@@ -161,7 +168,8 @@ class SurfacePrune {
   SurfacePrune(SurfaceCorrespondenceStage& closest, SurfacePruneOptions options = {})
       : closest_(closest), options_(options) {}
   // cloud: camera frame; pose: template -> camera (the aligned template).
-  SurfacePruneResult run(const PointCloud& cloud, const RigidPose& pose);
+  // resident: the cloud's points on the device, for a GPU correspondence stage.
+  SurfacePruneResult run(const PointCloud& cloud, const RigidPose& pose, DeviceCloud* resident = nullptr);
 
  private:
   SurfaceCorrespondenceStage& closest_;

@@ -5,7 +5,9 @@
 #include <iostream>
 
 #include "pipeline/parity.h"
+#include "reconstruction/device_cloud.h"
 #include "reconstruction/icp.h"
+#include "runtime/context.h"
 #include "reconstruction_support.h"
 #include "runtime_gpu_test.h"
 
@@ -68,6 +70,23 @@ TEST_F(IcpGpu, MatchesCpuAndRepeatsExactly) {
   EXPECT_FALSE(tiny.ok);
   EXPECT_FALSE(tiny.failure.empty());
   EXPECT_EQ(tiny.pose.matrix(), start.matrix());
+
+  // A resident cloud (DeviceCloud, as the pipeline shares it): the same result, bit for bit;
+  // uploaded with the first run that reads it, not again by the next.
+  DeviceCloud resident(context());
+  resident.set(cloud);
+  const gpu::GpuCounters resident_before = context().counters();
+  const IcpResult r1 = gpu_icp.run(cloud, start, &resident);
+  const gpu::GpuCounters first = context().counters() - resident_before;
+  const IcpResult r2 = gpu_icp.run(cloud, start, &resident);
+  const gpu::GpuCounters second = context().counters() - resident_before - first;
+  EXPECT_EQ(r1.pose.matrix(), g.pose.matrix());
+  EXPECT_EQ(r2.pose.matrix(), g.pose.matrix());
+  EXPECT_EQ(r1.iterations, g.iterations);
+  EXPECT_EQ(first.bytes_up - second.bytes_up, 32 * cloud.size());
+  std::vector<Vec3> other_cloud = cloud;
+  other_cloud.pop_back();
+  EXPECT_THROW(gpu_icp.run(other_cloud, start, &resident), std::logic_error);
 }
 
 }  // namespace

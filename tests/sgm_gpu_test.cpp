@@ -10,11 +10,16 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "capture/shot.h"
 #include "middlebury.h"
 #include "pipeline/parity.h"
+#include "reconstruction/device_cloud.h"
+#include "reconstruction/motion_mask.h"
 #include "reconstruction/sgm.h"
+#include "runtime/context.h"
 #include "runtime_gpu_test.h"
 #include "synth/synthesize.h"
 
@@ -93,17 +98,29 @@ TEST_F(SgmGpu, MiddleburyMatchesTheCpuReferenceAndTheTruth) {
   }
 }
 
-// A frame of the synthetic rig: rectification, matching and the cloud against the CPU stage.
-TEST_F(SgmGpu, SyntheticFrameMatchesTheCpuStage) {
-  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("sgm_gpu_shot_" + std::to_string(::getpid()));
+// The first `frames` frames of a synthetic shot of the rig.
+struct SyntheticFrames {
+  StereoCalibration calibration;
+  std::vector<StereoPair> pairs;
+};
+SyntheticFrames synthetic_frames(const std::string& name, int frames) {
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / (name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   synth::SynthOptions o;
-  o.frames = 1;
+  o.frames = frames;
   o.samples_per_pixel = 1;
   synth::synthesize_shot(o, dir);
   const Shot shot = open_shot(dir);
-  const StereoPair pair = read_stereo_pair(shot, 0);
+  SyntheticFrames out{shot.calibration, {}};
+  for (int f = 0; f < frames; ++f) out.pairs.push_back(read_stereo_pair(shot, f));
   fs::remove_all(dir);
+  return out;
+}
+
+// A frame of the synthetic rig: rectification, matching and the cloud against the CPU stage.
+TEST_F(SgmGpu, SyntheticFrameMatchesTheCpuStage) {
+  const SyntheticFrames shot = synthetic_frames("sgm_gpu_shot", 1);
+  const StereoPair& pair = shot.pairs[0];
   const StereoRectification rectification = make_rectification(shot.calibration);
   CpuSgmStereo cpu_sgm(rectification, shot.calibration);
   GpuSgmStereo gpu_sgm(context(), rectification, shot.calibration, {}, {}, /*read_back_disparity=*/true);
@@ -132,6 +149,47 @@ TEST_F(SgmGpu, SyntheticFrameMatchesTheCpuStage) {
   EXPECT_TRUE(parity::kStereoPoints.within(0, largest_mm));
   EXPECT_TRUE(parity::kStereoPixels.within(0, static_cast<double>(other_pixel) / static_cast<double>(g.cloud.size())));
   EXPECT_GT(g.cloud.size(), 1000u);
+}
+
+// The gpu backend's stereo: gated by the GPU motion mask, the cloud is the one prune_by_mask
+// keeps of the whole cloud, point for point, and it is left on the device as ICP reads it.
+TEST_F(SgmGpu, MovingCloudIsTheMaskedCloudAndStaysOnTheDevice) {
+  const SyntheticFrames shot = synthetic_frames("sgm_gpu_moving", 2);
+  const StereoPair &before = shot.pairs[0], &pair = shot.pairs[1];
+  const StereoRectification rectification = make_rectification(shot.calibration);
+  GpuMotionMask motion(context());
+  const MotionMaskResult mask = motion.run(before.left, pair.left);
+  ASSERT_TRUE(mask.ok) << mask.failure;
+  GpuSgmStereo gpu_sgm(context(), rectification, shot.calibration);
+  StereoRegion region;
+  region.rect = cv::Rect(150, 100, 400, 400);
+  region.min_disparity = -40;
+  region.num_disparities = 96;
+  const StereoResult whole = gpu_sgm.run(pair.left, pair.right, region);
+  ASSERT_TRUE(whole.ok) << whole.failure;
+  const PruneResult expected = prune_by_mask(whole.cloud, mask.mask);
+  ASSERT_GT(expected.cloud.size(), 1000u);
+  ASSERT_LT(expected.cloud.size(), whole.cloud.size());
+
+  DeviceCloud resident(context());
+  const gpu::GpuCounters before_moving = context().counters();
+  const StereoResult moving = gpu_sgm.run_moving(pair.left, pair.right, region, motion.device_mask(), resident);
+  const gpu::GpuCounters cost = context().counters() - before_moving;
+  ASSERT_TRUE(moving.ok) << moving.failure;
+  EXPECT_EQ(moving.cloud.points, expected.cloud.points);
+  EXPECT_EQ(moving.cloud.pixels, expected.cloud.pixels);
+  EXPECT_EQ(moving.gated_points, whole.cloud.size() - expected.cloud.size());
+  ASSERT_EQ(resident.size(), moving.cloud.size());
+  const std::vector<double> on_device = resident.buffer().download<double>(4 * resident.size());
+  std::size_t other = 0;
+  for (std::size_t i = 0; i < resident.size(); ++i)
+    for (int k = 0; k < 3; ++k)
+      if (on_device[4 * i + static_cast<std::size_t>(k)] != moving.cloud.points[i][k]) ++other;
+  EXPECT_EQ(other, 0u);
+  // What comes back is the moving points (16 bytes each) and two counts, not the whole cloud.
+  EXPECT_EQ(cost.bytes_down, 16 * moving.cloud.size() + 2 * sizeof(std::uint32_t));
+  std::cout << "sgm moving cloud: " << moving.cloud.size() << " of " << whole.cloud.size() << " points, "
+            << cost.bytes_down << " bytes down, " << cost.submissions << " submissions\n";
 }
 
 }  // namespace

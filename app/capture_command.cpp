@@ -320,7 +320,7 @@ void add_capture_bench_command(CLI::App& app) {
           width, height, o->fps, r.acquired_pairs_per_s, r.seconds, r.pairs_dropped,
           r.error.empty() ? "" : (", error: " + r.error).c_str());
     }
-    // Never --dir itself: it may hold anything (issue 14's data loss: the bench used to empty it).
+    // Never --dir itself: it may hold anything, and the bench empties the folder it works in.
     const fs::path dir = fs::path(o->dir) / ("stickbend-capture-bench-" + std::to_string(::getpid()));
     fs::remove_all(dir);  // what an earlier bench of this pid left
     fs::create_directory(dir);

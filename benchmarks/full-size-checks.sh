@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# What the test suite once checked at full size and now checks on a few frames (tests/*.cmake
+# The full-size runs of what the test suite checks on a few frames (tests/*.cmake
 # keeps every test within two minutes): the GPU backend against the CPU over a whole 36-frame
 # slap shot, peak and release included (the tests: the first 10 frames of the rise), and
 # `compare` over a shot that starts bent. Reports the numbers; nothing here is timed or bounded.

@@ -125,7 +125,7 @@ class Ring {
         // Its counter and timestamp may be garbage; the pairs are counted from the first good
         // frame. Its host timestamp is the host's own, though: as the reference it keeps the
         // other camera's first frame at pair 0 even when this camera's next frame is handled
-        // first (else that pulse became pair 0 and the other camera's first frame was dropped).
+        // first (else that pulse would become pair 0 and the other camera's first frame would be dropped).
         if (!host_reference_ && f->host_timestamp_ns != 0) host_reference_ = f->host_timestamp_ns;
         ++counts.unplaced;
         continue;

@@ -16,7 +16,7 @@ struct ChessboardOptions {
   int inner_rows = 6;
   double square_m = 0.025;       // edge of one square, meters: sets the scale of T
   // cornerSubPix half-window (search window 2*11+1 px), OpenCV's stereo_calib sample: on the
-  // shared 640x512 pairs it gives OpenCV's reference RMS; 5 gives 0.20 px instead of 0.18.
+  // shared 640x512 pairs it gives OpenCV's reference RMS (docs/capture.md, "Commands").
   int subpixel_half_window = 11;
   double warn_stereo_rms_px = 0.5;  // above this the rig or the images deserve a second look
 };

@@ -218,8 +218,8 @@ class Anderson {
     }
     previous_f_ = f;
     previous_g_ = g;
-    // Mix only in the slow linear tail; while the plain iteration converges fast, follow it
-    // (mixing slowed down large rigid rotations from rest, e.g. 9 -> 36 iterations at 170 deg).
+    // Mix only in the slow linear tail; while the plain iteration converges fast, follow it:
+    // mixing slows down large rigid rotations from rest (fem_gpu/README.md, "Solver").
     if (residual_steps_.empty() || ratio <= kSlowRatio) return g;
     const auto m = static_cast<Eigen::Index>(residual_steps_.size());
     Eigen::MatrixXd df(f.size(), m), dg(f.size(), m);

@@ -62,7 +62,7 @@ void check(const GpuSolveOptions& o) {
 // tets (plus the Mueller steps when refreshing), two gathers over its vertices' corners, four
 // vertex loops (five with the coarse level, which adds its aggregates' members and its rows of
 // the dense product), two tree reductions and the loop itself. lavapipe counts more than this
-// (an earlier kernel stopped at 79% of such an estimate), so only 60% of the budget is used.
+// estimate (fem_gpu/README.md, "Method"), so only 60% of the budget is used.
 int round_iteration_limit(const TetMesh& mesh, const GpuSolveOptions& options,
                           std::span<const std::uint32_t> aggregate_offsets) {
   constexpr double kLoopBudget = 65535 * 0.6;
@@ -246,8 +246,8 @@ void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) 
   push.mu = mu_;
   push.lambda = lambda_;
   push.stop_residual_sq = round.stop_residual_sq;
-  // Only with the coarse level, which needs it: block-Jacobi PCG stays as it was, and the
-  // spectrum estimate's Lanczos coefficients need the plain CG steps.
+  // Only with the coarse level, which needs it: block-Jacobi PCG's steps move single vertices
+  // and need no limit, and the spectrum estimate's Lanczos coefficients need the plain CG steps.
   push.max_step = round.coarse ? static_cast<float>(options_.max_step_m) : 0.0f;
   push.coarse_aggregates = round.coarse ? static_cast<std::uint32_t>(coarse_.aggregate_count()) : 0u;
   // Not for the spectrum estimate (no history offset): its Lanczos run must not stop early.

@@ -47,8 +47,8 @@ struct GpuSolveOptions {
   int max_iterations = 10000;  // linear iterations in all
   // On |b - K(R(x)) x| / |W (t - X) + f| (b includes the rotated rest forces R K X), measured
   // right after a rotation refresh. The residual is dominated by stiff local modes and says
-  // little about the soft ones, so this was set by measuring the distance to the CPU
-  // reference (fem_gpu/README.md, "GPU solver").
+  // little about the soft ones, so this is set from the distance to the CPU reference it
+  // leaves (fem_gpu/README.md, "GPU solver").
   double tolerance = 2e-4;
   int rounds_per_submit = 4;       // the host checks convergence once per submit
   int rotation_iterations = 10;    // most Mueller steps per refresh (warm: usually 1 to 3)
@@ -61,8 +61,8 @@ struct GpuSolveOptions {
   int spectrum_iterations = 100;
   double lambda_max_margin = 1.1;    // lambda_max = this * the largest Ritz value
   // lambda_min = this * the smallest Ritz value, which after a short Lanczos run lies far
-  // above the true smallest eigenvalue (0.5: 0.34 mm from the CPU after 3,000 iterations on
-  // the beam test, 0.1: 0.05 mm).
+  // above the true smallest eigenvalue, so the bound must be generous (fem_gpu/README.md,
+  // "GPU solver", has the fractions measured).
   double lambda_min_fraction = 0.1;
   // PCG's coarse level: the rigid motions of this many vertex aggregates (recursive bisection of
   // the rest shape; at most one per 16 vertices), added to block Jacobi as M^-1 = D^-1 +
@@ -72,7 +72,7 @@ struct GpuSolveOptions {
   int coarse_aggregates = 64;
   // PCG with the coarse level: the most a vertex may move in one iteration (m; 0: no limit). The Newton step along a
   // direction with K(R) fixed ignores that a linearised rotation stretches, and the coarse
-  // level's directions rotate whole aggregates: unlimited, a solve from rest diverged.
+  // level's directions rotate whole aggregates: unlimited, a solve from rest diverges.
   double max_step_m = 0.01;
   // PCG: also converged once this many consecutive iterations each moved no vertex more than
   // step_tolerance_m (0: off). The residual test alone never fires on small bends: the float

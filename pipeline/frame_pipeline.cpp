@@ -87,9 +87,9 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
     s.motion = std::make_unique<CpuMotionMask>(options_.motion);
     s.icp = std::make_unique<CpuIcp>(options_.icp);
     // The GPU stage's own algorithm (the nearest vertices, then their one-rings) in double, not Embree's
-    // exact closest point: with Embree the two backends picked different triangles for the
-    // same point and their bend angles parted by a median 0.08 deg a frame on the demo shot
-    // (0.03 with the same algorithm). Embree stays the independent reference in the tests.
+    // exact closest point, so that both backends pick the same triangle for a point and their bend
+    // angles agree (README, "How process follows the bend"). Embree stays the independent
+    // reference in the tests.
     s.closest = std::make_unique<CpuSurfaceCorrespondence>();
     s.curve = std::make_unique<CpuCurveRansac>(options_.curve);
   }

@@ -18,7 +18,7 @@ namespace sb {
 struct GlobalAlignmentOptions {
   double voxel_size = 0.010;           // downsampling for features (m); DESIGN: 5 mm fragile, 10 mm works
   double normal_radius_factor = 2.0;   // normals: radius = factor * voxel
-  double feature_radius_factor = 5.0;  // FPFH radius (10x gave more end-for-end flips)
+  double feature_radius_factor = 5.0;  // FPFH radius (a larger one flips the stick end for end)
   int ransac_n = 4;
   // On the stick, whose shaft FPFH features all look alike, 4-point hypotheses often pass no
   // check at all in 40,000 iterations (measured: 0 validations at 10 mm voxels, even on an
@@ -32,8 +32,8 @@ struct GlobalAlignmentOptions {
   int template_samples = 20000;        // uniform samples of the template surface
   bool try_flipped = true;
   // Besides FPFH's: poses from the straightest long run of cloud points (the shaft), scored, the
-  // best few refined by ICP (measured on a slap shot: FPFH alone found a wrong pose scoring 0.39
-  // or none at all in most frames; the shaft line found the true one within 2 mm).
+  // best few refined by ICP: FPFH alone finds a wrong pose, or none, on most frames of a slap
+  // shot (README, "How process follows the bend").
   bool shaft_line_candidates = true;
   double shaft_line_distance = 0.015;  // inlier distance from the line (m)
   int shaft_line_iterations = 2000;

@@ -30,9 +30,8 @@ class DeviceCloud;
 
 struct SgmOptions {
   // Penalties on the Hamming cost (0 to 24). Low, for the shaft: 8 to 10 px across, its
-  // disparity jumps from the background's on both sides, which a high P2 smooths away (on a
-  // synthetic frame, points within 2 mm of the truth: 3,807 at 4/32, 2,080 at libSGM's 10/120,
-  // 2,910 for OpenCV SGBM).
+  // disparity jumps from the background's on both sides, which a high P2 smooths away
+  // (reconstruction/README.md, "Stereo", has the penalties measured).
   std::uint32_t p1 = 4;
   std::uint32_t p2 = 32;
   std::uint32_t uniqueness_percent = 10;  // as SGBM's uniquenessRatio

@@ -90,7 +90,7 @@ StereoResult reproject_disparity(const StereoRectification& r, const StereoCalib
   cv::cv2eigen(r.Q, Q);
   const Eigen::Matrix3d rect_to_cam0 = R0.transpose();
   // Only the valid disparities, each once: a full-size reprojection and a projection of every
-  // point back through camera 0 were most of stereo's time.
+  // point back through camera 0 would be most of stereo's time.
   for (int v = 0; v < disparity.rows; ++v) {
     const float* d = disparity.ptr<float>(v);
     for (int u = 0; u < disparity.cols; ++u) {

@@ -42,8 +42,8 @@ struct StereoOptions {
   bool clip_to_depth_range = true;
   // With a StereoRegion: context matched around its rectangle and cut off afterwards. SGBM's
   // cost paths start afresh at the crop's edges, so the disparities they reach differ from the
-  // whole image's until the paths forget where they started: with 16 px, 99.7% of the moving
-  // pixels' disparities are the whole image's on a synthetic shot (0 px: 99.4%, 64 px: 99.9%).
+  // whole image's until the paths forget where they started; 16 px gives nearly all of them
+  // back (reconstruction/README.md, "Stereo", has the margins measured).
   int region_margin_px = 16;
 };
 
@@ -96,8 +96,7 @@ struct StereoRegionOptions {
   // Moving blobs narrower than 2 noise_px + 1 px either way are left out (an erosion): sensor
   // noise over the mask's threshold marks lone pixels, 3 x 3 after the mask's own max filter,
   // scattered over the whole view, which would stretch the rectangle to the image's corners
-  // (on a synthetic shot at one sample a pixel, 48% of the image with it, 73% without). The
-  // stick's and the player's blobs are wider.
+  // (reconstruction/README.md, "Stereo"). The stick's and the player's blobs are wider.
   int noise_px = 2;
   // The mask's and the shape's rectangles grow by this much: the mask, remapped with nearest
   // neighbours, is off by up to a pixel; SGBM's 5 px block reaches 2 px further; and a shape
@@ -109,9 +108,8 @@ struct StereoRegionOptions {
   double depth_margin_m = 0.25;
   // Narrow the window to that band. A narrower window changes SGBM's path costs (each step's
   // penalty counts from the cheapest disparity in the window), and the release frames react
-  // either way: on slap seed 41 (60 frames) the band took the peak A-B error from -0.97 to
-  // -1.11 deg and the shaft RMS from 3.07 to 3.99 mm; on the process test's seed 7 the full
-  // window took the shaft RMS from 3.88 to 5.32 mm.
+  // either way; on, since the full window takes the process test's shaft RMS over its bound
+  // (reconstruction/README.md, "Stereo", has both effects measured).
   bool depth_band = true;
 };
 

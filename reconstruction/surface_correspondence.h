@@ -162,7 +162,8 @@ struct SurfacePruneResult {
   std::optional<double> gpu_ms;
 };
 
-// Second pruning over any correspondence stage: Embree (CPU reference) or the GPU shader.
+// Second pruning over any correspondence stage: CpuSurfaceCorrespondence (the cpu backend's),
+// the GPU shader, or EmbreeClosestPoint (the tests' exact reference).
 class SurfacePrune {
  public:
   SurfacePrune(SurfaceCorrespondenceStage& closest, SurfacePruneOptions options = {})

@@ -105,7 +105,7 @@ RemeshResult remesh_to_vertex_count(const TriangleMesh& mesh, const RemeshOption
   double best_miss = -1;
   // The closest rounds so far above and below the target (edge, count): the count moves in
   // steps with the edge length, so once the target is bracketed, interpolate inside the
-  // bracket (in log-log, where count ~ edge^-2) instead of overshooting again.
+  // bracket (in log-log, where count ~ edge^-2) rather than step past the target once more.
   double fine_edge = 0, fine_count = 0, coarse_edge = 0, coarse_count = 0;
   for (int round = 1; round <= options.max_rounds; ++round) {
     // Always from the input, so that the result approximates the input and not a remesh of it.

@@ -231,7 +231,7 @@ bool wait_for_text(const fs::path& log, const std::string& text) {
   return false;
 }
 
-// Issue 14: capture-bench emptied its --dir; it now works in a folder of its own inside it.
+// Issue 14: capture-bench works in a folder of its own inside --dir and leaves the rest alone.
 TEST(CaptureCli, CaptureBenchLeavesItsDirectoryAsItWas) {
   const fs::path dir = temp_dir("cli_capture_bench");
   std::ofstream(dir / "keep") << "x";

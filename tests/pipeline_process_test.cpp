@@ -100,9 +100,8 @@ TEST(Process, CpuBackendMatchesTheTruth) {
   EXPECT_EQ(e.failed_frames, 0);
   // Issue 7's 1.0 degree and 5 mm (asked of 60-frame shots; this one is 36 frames from the
   // start of the bend, half of them the release, where the stick springs back up to 7 degrees
-  // a frame). Measured -0.88 (A-B) and -0.47 (A-C) degrees, 3.34 mm with the bend search
-  // (without it -0.73, -0.51 and 5.69 mm: 12 to 20 mm shaft RMS on release frames 18 to 23,
-  // so the bounds were 1.2 degrees and 6 mm).
+  // a frame). The bend search keeps the release frames within them (README, "How process
+  // follows the bend").
   EXPECT_LE(std::abs(e.max_angle_ab_error_deg), 1.0);
   EXPECT_LE(std::abs(e.max_angle_ac_error_deg), 1.0);
   EXPECT_LE(e.mean_shaft_rms_mm, 5.0);
@@ -279,8 +278,8 @@ TEST(Process, SwappedOrIdenticalCamerasAreRefused) {
 }
 
 // Issue 14.12: one blank frame fails alone with the reason, and is no neighbour for the motion
-// mask of the next (against a blank image every pixel moves: the whole view went to ICP and the
-// frame took seconds, or failed).
+// mask of the next (against a blank image every pixel moves: the whole view would go to ICP and
+// the frame take seconds, or fail).
 TEST(Process, ABlankFrameFailsAloneAndIsNoNeighbour) {
   const fs::path shot = scratch() / "blank_frame";
   fs::copy(short_shot().dir, shot, fs::copy_options::recursive);

@@ -15,10 +15,7 @@ struct OffscreenRenderer::Impl {
   std::unique_ptr<GraphicsDevice> gpu;
   vk::Format depth_format = vk::Format::eUndefined;
   vk::raii::RenderPass render_pass = nullptr;
-  std::unique_ptr<MeshDrawer> mesh;
-  std::unique_ptr<MeshDrawer> ghost;
-  std::unique_ptr<MeshDrawer> points;
-  std::unique_ptr<MeshDrawer> curve;
+  std::unique_ptr<SceneDrawers> drawers;
   // Recreated when the size changes.
   vk::Extent2D extent{0, 0};
   Image colour;
@@ -54,11 +51,7 @@ std::unique_ptr<OffscreenRenderer> OffscreenRenderer::create(const OffscreenOpti
   impl->depth_format = impl->gpu->depth_format();
   impl->render_pass = make_render_pass(*impl->gpu, vk::Format::eR8G8B8A8Unorm, impl->depth_format,
                                        vk::ImageLayout::eTransferSrcOptimal);
-  impl->mesh = std::make_unique<MeshDrawer>(*impl->gpu, impl->render_pass);
-  impl->ghost = std::make_unique<MeshDrawer>(*impl->gpu, impl->render_pass, vk::PrimitiveTopology::eLineList);
-  impl->points = std::make_unique<MeshDrawer>(*impl->gpu, impl->render_pass, vk::PrimitiveTopology::ePointList);
-  impl->curve = std::make_unique<MeshDrawer>(*impl->gpu, impl->render_pass, vk::PrimitiveTopology::eLineList,
-                                             /*depth_test=*/false);
+  impl->drawers = std::make_unique<SceneDrawers>(*impl->gpu, impl->render_pass);
   return std::unique_ptr<OffscreenRenderer>(new OffscreenRenderer(std::move(impl)));
 }
 
@@ -71,21 +64,12 @@ cv::Mat OffscreenRenderer::render(const DrawScene& scene, const Camera& camera, 
   Impl& m = *impl_;
   const vk::Extent2D extent(static_cast<std::uint32_t>(width), static_cast<std::uint32_t>(height));
   m.resize(extent);
-  m.mesh->upload(scene.mesh);
-  m.ghost->upload(scene.ghost);
-  m.points->upload(scene.points);
-  m.curve->upload(scene.curve);
+  m.drawers->upload(scene);
   m.gpu->submit_and_wait([&](const vk::raii::CommandBuffer& cmd) {
-    const std::array clear = {
-        vk::ClearValue(vk::ClearColorValue(std::array<float, 4>{kBackgroundBgr[2] / 255.0f, kBackgroundBgr[1] / 255.0f,
-                                                                kBackgroundBgr[0] / 255.0f, 1.0f})),
-        vk::ClearValue(vk::ClearDepthStencilValue(1.0f, 0))};
+    const auto clear = scene_clear_values();
     const vk::Rect2D area({0, 0}, extent);
     cmd.beginRenderPass(vk::RenderPassBeginInfo(*m.render_pass, *m.framebuffer, area, clear), vk::SubpassContents::eInline);
-    m.mesh->draw(cmd, camera, area);
-    m.ghost->draw(cmd, camera, area);
-    m.points->draw(cmd, camera, area);
-    m.curve->draw(cmd, camera, area);
+    m.drawers->draw(cmd, camera, area);
     cmd.endRenderPass();
     const vk::BufferImageCopy region(0, 0, 0, vk::ImageSubresourceLayers(vk::ImageAspectFlagBits::eColor, 0, 0, 1),
                                      {0, 0, 0}, vk::Extent3D(extent, 1));

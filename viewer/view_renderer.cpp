@@ -9,7 +9,6 @@
 #include <stdexcept>
 
 #include "geometry/files.h"
-#include "viewer/offscreen.h"
 
 namespace sb::viewer {
 namespace {
@@ -27,17 +26,9 @@ void image_barrier(const vk::raii::CommandBuffer& cmd, vk::Image image, vk::Imag
 ViewRenderer::ViewRenderer(const GraphicsDevice& gpu, vk::Format colour_format, vk::Format depth_format)
     : gpu_(&gpu),
       render_pass_(make_render_pass(gpu, colour_format, depth_format, vk::ImageLayout::ePresentSrcKHR)),
-      mesh_(gpu, render_pass_),
-      ghost_(gpu, render_pass_, vk::PrimitiveTopology::eLineList),
-      cloud_(gpu, render_pass_, vk::PrimitiveTopology::ePointList),
-      curve_(gpu, render_pass_, vk::PrimitiveTopology::eLineList, /*depth_test=*/false) {}
+      drawers_(gpu, render_pass_) {}
 
-void ViewRenderer::upload(const DrawScene& scene) {
-  mesh_.upload(scene.mesh);
-  ghost_.upload(scene.ghost);
-  cloud_.upload(scene.points);
-  curve_.upload(scene.curve);
-}
+void ViewRenderer::upload(const DrawScene& scene) { drawers_.upload(scene); }
 
 // Fills a camera texture's staging buffer with a BGRA copy of `image` (mono8 or BGR).
 void ViewRenderer::fill_camera(const cv::Mat& image, CameraTexture& tex) {
@@ -75,18 +66,12 @@ void ViewRenderer::record(const vk::raii::CommandBuffer& cmd, const FrameTarget&
   }
   cmd.reset();
   cmd.begin({vk::CommandBufferUsageFlagBits::eOneTimeSubmit});
-  const std::array clear = {
-      vk::ClearValue(vk::ClearColorValue(std::array<float, 4>{kBackgroundBgr[2] / 255.0f, kBackgroundBgr[1] / 255.0f,
-                                                              kBackgroundBgr[0] / 255.0f, 1.0f})),
-      vk::ClearValue(vk::ClearDepthStencilValue(1.0f, 0))};
+  const auto clear = scene_clear_values();
   const vk::Rect2D area({0, 0}, target.extent);
   cmd.beginRenderPass(vk::RenderPassBeginInfo(*render_pass_, target.framebuffer, area, clear),
                       vk::SubpassContents::eInline);
   const vk::Rect2D scene({view.scene.x, view.scene.y}, {view.scene.size.width, view.scene.size.height});
-  mesh_.draw(cmd, view.camera, scene);
-  ghost_.draw(cmd, view.camera, scene);
-  cloud_.draw(cmd, view.camera, scene);
-  curve_.draw(cmd, view.camera, scene);
+  drawers_.draw(cmd, view.camera, scene);
   overlay(cmd);
   cmd.endRenderPass();
 

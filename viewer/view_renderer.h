@@ -62,10 +62,7 @@ class ViewRenderer {
 
   const GraphicsDevice* gpu_;
   vk::raii::RenderPass render_pass_;
-  MeshDrawer mesh_;
-  MeshDrawer ghost_;
-  MeshDrawer cloud_;
-  MeshDrawer curve_;
+  SceneDrawers drawers_;
   std::array<CameraTexture, 2> cameras_;
   HostBuffer screenshot_;
 };

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "embedded_shaders.h"
+#include "viewer/offscreen.h"
 #include "viewer/shaders/mesh_interface.h"
 
 namespace sb::viewer {
@@ -269,6 +270,32 @@ void MeshDrawer::draw(const vk::raii::CommandBuffer& cmd, const Camera& camera, 
   cmd.bindVertexBuffers(0, *vertices_.buffer, {0});
   cmd.bindIndexBuffer(*indices_.buffer, 0, vk::IndexType::eUint32);
   cmd.drawIndexed(index_count_, 1, 0, 0, 0);
+}
+
+SceneDrawers::SceneDrawers(const GraphicsDevice& gpu, const vk::raii::RenderPass& render_pass)
+    : mesh_(gpu, render_pass),
+      ghost_(gpu, render_pass, vk::PrimitiveTopology::eLineList),
+      cloud_(gpu, render_pass, vk::PrimitiveTopology::ePointList),
+      curve_(gpu, render_pass, vk::PrimitiveTopology::eLineList, /*depth_test=*/false) {}
+
+void SceneDrawers::upload(const DrawScene& scene) {
+  mesh_.upload(scene.mesh);
+  ghost_.upload(scene.ghost);
+  cloud_.upload(scene.points);
+  curve_.upload(scene.curve);
+}
+
+void SceneDrawers::draw(const vk::raii::CommandBuffer& cmd, const Camera& camera, vk::Rect2D area) const {
+  mesh_.draw(cmd, camera, area);
+  ghost_.draw(cmd, camera, area);
+  cloud_.draw(cmd, camera, area);
+  curve_.draw(cmd, camera, area);
+}
+
+std::array<vk::ClearValue, 2> scene_clear_values() {
+  return {vk::ClearValue(vk::ClearColorValue(std::array<float, 4>{kBackgroundBgr[2] / 255.0f, kBackgroundBgr[1] / 255.0f,
+                                                                  kBackgroundBgr[0] / 255.0f, 1.0f})),
+          vk::ClearValue(vk::ClearDepthStencilValue(1.0f, 0))};
 }
 
 }  // namespace sb::viewer

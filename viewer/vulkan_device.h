@@ -8,6 +8,7 @@
 
 #include <vulkan/vulkan_raii.hpp>
 
+#include <array>
 #include <functional>
 #include <memory>
 #include <optional>
@@ -103,5 +104,26 @@ class MeshDrawer {
   HostBuffer indices_;
   std::uint32_t index_count_ = 0;
 };
+
+// A DrawScene's four drawers for one render pass, the same for the off-screen renderer and the
+// window's: the mesh (triangles), the ghost (lines), the cloud (points) and the fitted axis
+// (lines over everything), drawn in that order.
+class SceneDrawers {
+ public:
+  SceneDrawers(const GraphicsDevice& gpu, const vk::raii::RenderPass& render_pass);
+  // Copies the scene to the buffers; call when the GPU no longer reads them (after a fence).
+  void upload(const DrawScene& scene);
+  // Inside the render pass: all four, each with viewport and scissor `area`.
+  void draw(const vk::raii::CommandBuffer& cmd, const Camera& camera, vk::Rect2D area) const;
+
+ private:
+  MeshDrawer mesh_;
+  MeshDrawer ghost_;
+  MeshDrawer cloud_;
+  MeshDrawer curve_;
+};
+
+// What make_render_pass's attachments are cleared to: the background (kBackgroundBgr) and the far depth.
+std::array<vk::ClearValue, 2> scene_clear_values();
 
 }  // namespace sb::viewer

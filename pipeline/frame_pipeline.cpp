@@ -133,6 +133,9 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   FrameResult r;
   for (const std::string& name : kStageNames) r.ms[name] = 0;
   const gpu::GpuCounters device_before = context_ ? context_->counters() : gpu::GpuCounters{};
+  // Stereo on the host (OpenCV SGBM, the CPU SGM) is not the host work the counters watch; the
+  // GPU SGM's host side (packing, the region, reading back) is, and its wait is a wait.
+  const auto host_stereo_ms = [&] { return s.gpu_sgm ? 0.0 : r.ms["stereo"]; };
   const auto count = [&] {
     r.ms["total"] = ms_since(frame_start);
     const gpu::GpuCounters c = context_ ? context_->counters() - device_before : gpu::GpuCounters{};
@@ -141,7 +144,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
                       {"dispatches", static_cast<double>(c.dispatches)},
                       {"bytes_up", static_cast<double>(c.bytes_up)},
                       {"bytes_down", static_cast<double>(c.bytes_down)},
-                      {"host_ms", r.ms["total"] - r.ms["stereo"] - c.wait_ms},
+                      {"host_ms", r.ms["total"] - host_stereo_ms() - c.wait_ms},
                       {"gpu_ms", c.gpu_ms}};
   };
   const auto fail = [&](const std::string& stage, const std::string& why) {

@@ -91,8 +91,8 @@ inline const std::vector<std::string> kStageNames = {"stereo", "motion_mask", "g
 
 // What a frame asked of the device (FrameResult::gpu_counters), from gpu::GpuCounters: queue
 // submissions, fence waits, dispatches, bytes up and down, GPU milliseconds from timestamps,
-// and host_ms, the frame's wall time outside those waits and outside stereo. On the cpu backend
-// everything but host_ms is 0.
+// and host_ms, the frame's wall time outside those waits and outside stereo where stereo runs
+// on the host (the GPU SGM's host side counts). On the cpu backend everything but host_ms is 0.
 inline const std::vector<std::string> kCounterNames = {"submissions", "waits",  "dispatches", "bytes_up",
                                                        "bytes_down",  "host_ms", "gpu_ms"};
 

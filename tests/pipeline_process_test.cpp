@@ -158,8 +158,15 @@ TEST_F(ProcessGpu, GpuStereoFollowsTheTruth) {
   std::cout << "gpu (" << s.device << ", stereo " << s.stereo << "): median stereo " << s.median_ms.at("stereo")
             << " ms, total " << s.median_ms.at("total") << " ms per frame\n";
   EXPECT_EQ(s.stereo, "sgm-gpu");
-  EXPECT_EQ(read_json(out / "report.json").at("stereo").get<std::string>(), "sgm-gpu");
+  const auto report = read_json(out / "report.json");
+  EXPECT_EQ(report.at("stereo").get<std::string>(), "sgm-gpu");
   EXPECT_EQ(s.failed_frames, 0);
+  // The GPU SGM's wait is one of the waits: host_ms must not leave it out twice.
+  for (const auto& frame : report.at("frames")) {
+    const double host_ms = frame.at("gpu_counters").at("host_ms").get<double>();
+    EXPECT_GE(host_ms, 0.0) << "frame " << frame.at("frame");
+    EXPECT_LE(host_ms, frame.at("ms").at("total").get<double>()) << "frame " << frame.at("frame");
+  }
   const ShotEvaluation e = evaluate_reconstruction(out, short_shot().dir);
   std::cout << "max bend error A-B " << e.max_angle_ab_error_deg << ", A-C " << e.max_angle_ac_error_deg
             << " deg; mean shaft RMS " << e.mean_shaft_rms_mm << " mm\n";

@@ -109,7 +109,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     CpuIcp cpu_icp(options.icp);
     GpuIcp gpu_icp(*context, options.icp);
     CpuCurveRansac cpu_curve(options.curve);
-    GpuCurveRansac gpu_curve(*context, options.curve);
+    GpuCurveRansac gpu_curve(*context, options.curve, /*read_back_scores=*/true);  // every score compared
 
     Track track_cpu, track_gpu;
     std::vector<std::string> failures;
@@ -174,6 +174,9 @@ void add_compare_command(CLI::App& app, const std::string& device) {
         std::sort(inliers_b.begin(), inliers_b.end());
         std::set_symmetric_difference(inliers_a.begin(), inliers_a.end(), inliers_b.begin(), inliers_b.end(), std::back_inserter(only));
         curve.add(0, static_cast<double>(only.size()));
+        // Every hypothesis' score and the winner too: any difference fails the row.
+        if (ca.scores != cb.scores || ca.best_hypothesis != cb.best_hypothesis || ca.best_sample != cb.best_sample)
+          curve.add(0, std::numeric_limits<double>::infinity());
       }
       // The two pipelines end to end, each on its own track.
       if (a.ok && b.ok) {

@@ -7,6 +7,7 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
     icp.comp
     icp_update.comp
     curve_ransac.comp
+    curve_ransac_select.comp
     fem_rotations.comp
     fem_preconditioner.comp
     fem_iterate.comp

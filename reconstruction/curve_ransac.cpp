@@ -95,10 +95,18 @@ std::uint32_t score_curve_hypothesis(const CurveProblem& p, std::size_t h) {
   return inliers;
 }
 
-std::vector<std::uint32_t> CpuCurveRansac::score(const CurveProblem& problem, std::optional<double>&) {
-  std::vector<std::uint32_t> scores(problem.samples.size() / CURVE_SAMPLE_SIZE);
-  for (std::size_t h = 0; h < scores.size(); ++h) scores[h] = score_curve_hypothesis(problem, h);
-  return scores;
+void CpuCurveRansac::choose(const CurveProblem& problem, CurveRansacResult& result) {
+  result.scores.resize(problem.hypotheses());
+  for (std::size_t h = 0; h < result.scores.size(); ++h) result.scores[h] = score_curve_hypothesis(problem, h);
+  // The first of the largest: most inliers, ties to the lowest index, as the device picks.
+  for (std::size_t h = 0; h < result.scores.size(); ++h) {
+    if (result.best_hypothesis < 0 || result.scores[h] > result.best_inliers) {
+      result.best_hypothesis = static_cast<int>(h);
+      result.best_inliers = result.scores[h];
+    }
+  }
+  const auto first = problem.samples.begin() + static_cast<std::ptrdiff_t>(result.best_hypothesis) * CURVE_SAMPLE_SIZE;
+  result.best_sample.assign(first, first + CURVE_SAMPLE_SIZE);
 }
 
 namespace {
@@ -147,23 +155,15 @@ CurveRansacResult CurveRansacStage::run(const std::vector<double>& s, const std:
     return done("curve: " + std::to_string(points.size()) + " medial points, fewer than 6");
   for (std::size_t i = 0; i < points.size(); ++i)
     if (!points[i].allFinite() || !std::isfinite(s[i])) return done("curve: non-finite medial point");
+  // No hypotheses: no winner and 0 inliers, so the frame fails below.
   const CurveProblem problem = make_curve_problem(s, points, options_);
-  result.scores = score(problem, result.gpu_ms);
-  for (std::size_t h = 0; h < result.scores.size(); ++h) {
-    if (result.best_hypothesis < 0 || result.scores[h] > result.best_inliers) {
-      result.best_hypothesis = static_cast<int>(h);
-      result.best_inliers = result.scores[h];
-    }
-  }
+  if (problem.hypotheses() > 0) choose(problem, result);
   if (result.best_inliers < options_.min_inliers)
     return done("curve: best hypothesis has " + std::to_string(result.best_inliers) + " inliers");
   // Refit on the winner's inliers (double), then once more on the refitted curve's inliers.
   const std::size_t n = points.size();
-  std::vector<std::uint32_t> sample(&problem.samples[static_cast<std::size_t>(result.best_hypothesis) * CURVE_SAMPLE_SIZE],
-                                    &problem.samples[static_cast<std::size_t>(result.best_hypothesis) * CURVE_SAMPLE_SIZE] +
-                                        CURVE_SAMPLE_SIZE);
   QuadraticCurve hypothesis;
-  if (!fit_quadratic(problem, sample, hypothesis)) return done("curve: degenerate winning sample");
+  if (!fit_quadratic(problem, result.best_sample, hypothesis)) return done("curve: degenerate winning sample");
   QuadraticCurve curve = hypothesis;
   for (int round = 0; round < 2; ++round) {
     std::vector<std::uint32_t> inliers;

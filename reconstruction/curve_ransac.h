@@ -1,8 +1,10 @@
 // RANSAC fit of a 3D quadratic curve to the medial axis: x(s) = a + b u + c u^2 with
 // u = (s - centre) / half_length over the axial positions s. 6 points a hypothesis, 30,000
-// hypotheses drawn on the CPU (std::mt19937_64 from a seed) and shared by both scorers,
+// hypotheses drawn on the CPU (std::mt19937_64 from a seed) and shared by both stages,
 // inliers counted, the best (most inliers, ties to the lowest hypothesis index) refitted by
-// least squares on its inliers. The GPU scores with compute_shaders/curve_ransac.comp.
+// least squares on its inliers, on the host for both. The GPU stage uploads the samples, scores
+// them and picks the best on the device (compute_shaders/curve_ransac.comp,
+// curve_ransac_select.comp) and reads back only the winner.
 #pragma once
 
 #include <cstdint>
@@ -39,20 +41,24 @@ struct CurveRansacResult {
   QuadraticCurve curve;
   int best_hypothesis = -1;
   std::uint32_t best_inliers = 0;          // of the winning hypothesis
+  std::vector<std::uint32_t> best_sample;  // its 6 point indices, in draw order
   std::vector<std::uint32_t> inliers;      // of the refitted curve
   double rmse = 0;                         // refitted curve over its inliers (m)
-  std::vector<std::uint32_t> scores;       // inlier count per hypothesis
+  // Inlier count per hypothesis: always on the CPU; on the GPU only with read_back_scores.
+  std::vector<std::uint32_t> scores;
   double wall_ms = 0;
   std::optional<double> gpu_ms;
 };
 
-// The problem both scorers see: centred float data and the drawn samples.
+// The problem both stages see: centred float data and the drawn samples.
 struct CurveProblem {
   std::vector<float> data;              // (u, x, y, z) per point
   std::vector<std::uint32_t> samples;   // 6 distinct indices per hypothesis
   Vec3 origin = Vec3::Zero();
   double centre = 0, half_length = 1;
   float tolerance_squared = 0, min_determinant = 0;
+  std::size_t point_count() const { return data.size() / 4; }
+  std::size_t hypotheses() const { return samples.size() / 6; }  // 6: CURVE_SAMPLE_SIZE
 };
 CurveProblem make_curve_problem(const std::vector<double>& s, const std::vector<Vec3>& points,
                                 const CurveRansacOptions& options);
@@ -68,7 +74,9 @@ class CurveRansacStage {
   const CurveRansacOptions& options() const { return options_; }
 
  protected:
-  virtual std::vector<std::uint32_t> score(const CurveProblem& problem, std::optional<double>& gpu_ms) = 0;
+  // Scores the problem's hypotheses (at least one, on at least 6 points) and sets the winner:
+  // best_hypothesis, best_inliers, best_sample; also scores where kept, and gpu_ms.
+  virtual void choose(const CurveProblem& problem, CurveRansacResult& result) = 0;
 
  private:
   CurveRansacOptions options_;
@@ -79,20 +87,23 @@ class CpuCurveRansac final : public CurveRansacStage {
   explicit CpuCurveRansac(CurveRansacOptions options = {}) : CurveRansacStage(options) {}
 
  protected:
-  std::vector<std::uint32_t> score(const CurveProblem& problem, std::optional<double>& gpu_ms) override;
+  void choose(const CurveProblem& problem, CurveRansacResult& result) override;
 };
 
+// One submission a call: the points and samples up, the winner's CURVE_RESULT_WORDS back (and
+// every hypothesis' score where `read_back_scores`: parity tests).
 class GpuCurveRansac final : public CurveRansacStage {
  public:
-  explicit GpuCurveRansac(gpu::Context& context, CurveRansacOptions options = {}, std::uint32_t workgroup_size = 64);
+  explicit GpuCurveRansac(gpu::Context& context, CurveRansacOptions options = {}, bool read_back_scores = false);
 
  protected:
-  std::vector<std::uint32_t> score(const CurveProblem& problem, std::optional<double>& gpu_ms) override;
+  void choose(const CurveProblem& problem, CurveRansacResult& result) override;
 
  private:
   gpu::Context& context_;
-  gpu::ComputePipeline pipeline_;
-  std::optional<gpu::Buffer> points_, samples_, scores_;
+  gpu::ComputePipeline score_, select_;
+  bool read_back_scores_;
+  std::optional<gpu::Buffer> points_, samples_, scores_, partials_, result_;
 };
 
 }  // namespace sb

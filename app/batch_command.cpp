@@ -2,12 +2,14 @@
 
 #include "app/summary_command.h"
 #include "geometry/files.h"
+#include "geometry/parallel.h"
 #include "geometry/subprocess.h"
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -156,6 +158,9 @@ void add_batch_command(CLI::App& app, const std::string& device) {
       command.insert(command.end(), {"--stereo", args->stereo});
       if (args->no_final_alignment) command.push_back("--no-final-alignment");
       command.insert(command.end(), {"::::", list_path.string()});
+      // The jobs share the cores: each process's loops (geometry/parallel.h) get its part of them.
+      const std::string threads = std::to_string(std::max<std::size_t>(1, worker_threads() / static_cast<std::size_t>(args->jobs)));
+      ::setenv("STICKBEND_THREADS", threads.c_str(), 0);
       const ProgramRun parallel = run_program(command);
       if (!parallel.error.empty()) throw std::runtime_error(parallel.error + parallel_hint);
       runs = read_job_log(job_log);

@@ -1,5 +1,6 @@
 #include "fem_gpu/corotational.h"
 
+#include "geometry/parallel.h"
 #include "geometry/rigid_fit.h"
 
 #include <Eigen/Eigenvalues>
@@ -353,9 +354,9 @@ Eigen::Matrix3d CorotationalSolver::deformation_gradient(std::size_t tet,
 }
 
 void CorotationalSolver::compute_rotations(std::span<const Vec3> positions) {
-  for (std::size_t i = 0; i < mesh_.tets.size(); ++i) {
-    rotations_[i] = polar_rotation(deformation_gradient(i, positions));
-  }
+  parallel_for(mesh_.tets.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) rotations_[i] = polar_rotation(deformation_gradient(i, positions));
+  });
 }
 
 void CorotationalSolver::assemble(std::span<const PositionConstraint> constraints,

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "geometry/parallel.h"
 #include "geometry/rigid_fit.h"
 #include "reconstruction/coverage.h"
 #include "stick_template/surface.h"
@@ -43,15 +44,23 @@ BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>
   const CloudCoverage::Fit reference = coverage.fit(shape, seen, options.reaches);
   out.covered = reference.covered;
   out.score = reference.score;
-  for (const double scale : options.scales) {
-    if (scale == 1) continue;
-    const std::vector<Vec3> candidate = bent_by(scale);
-    const CloudCoverage::Fit fit = coverage.fit(candidate, seen, options.reaches);
-    if (fit.score <= out.score) continue;  // on a tie the shape as it is
+  // The candidates are fitted side by side, then chosen in the order of `scales`.
+  std::vector<CloudCoverage::Fit> fits(options.scales.size());
+  parallel_for(
+      options.scales.size(),
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t k = begin; k < end; ++k)
+          if (options.scales[k] != 1) fits[k] = coverage.fit(bent_by(options.scales[k]), seen, options.reaches);
+      },
+      1);
+  for (std::size_t k = 0; k < options.scales.size(); ++k) {
+    const double scale = options.scales[k];
+    if (scale == 1 || fits[k].score <= out.score) continue;  // on a tie the shape as it is
     out.scale = scale;
-    out.covered = fit.covered;
-    out.score = fit.score;
-    for (std::size_t i = 0; i < shape.size(); ++i) out.shape[i] = fit.pose.apply(candidate[i]);
+    out.covered = fits[k].covered;
+    out.score = fits[k].score;
+    const std::vector<Vec3> candidate = bent_by(scale);
+    for (std::size_t i = 0; i < shape.size(); ++i) out.shape[i] = fits[k].pose.apply(candidate[i]);
   }
   out.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return out;

@@ -4,7 +4,9 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <limits>
 
+#include "geometry/parallel.h"
 #include "geometry/stats.h"
 #include "reconstruction/internal.h"
 
@@ -67,8 +69,10 @@ IcpResult CpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial, 
   centre /= static_cast<double>(cloud.size());
 
   RigidPose pose = initial;
+  Searched searched{std::vector<Vec3>(cloud.size(), Vec3::Zero()),
+                    std::vector<double>(cloud.size(), -std::numeric_limits<double>::infinity())};
   for (int it = 0; it < o.max_iterations; ++it) {
-    const IcpSums sums = accumulate(cloud, pose, centre);
+    const IcpSums sums = accumulate(cloud, pose, centre, searched);
     result.iterations = it + 1;
     if (sums.inliers < 6)
       return detail::icp_failed(result, initial, "no correspondences within " + std::to_string(o.max_distance) + " m",
@@ -93,20 +97,34 @@ IcpResult CpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial, 
     }
   }
   result.pose = pose;
-  return detail::icp_finished(result, accumulate(cloud, pose, centre), o, initial, start);
+  return detail::icp_finished(result, accumulate(cloud, pose, centre, searched), o, initial, start);
 }
 
-IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre) {
-  const std::vector<SurfacePoint> correspondences = closest_.run(cloud, pose).closest;
-  IcpSums s;
+IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre,
+                           Searched& searched) {
   const RigidPose to_template = pose.inverse();
   const double cutoff = options().max_distance;
+  const double longest_edge = closest_.model().longest_edge;
+  std::vector<SurfacePoint> correspondences(cloud.size());
+  std::vector<Vec3> points(cloud.size());
+  parallel_for(cloud.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      points[i] = to_template.apply(cloud[i]);
+      if (searched.floor[i] - (points[i] - searched.at[i]).norm() >= cutoff) continue;  // triangle -1: left out
+      double nearest_vertex = 0;
+      correspondences[i] = closest_.closest(points[i], &nearest_vertex);
+      searched.at[i] = points[i];
+      searched.floor[i] = nearest_vertex - longest_edge;
+    }
+  });
+  // Summed in point order, whatever the threads.
+  IcpSums s;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const SurfacePoint& q = correspondences[i];
     if (q.triangle < 0) continue;
     const double d = q.distance;
     if (!(d < cutoff)) continue;
-    const Vec3 p = to_template.apply(cloud[i]);
+    const Vec3& p = points[i];
     const double u = d / cutoff;
     const double w = (1 - u * u) * (1 - u * u);
     // The distance-to-surface gradient: along p - q (the face normal where q is inside a

@@ -74,7 +74,15 @@ class CpuIcp final : public IcpStage {
   IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial, DeviceCloud* resident = nullptr) override;
 
  private:
-  IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre);
+  // Per cloud point, where its correspondence was last searched (template frame) and a lower
+  // bound of its distance to the surface from there. A point still beyond the cut-off after its
+  // move since then is taken off the bound needs no search: it would be left out anyway, so
+  // skipping it changes no sum (most of a moving cloud is the player, far from the stick).
+  struct Searched {
+    std::vector<Vec3> at;
+    std::vector<double> floor;
+  };
+  IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre, Searched& searched);
   CpuSurfaceCorrespondence closest_;
 };
 

@@ -1,5 +1,6 @@
 #include "reconstruction/surface_correspondence.h"
 
+#include <algorithm>
 #include <array>
 
 #include "reconstruction/vertex_kdtree.h"
@@ -11,6 +12,7 @@
 #include <stdexcept>
 
 #include "compute_shaders/surface_correspondence.h"
+#include "geometry/parallel.h"
 #include "geometry/stats.h"
 #include "reconstruction/internal.h"
 
@@ -35,6 +37,14 @@ SurfaceModel SurfaceModel::from_mesh(const TriangleMesh& mesh) {
   for (std::size_t t = 0; t < m.triangles.size(); ++t) {
     for (std::int32_t v : m.triangles[t]) m.ring_triangles[fill[static_cast<std::size_t>(v)]++] = static_cast<std::uint32_t>(t);
   }
+  m.normals.reserve(m.triangles.size());
+  for (const Triangle& f : m.triangles) {
+    const Vec3& a = m.vertices[static_cast<std::size_t>(f[0])];
+    const Vec3& b = m.vertices[static_cast<std::size_t>(f[1])];
+    const Vec3& c = m.vertices[static_cast<std::size_t>(f[2])];
+    m.normals.push_back((b - a).cross(c - a).normalized());
+    m.longest_edge = std::max({m.longest_edge, (b - a).norm(), (c - b).norm(), (a - c).norm()});
+  }
   return m;
 }
 
@@ -58,18 +68,6 @@ Vec3 closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, cons
   return a + ab * (vb * denom) + ac * (vc * denom);
 }
 
-namespace {
-
-Vec3 triangle_normal(const SurfaceModel& m, std::size_t t) {
-  const Triangle& f = m.triangles[t];
-  const Vec3& a = m.vertices[static_cast<std::size_t>(f[0])];
-  const Vec3& b = m.vertices[static_cast<std::size_t>(f[1])];
-  const Vec3& c = m.vertices[static_cast<std::size_t>(f[2])];
-  return (b - a).cross(c - a).normalized();
-}
-
-}  // namespace
-
 struct CpuSurfaceCorrespondence::Tree {
   VertexCloud cloud;
   VertexTree tree;
@@ -83,7 +81,7 @@ SurfacePoint on_one_triangle(const SurfaceModel& m, std::int32_t t, const Vec3& 
   SurfacePoint out;
   out.point = closest_point_on_triangle(p, m.vertices[static_cast<std::size_t>(f[0])],
                                         m.vertices[static_cast<std::size_t>(f[1])], m.vertices[static_cast<std::size_t>(f[2])]);
-  out.normal = triangle_normal(m, static_cast<std::size_t>(t));
+  out.normal = m.normals[static_cast<std::size_t>(t)];
   out.distance = (p - out.point).norm();
   out.triangle = t;
   return out;
@@ -123,10 +121,16 @@ SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32
   SurfacePoint out;
   out.distance = std::numeric_limits<double>::infinity();
   double best = 0;
+  // Neighbouring vertices share triangles; each is tested once (a repeat could not win: ties go
+  // to the first seen).
+  std::array<std::uint32_t, 64> tested;
+  std::size_t tested_count = 0;
   for (const std::uint32_t v : vertices) {
     if (v >= m.vertices.size()) break;
     for (std::uint32_t k = m.ring_offsets[v]; k < m.ring_offsets[v + 1]; ++k) {
       const std::uint32_t t = m.ring_triangles[k];
+      if (std::find(tested.begin(), tested.begin() + tested_count, t) != tested.begin() + tested_count) continue;
+      if (tested_count < tested.size()) tested[tested_count++] = t;
       const Triangle& f = m.triangles[t];
       const Vec3 x = closest_point_on_triangle(p, m.vertices[static_cast<std::size_t>(f[0])],
                                                m.vertices[static_cast<std::size_t>(f[1])],
@@ -150,7 +154,7 @@ void CpuSurfaceCorrespondence::set_surface(const TriangleMesh& surface) {
   if (!model_.vertices.empty()) tree_ = std::make_unique<Tree>(model_.vertices);
 }
 
-SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p) const {
+SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, double* nearest_vertex) const {
   SurfacePoint out;
   if (!tree_) {
     out.distance = std::numeric_limits<double>::infinity();
@@ -161,6 +165,7 @@ SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p) const {
   nearest.fill(0xffffffffu);
   std::array<double, CORRESPONDENCE_NEAREST> d2{};
   tree_->tree.knnSearch(p.data(), nearest.size(), nearest.data(), d2.data());
+  if (nearest_vertex) *nearest_vertex = std::sqrt(d2[0]);
   return closest_on_rings(model_, nearest, p);
 }
 
@@ -170,7 +175,9 @@ CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& poin
   CorrespondenceResult result;
   const RigidPose to_template = pose.inverse();
   result.closest.resize(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) result.closest[i] = closest(to_template.apply(points[i]));
+  parallel_for(points.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) result.closest[i] = closest(to_template.apply(points[i]));
+  });
   result.wall_ms = ms_since(start);
   return result;
 }
@@ -258,7 +265,7 @@ CorrespondenceResult EmbreeClosestPoint::run(const std::vector<Vec3>& points, co
     RTCPointQueryContext context;
     rtcInitPointQueryContext(&context);
     rtcPointQuery(scene_->scene, &query, &context, closest_point_callback, &state);
-    if (state.best.triangle >= 0) state.best.normal = triangle_normal(scene_->model, static_cast<std::size_t>(state.best.triangle));
+    if (state.best.triangle >= 0) state.best.normal = scene_->model.normals[static_cast<std::size_t>(state.best.triangle)];
     result.closest[i] = state.best;
   }
   result.wall_ms = ms_since(start);

@@ -31,8 +31,12 @@ class DeviceCloud;
 struct SurfaceModel {
   std::vector<Vec3> vertices;
   std::vector<Triangle> triangles;
+  std::vector<Vec3> normals;                  // per triangle, unit
   std::vector<std::uint32_t> ring_offsets;    // vertices.size() + 1
   std::vector<std::uint32_t> ring_triangles;  // triangles around vertex v: [offsets[v], offsets[v+1])
+  // No point of the surface is farther than this from a vertex (its longest edge), so a point
+  // whose nearest vertex is d away lies at least d - longest_edge from the surface.
+  double longest_edge = 0;
   static SurfaceModel from_mesh(const TriangleMesh& mesh);
 };
 
@@ -84,8 +88,10 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
   void set_surface(const TriangleMesh& surface) override;
   CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose,
                            DeviceCloud* resident = nullptr) override;
-  // One point, template frame (used by the CPU ICP).
-  SurfacePoint closest(const Vec3& template_point) const;
+  // One point, template frame (used by the CPU ICP); nearest_vertex, where given, gets the
+  // distance to the nearest template vertex (a lower bound of the distance: SurfaceModel).
+  SurfacePoint closest(const Vec3& template_point, double* nearest_vertex = nullptr) const;
+  const SurfaceModel& model() const { return model_; }
 
  private:
   struct Tree;

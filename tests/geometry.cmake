@@ -1,1 +1,1 @@
-stickbend_add_test(geometry_tests SOURCES geometry_mesh_io_test.cpp geometry_rigid_fit_test.cpp geometry_stats_test.cpp LIBS stickbend_geometry LABELS cpu)
+stickbend_add_test(geometry_tests SOURCES geometry_mesh_io_test.cpp geometry_parallel_test.cpp geometry_rigid_fit_test.cpp geometry_stats_test.cpp LIBS stickbend_geometry LABELS cpu)

@@ -7,7 +7,9 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <random>
 
+#include "geometry/parallel.h"
 #include "reconstruction/icp.h"
 #include "reconstruction_support.h"
 
@@ -120,6 +122,39 @@ TEST(Icp, StopsAtTheIterationCap) {
   EXPECT_EQ(r.iterations, 2);
   EXPECT_FALSE(r.converged);
   std::cout << "capped at 2: " << 1000 * vertex_rms(s.stick.surface.vertices, r.pose, s.truth) << " mm RMS\n";
+}
+
+// With the player beside the stick (points 1 to 8 cm off it, some inside the 2 cm cut-off,
+// most beyond, which CpuIcp skips while they stay far) the pose is the same bit for bit on 1
+// and on 3 threads, and still the truth's.
+TEST(Icp, TheSameOnAnyThreadCountWithThePlayerBeside) {
+  const Scene s;
+  std::vector<Vec3> cloud = s.cloud;
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> off(0.01, 0.08);
+  std::normal_distribution<double> direction(0, 1);
+  for (std::size_t i = 0; i < s.cloud.size(); i += 2) {
+    const Vec3 d = Vec3(direction(rng), direction(rng), direction(rng)).normalized();
+    cloud.push_back(s.cloud[i] + off(rng) * d);
+  }
+  CpuIcp icp;
+  icp.set_surface(s.stick.surface);
+  const RigidPose start = starts(s.stick.labels).front().applied_to(s.truth);
+  set_worker_threads(1);
+  const IcpResult one = icp.run(cloud, start);
+  set_worker_threads(3);
+  const IcpResult three = icp.run(cloud, start);
+  set_worker_threads(0);
+  ASSERT_TRUE(one.ok) << one.failure;
+  ASSERT_TRUE(three.ok) << three.failure;
+  EXPECT_EQ(one.pose.rotation, three.pose.rotation);
+  EXPECT_EQ(one.pose.translation, three.pose.translation);
+  EXPECT_EQ(one.iterations, three.iterations);
+  EXPECT_EQ(one.inliers, three.inliers);
+  const double rms_mm = 1000 * vertex_rms(s.stick.surface.vertices, one.pose, s.truth);
+  std::cout << "with " << cloud.size() - s.cloud.size() << " player points: " << one.iterations << " it, "
+            << rms_mm << " mm RMS off the truth, fitness " << one.fitness << "\n";
+  EXPECT_LT(rms_mm, 2.0);
 }
 
 // A cloud ICP cannot use fails with the reason and hands back the initial pose: too few

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "geometry/parallel.h"
 #include "reconstruction/surface_correspondence.h"
 #include "reconstruction_support.h"
 
@@ -188,6 +189,18 @@ TEST(SurfaceCorrespondence, ClosestPointOnTriangleRegions) {
     EXPECT_LT((closest_point_on_triangle(k.p, a, b, c) - k.expected).norm(), kExact) << k.p.transpose();
 }
 
+// The procedural template in view, with both searches set to it.
+struct TemplateSearches {
+  const StickTemplate& stick = procedural_template();
+  RigidPose pose = sb::testing::viewing_pose(stick.labels);
+  mutable CpuSurfaceCorrespondence cpu;
+  mutable EmbreeClosestPoint exact;
+  TemplateSearches() {
+    cpu.set_surface(stick.surface);
+    exact.set_surface(stick.surface);
+  }
+};
+
 // On the procedural template, sampled from its camera-facing side with noise of 2 mm (stereo),
 // 6 mm and 20 mm (the ICP cut-off), the one-ring search against Embree's exact closest point.
 // It is never nearer (it searches a subset of the triangles, with the same double arithmetic).
@@ -197,15 +210,10 @@ TEST(SurfaceCorrespondence, ClosestPointOnTriangleRegions) {
 // distance (1.6%, 4.4% and 14% of the points measured) the two are a tie: the closest point,
 // the same to kExact, is on an edge or a vertex they share.
 TEST(SurfaceCorrespondence, AgreesWithEmbreeOnTheTemplate) {
-  const StickTemplate& stick = procedural_template();
-  const RigidPose pose = sb::testing::viewing_pose(stick.labels);
-  CpuSurfaceCorrespondence cpu;
-  EmbreeClosestPoint exact;
-  cpu.set_surface(stick.surface);
-  exact.set_surface(stick.surface);
+  const TemplateSearches t;
   for (const double sigma : {0.002, 0.006, 0.02}) {
-    const std::vector<Vec3> points = sb::testing::visible_cloud(stick.surface, pose, 4000, sigma, 12);
-    const CorrespondenceResult c = cpu.run(points, pose), e = exact.run(points, pose);
+    const std::vector<Vec3> points = sb::testing::visible_cloud(t.stick.surface, t.pose, 4000, sigma, 12);
+    const CorrespondenceResult c = t.cpu.run(points, t.pose), e = t.exact.run(points, t.pose);
     std::size_t farther = 0, ties = 0;
     double worst = 0, tie_apart = 0;
     for (std::size_t i = 0; i < points.size(); ++i) {
@@ -227,6 +235,52 @@ TEST(SurfaceCorrespondence, AgreesWithEmbreeOnTheTemplate) {
     EXPECT_LE(farther, points.size() / 1000) << "noise " << sigma;
     EXPECT_LT(worst, 3e-4) << "noise " << sigma;
     EXPECT_LT(tie_apart, kExact) << "noise " << sigma;
+  }
+}
+
+// What CPU ICP's skipping of far points rests on (icp.h, CpuIcp::Searched): the distance to
+// the nearest vertex less the longest edge is never more than the exact distance to the surface
+// (Embree), nor so the one-ring search's, for points 0 to 30 cm off the template.
+TEST(SurfaceCorrespondence, NearestVertexLessLongestEdgeBoundsTheDistance) {
+  const TemplateSearches t;
+  const double edge = t.cpu.model().longest_edge;
+  EXPECT_GT(edge, 0.0);
+  std::size_t near_bound = 0;
+  for (const double sigma : {0.005, 0.03, 0.1}) {
+    const std::vector<Vec3> points = sb::testing::visible_cloud(t.stick.surface, t.pose, 3000, sigma, 5);
+    const CorrespondenceResult e = t.exact.run(points, t.pose);
+    const RigidPose to_template = t.pose.inverse();
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      double nearest_vertex = -1;
+      const SurfacePoint c = t.cpu.closest(to_template.apply(points[i]), &nearest_vertex);
+      ASSERT_GE(nearest_vertex, 0.0);
+      EXPECT_LE(nearest_vertex - edge, e.closest[i].distance + kExact) << "point " << i;
+      EXPECT_LE(nearest_vertex - edge, c.distance + kExact) << "point " << i;
+      if (nearest_vertex - edge > 0.5 * e.closest[i].distance) ++near_bound;
+    }
+  }
+  std::cout << "longest edge " << edge * 1000 << " mm; bound above half the distance for " << near_bound
+            << " of 9000 points\n";
+  EXPECT_GT(near_bound, 1000u);  // not so loose that it never skips a point
+}
+
+// The correspondences are the same bit for bit on 1 and on 3 threads.
+TEST(SurfaceCorrespondence, TheSameOnAnyThreadCount) {
+  const StickTemplate& stick = procedural_template();
+  const RigidPose pose = sb::testing::viewing_pose(stick.labels);
+  CpuSurfaceCorrespondence cpu;
+  cpu.set_surface(stick.surface);
+  const std::vector<Vec3> points = sb::testing::visible_cloud(stick.surface, pose, 5000, 0.01, 8);
+  set_worker_threads(1);
+  const CorrespondenceResult one = cpu.run(points, pose);
+  set_worker_threads(3);
+  const CorrespondenceResult three = cpu.run(points, pose);
+  set_worker_threads(0);
+  ASSERT_EQ(one.closest.size(), three.closest.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    EXPECT_EQ(one.closest[i].triangle, three.closest[i].triangle) << i;
+    EXPECT_EQ(one.closest[i].distance, three.closest[i].distance) << i;
+    EXPECT_EQ(one.closest[i].point, three.closest[i].point) << i;
   }
 }
 

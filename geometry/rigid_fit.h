@@ -8,7 +8,7 @@
 
 namespace sb {
 
-// The rotation part of m (polar decomposition through the SVD). Where det(m) <= 0 the singular
+// The rotation part of m (polar decomposition: Newton, or the SVD). Where det(m) <= 0 the singular
 // vector of the smallest singular value is flipped, so the result is always a proper rotation.
 Eigen::Matrix3d polar_rotation(const Eigen::Matrix3d& m);
 

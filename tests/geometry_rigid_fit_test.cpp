@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+
+#include <random>
 
 namespace {
 
@@ -25,6 +28,28 @@ TEST(PolarRotation, IsAProperRotation) {
   EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
   EXPECT_TRUE((r.transpose() * r).isIdentity(1e-12));
   EXPECT_TRUE(r.isApprox(q, 1e-12));
+}
+
+// Newton's iteration (det > 0) against the SVD's polar factor on deformation gradients such as
+// the bend step's (a rotation times a stretch within 30%, shear included) and on far worse ones
+// (stretch 0.01 to 100): the same rotation to 1e-12.
+TEST(PolarRotation, AgreesWithTheSvdsPolarFactor) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  for (const double spread : {0.3, 2.0}) {
+    for (int k = 0; k < 500; ++k) {
+      const Eigen::Matrix3d q =
+          Eigen::AngleAxisd(3 * unit(rng), Vec3(unit(rng), unit(rng), unit(rng)).normalized()).toRotationMatrix();
+      Eigen::Matrix3d s;  // symmetric positive definite: exp of a symmetric matrix
+      Eigen::Matrix3d a;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) a(i, j) = spread * unit(rng);
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(0.5 * (a + a.transpose()));
+      s = eig.eigenvectors() * eig.eigenvalues().array().exp().matrix().asDiagonal() * eig.eigenvectors().transpose();
+      const Eigen::Matrix3d r = sb::polar_rotation(q * s);
+      EXPECT_LT((r - q).norm(), 1e-12) << "spread " << spread << ", case " << k;
+    }
+  }
 }
 
 TEST(RigidFit, RecoversAKnownMove) {

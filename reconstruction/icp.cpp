@@ -4,7 +4,6 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
-#include <limits>
 
 #include "geometry/parallel.h"
 #include "geometry/stats.h"
@@ -69,8 +68,7 @@ IcpResult CpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial, 
   centre /= static_cast<double>(cloud.size());
 
   RigidPose pose = initial;
-  Searched searched{std::vector<Vec3>(cloud.size(), Vec3::Zero()),
-                    std::vector<double>(cloud.size(), -std::numeric_limits<double>::infinity())};
+  std::vector<Searched> searched(cloud.size());
   for (int it = 0; it < o.max_iterations; ++it) {
     const IcpSums sums = accumulate(cloud, pose, centre, searched);
     result.iterations = it + 1;
@@ -101,20 +99,29 @@ IcpResult CpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial, 
 }
 
 IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre,
-                           Searched& searched) {
+                           std::vector<Searched>& searched) {
   const RigidPose to_template = pose.inverse();
   const double cutoff = options().max_distance;
   const double longest_edge = closest_.model().longest_edge;
+  // Far above double rounding of the distances (about 1e-15 m), far below any move that counts.
+  constexpr double slack = 1e-12;
   std::vector<SurfacePoint> correspondences(cloud.size());
   std::vector<Vec3> points(cloud.size());
   parallel_for(cloud.size(), [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
       points[i] = to_template.apply(cloud[i]);
-      if (searched.floor[i] - (points[i] - searched.at[i]).norm() >= cutoff) continue;  // triangle -1: left out
-      double nearest_vertex = 0;
-      correspondences[i] = closest_.closest(points[i], &nearest_vertex);
-      searched.at[i] = points[i];
-      searched.floor[i] = nearest_vertex - longest_edge;
+      Searched& last = searched[i];
+      if (last.done) {
+        const double moved = (points[i] - last.at).norm();
+        if (last.nearest.nearest - longest_edge - moved >= cutoff) continue;  // triangle -1: left out
+        if (2 * moved + slack < last.nearest.gap) {
+          correspondences[i] = closest_.closest_from(points[i], last.nearest);
+          continue;
+        }
+      }
+      correspondences[i] = closest_.closest(points[i], &last.nearest);
+      last.at = points[i];
+      last.done = true;
     }
   });
   // Summed in point order, whatever the threads.

@@ -74,15 +74,18 @@ class CpuIcp final : public IcpStage {
   IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial, DeviceCloud* resident = nullptr) override;
 
  private:
-  // Per cloud point, where its correspondence was last searched (template frame) and a lower
-  // bound of its distance to the surface from there. A point still beyond the cut-off after its
-  // move since then is taken off the bound needs no search: it would be left out anyway, so
-  // skipping it changes no sum (most of a moving cloud is the player, far from the stick).
+  // Per cloud point, where its nearest template vertices were last found (template frame), and
+  // those vertices. ICP moves the points less and less: while a point's move since then is
+  // under half their gap they are still its nearest, and the k-d tree is not asked again; while
+  // it stays beyond the cut-off by more than its move, it needs no search at all (most of a
+  // moving cloud is the player, far from the stick). Neither changes a sum.
   struct Searched {
-    std::vector<Vec3> at;
-    std::vector<double> floor;
+    Vec3 at = Vec3::Zero();
+    CpuSurfaceCorrespondence::NearestVertices nearest;
+    bool done = false;
   };
-  IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre, Searched& searched);
+  IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre,
+                     std::vector<Searched>& searched);
   CpuSurfaceCorrespondence closest_;
 };
 

@@ -154,19 +154,29 @@ void CpuSurfaceCorrespondence::set_surface(const TriangleMesh& surface) {
   if (!model_.vertices.empty()) tree_ = std::make_unique<Tree>(model_.vertices);
 }
 
-SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, double* nearest_vertex) const {
+SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* found) const {
   SurfacePoint out;
   if (!tree_) {
     out.distance = std::numeric_limits<double>::infinity();
     return out;
   }
-  // The same search as the shader: the rings of the CORRESPONDENCE_NEAREST nearest vertices.
-  std::array<std::uint32_t, CORRESPONDENCE_NEAREST> nearest;
+  // The same search as the shader: the rings of the CORRESPONDENCE_NEAREST nearest vertices
+  // (one more found where the caller asks how long they stay the nearest).
+  std::array<std::uint32_t, CORRESPONDENCE_NEAREST + 1> nearest;
   nearest.fill(0xffffffffu);
-  std::array<double, CORRESPONDENCE_NEAREST> d2{};
-  tree_->tree.knnSearch(p.data(), nearest.size(), nearest.data(), d2.data());
-  if (nearest_vertex) *nearest_vertex = std::sqrt(d2[0]);
-  return closest_on_rings(model_, nearest, p);
+  std::array<double, CORRESPONDENCE_NEAREST + 1> d2{};
+  const std::size_t count = tree_->tree.knnSearch(p.data(), found ? nearest.size() : CORRESPONDENCE_NEAREST,
+                                                  nearest.data(), d2.data());
+  const std::span<const std::uint32_t> searched(nearest.data(), CORRESPONDENCE_NEAREST);
+  if (found) {
+    std::copy(searched.begin(), searched.end(), found->vertices.begin());
+    found->nearest = count > 0 ? std::sqrt(d2[0]) : std::numeric_limits<double>::infinity();
+    // With no other vertex none can come nearer.
+    found->gap = count > CORRESPONDENCE_NEAREST
+                     ? std::sqrt(d2[CORRESPONDENCE_NEAREST]) - std::sqrt(d2[CORRESPONDENCE_NEAREST - 1])
+                     : std::numeric_limits<double>::infinity();
+  }
+  return closest_on_rings(model_, searched, p);
 }
 
 CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose,

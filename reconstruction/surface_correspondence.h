@@ -9,6 +9,7 @@
 //     independent reference.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -16,6 +17,7 @@
 #include <span>
 #include <vector>
 
+#include "compute_shaders/surface_search.h"
 #include "geometry/types.h"
 #include "runtime/buffer.h"
 #include "runtime/pipeline.h"
@@ -88,9 +90,19 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
   void set_surface(const TriangleMesh& surface) override;
   CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose,
                            DeviceCloud* resident = nullptr) override;
-  // One point, template frame (used by the CPU ICP); nearest_vertex, where given, gets the
-  // distance to the nearest template vertex (a lower bound of the distance: SurfaceModel).
-  SurfacePoint closest(const Vec3& template_point, double* nearest_vertex = nullptr) const;
+  // The vertices a search took the rings of, and how far the point may move before they could
+  // change (distances to a vertex change no more than the point moves).
+  struct NearestVertices {
+    std::array<std::uint32_t, CORRESPONDENCE_NEAREST> vertices{};
+    double nearest = 0;  // to the first: the point is at least this less SurfaceModel::longest_edge off the surface
+    double gap = 0;      // the next vertex's distance less the last one's: they stay the nearest while the point moves less than half of it
+  };
+  // One point, template frame (used by the CPU ICP); `found`, where given, gets its vertices.
+  SurfacePoint closest(const Vec3& template_point, NearestVertices* found = nullptr) const;
+  // The same search from the vertices of an earlier one, where they are still the nearest.
+  SurfacePoint closest_from(const Vec3& template_point, const NearestVertices& found) const {
+    return closest_on_rings(model_, found.vertices, template_point);
+  }
   const SurfaceModel& model() const { return model_; }
 
  private:

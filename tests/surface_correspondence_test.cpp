@@ -238,9 +238,10 @@ TEST(SurfaceCorrespondence, AgreesWithEmbreeOnTheTemplate) {
   }
 }
 
-// What CPU ICP's skipping of far points rests on (icp.h, CpuIcp::Searched): the distance to
-// the nearest vertex less the longest edge is never more than the exact distance to the surface
-// (Embree), nor so the one-ring search's, for points 0 to 30 cm off the template.
+// What CPU ICP's shortcuts rest on (icp.h, CpuIcp::Searched): the distance to the nearest
+// vertex less the longest edge is never more than the exact distance to the surface (Embree),
+// nor so the one-ring search's, for points 0 to 30 cm off the template; and a point moved by
+// less than half the gap after its nearest vertices keeps them, and the same answer.
 TEST(SurfaceCorrespondence, NearestVertexLessLongestEdgeBoundsTheDistance) {
   const TemplateSearches t;
   const double edge = t.cpu.model().longest_edge;
@@ -251,12 +252,26 @@ TEST(SurfaceCorrespondence, NearestVertexLessLongestEdgeBoundsTheDistance) {
     const CorrespondenceResult e = t.exact.run(points, t.pose);
     const RigidPose to_template = t.pose.inverse();
     for (std::size_t i = 0; i < points.size(); ++i) {
-      double nearest_vertex = -1;
-      const SurfacePoint c = t.cpu.closest(to_template.apply(points[i]), &nearest_vertex);
+      CpuSurfaceCorrespondence::NearestVertices found;
+      found.nearest = -1;
+      const SurfacePoint c = t.cpu.closest(to_template.apply(points[i]), &found);
+      const double nearest_vertex = found.nearest;
       ASSERT_GE(nearest_vertex, 0.0);
       EXPECT_LE(nearest_vertex - edge, e.closest[i].distance + kExact) << "point " << i;
       EXPECT_LE(nearest_vertex - edge, c.distance + kExact) << "point " << i;
       if (nearest_vertex - edge > 0.5 * e.closest[i].distance) ++near_bound;
+      // Moved by just under half the gap, the point has the same nearest vertices (in some order),
+      // and the search from them answers as a new search does.
+      const Vec3 moved = to_template.apply(points[i]) + 0.499 * found.gap * Vec3(1, -2, 2).normalized();
+      CpuSurfaceCorrespondence::NearestVertices again;
+      const SurfacePoint fresh = t.cpu.closest(moved, &again);
+      auto before = found.vertices, after = again.vertices;
+      std::sort(before.begin(), before.end());
+      std::sort(after.begin(), after.end());
+      EXPECT_EQ(before, after) << "point " << i;
+      const SurfacePoint reused = t.cpu.closest_from(moved, found);
+      EXPECT_EQ(reused.triangle, fresh.triangle) << "point " << i;
+      EXPECT_EQ(reused.point, fresh.point) << "point " << i;
     }
   }
   std::cout << "longest edge " << edge * 1000 << " mm; bound above half the distance for " << near_bound

@@ -50,6 +50,45 @@ TEST(TemplateSurface, SeparatePartsAreNamed) {
   EXPECT_EQ(analyse_surface(one).stick_problem(), "");
 }
 
+// Issue 19.5: parts of similar size are refused with their sizes; prepare_stick_surface keeps
+// one part only when the others are strays.
+TEST(TemplateSurface, SimilarPartsAreRefusedWithTheirSizes) {
+  const TriangleMesh one = test::octahedron();
+  TriangleMesh two = test::with_stray_part_first(one);
+  for (std::size_t i = 0; i < 6; ++i) two.vertices[i] = one.vertices[i] + Vec3(5, 0, 0);
+  EXPECT_EQ(error_of([&] { prepare_stick_surface(two); }),
+            "mesh has 2 separate parts (50.0% of the area, 8 triangles; 50.0%, 8 triangles): a stick is one closed "
+            "surface; join the parts or delete all but the stick");
+  const std::vector<TriangleMesh> parts = split_parts(test::with_stray_part_first(one));
+  ASSERT_EQ(parts.size(), 2u);
+  EXPECT_EQ(parts[0].vertices, one.vertices);  // the larger first, in its own vertex order
+  EXPECT_EQ(parts[0].triangles, one.triangles);
+  EXPECT_EQ(parts[1].vertices.size(), 6u);
+}
+
+// Issue 19.5: orientation is mended whichever side the walk starts on.
+TEST(TemplateSurface, OrientOutwardTurnsTheTrianglesThatDisagree) {
+  const TriangleMesh stick = make_procedural_stick({});
+  TriangleMesh caps = test::with_caps_flipped(stick);
+  EXPECT_GT(analyse_surface(caps).misoriented_edges, 0);
+  EXPECT_EQ(orient_outward(caps), 2 * StickParams{}.section_points);
+  EXPECT_EQ(caps.triangles, stick.triangles);
+
+  // The tube inward, the caps outward: the walk from the tube finds the whole facing in.
+  TriangleMesh tube = stick;
+  for (Triangle& t : tube.triangles) std::swap(t[1], t[2]);
+  tube = test::with_caps_flipped(tube);
+  EXPECT_EQ(orient_outward(tube), static_cast<int>(stick.triangles.size()) - 2 * StickParams{}.section_points);
+  EXPECT_EQ(tube.triangles, stick.triangles);
+
+  const StickSurface s = prepare_stick_surface(test::with_caps_flipped(stick));
+  EXPECT_EQ(s.mesh.triangles, stick.triangles);
+  ASSERT_EQ(s.warnings.size(), 1u);
+  EXPECT_EQ(s.warnings[0], "mesh is not consistently oriented: turned 96 of " + std::to_string(stick.triangles.size()) +
+                               " triangles so that all face outward");
+  EXPECT_FALSE(s.flipped);
+}
+
 // Issue 14.8: the bend angles need marker frames A, B and C.
 TEST(TemplateLabels, FewerThanThreeMarkersAreRefused) {
   LabelOptions o;

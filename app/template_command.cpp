@@ -40,6 +40,7 @@ void run_template(const TemplateArgs& args) {
   options.remesh.target_vertices = args.vertices;
   options.labels.marker_fractions = args.markers;
   options.progress = [](const std::string& line) { print("%s\n", line.c_str()); };
+  options.warning = [](const std::string& w) { std::fprintf(stderr, "stickbend: warning: %s\n", w.c_str()); };
   // Option mistakes should not wait for the sweep or an import.
   validate(options.remesh);
   validate(options.labels);

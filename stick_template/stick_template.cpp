@@ -50,12 +50,12 @@ TemplateBuild build_template(const TriangleMesh& input, const TemplateOptions& o
   report.input_vertices = static_cast<int>(input.vertices.size());
   report.input_triangles = static_cast<int>(input.triangles.size());
 
-  TriangleMesh mesh = weld_coincident_vertices(input);
-  require_closed(mesh);
-  if (const std::string problem = analyse_surface(mesh).stick_problem(); !problem.empty()) throw TemplateError(problem);
-  if (enclosed_volume(mesh) < 0) {
-    for (Triangle& t : mesh.triangles) std::swap(t[1], t[2]);
-    report.flipped_input = true;
+  StickSurface prepared = prepare_stick_surface(input);
+  TriangleMesh& mesh = prepared.mesh;
+  report.flipped_input = prepared.flipped;
+  for (const std::string& w : prepared.warnings) {
+    if (options.warning) options.warning(w);
+    report.warnings.push_back(w);
   }
   Vec3 lo = mesh.vertices.front(), hi = lo;
   for (const Vec3& p : mesh.vertices) {

@@ -31,6 +31,9 @@ struct TemplateOptions {
   double max_length = 5.0;
   // Called with one line after each step (counts and time), for progress output.
   std::function<void(const std::string&)> progress;
+  // Called with each warning (what was mended in the input) when it arises, before the slow
+  // steps; TemplateBuildReport::warnings keeps them too.
+  std::function<void(const std::string&)> warning;
 };
 
 struct TemplateBuildReport {
@@ -43,6 +46,7 @@ struct TemplateBuildReport {
   double tetgen_seconds = 0;
   int attempts = 0;  // remesh + tetgen runs (another jitter seed when TetGen added vertices)
   double label_seconds = 0;
+  std::vector<std::string> warnings;  // prepare_stick_surface's
 };
 
 struct TemplateBuild {
@@ -50,8 +54,9 @@ struct TemplateBuild {
   TemplateBuildReport report;
 };
 
-// Checks the input (closed, consistently oriented, plausible size), remeshes it, rounds the
-// coordinates to float (so every file format holds them exactly), tetrahedralizes and labels.
+// Checks and mends the input (prepare_stick_surface: closed, then oriented outward and freed
+// of stray parts, with warnings; then a plausible size), remeshes it, rounds the coordinates
+// to float (so every file format holds them exactly), tetrahedralizes and labels.
 // Throws TemplateError with a clear message for bad input or a failed step.
 TemplateBuild build_template(const TriangleMesh& input, const TemplateOptions& options = {});
 

@@ -7,6 +7,7 @@
 #include "template_test_util.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <numbers>
@@ -53,6 +54,47 @@ TEST(TemplateBuild, TenThousandVerticesHasNoTetTheFemRejects) {
   } catch (const TemplateError& e) {
     EXPECT_NE(std::string(e.what()).find("flat tets"), std::string::npos) << e.what();
   }
+}
+
+// What the build makes of a mesh, all of it: equal templates come from equal meshes.
+void expect_same_template(const StickTemplate& a, const StickTemplate& b) {
+  EXPECT_EQ(a.surface.vertices, b.surface.vertices);
+  EXPECT_EQ(a.surface.triangles, b.surface.triangles);
+  EXPECT_EQ(a.volume.vertices, b.volume.vertices);
+  EXPECT_EQ(a.volume.tets, b.volume.tets);
+  EXPECT_EQ(to_json(a.labels), to_json(b.labels));
+}
+
+// Issue 19.5: a CAD export whose end caps are wound against the tube is mended, with a
+// warning, into the template of the corrected mesh.
+TEST(TemplateBuild, CapsWoundAgainstTheTubeAreTurnedOutward) {
+  const TriangleMesh bad = test::with_caps_flipped(make_procedural_stick({}));
+  ASSERT_GT(analyse_surface(bad).misoriented_edges, 0);
+  std::vector<std::string> said;
+  TemplateOptions o;
+  o.warning = [&](const std::string& w) { said.push_back(w); };
+  const TemplateBuild build = build_template(bad, o);
+  expect_same_template(build.stick, procedural_template());
+  ASSERT_EQ(build.report.warnings.size(), 1u);
+  EXPECT_NE(build.report.warnings[0].find("not consistently oriented: turned 96 of"), std::string::npos)
+      << build.report.warnings[0];
+  EXPECT_EQ(said, build.report.warnings);
+  EXPECT_FALSE(build.report.flipped_input);
+}
+
+// Issue 19.5: a stray speck beside the stick is dropped, with a warning naming both parts'
+// sizes, and the stick gives the template it gives alone.
+TEST(TemplateBuild, StrayPartIsDroppedWithAWarning) {
+  const TriangleMesh stick = make_procedural_stick({});
+  const TemplateBuild build = build_template(test::with_stray_part_first(stick));
+  expect_same_template(build.stick, procedural_template());
+  ASSERT_EQ(build.report.warnings.size(), 1u);
+  const std::string& w = build.report.warnings[0];
+  EXPECT_EQ(w.find("mesh has 2 separate parts: kept the largest (99."), 0u) << w;
+  EXPECT_NE(w.find("% of the area, " + std::to_string(stick.triangles.size()) + " triangles) and dropped 1 (0."),
+            std::string::npos)
+      << w;
+  EXPECT_NE(w.find("% of the area, 8 triangles)"), std::string::npos) << w;
 }
 
 TEST(TemplateBuild, LabelsFitTheProceduralStick) {

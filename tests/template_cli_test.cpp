@@ -85,8 +85,27 @@ TEST(TemplateCli, MeshOfTwoSeparatePartsFailsWithoutOutput) {
   write_triangle_mesh(dir / "two.ply", two);
   const fs::path out = dir / "stick";
   const std::string e = run_cli({"template", "--mesh", (dir / "two.ply").string(), "--out", out.string()});
-  EXPECT_NE(e.find("2 separate parts"), std::string::npos) << e;
+  // Issue 19.5: neither is a stray, so the message names both parts' sizes.
+  const std::string n = std::to_string(one.triangles.size());
+  EXPECT_NE(e.find("2 separate parts (50.0% of the area, " + n + " triangles; 50.0%, " + n + " triangles)"),
+            std::string::npos)
+      << e;
   expect_no_output(out);
+}
+
+// Issue 19.5: what a user sees for a mesh with caps wound inward and a stray speck: both
+// mended, each with a warning on stderr, and a template written.
+TEST(TemplateCli, MendedMeshWarnsAndWritesATemplate) {
+  const fs::path dir = test::scratch_dir("cli-mend");
+  write_triangle_mesh(dir / "mend.ply", test::with_stray_part_first(test::with_caps_flipped(make_procedural_stick({}))));
+  const fs::path out = dir / "stick";
+  testing::internal::CaptureStderr();
+  const std::string e = run_cli({"template", "--mesh", (dir / "mend.ply").string(), "--out", out.string()});
+  const std::string err = testing::internal::GetCapturedStderr();
+  ASSERT_EQ(e, "");
+  EXPECT_NE(err.find("stickbend: warning: mesh has 2 separate parts: kept the largest"), std::string::npos) << err;
+  EXPECT_NE(err.find("stickbend: warning: mesh is not consistently oriented: turned 96 of"), std::string::npos) << err;
+  EXPECT_TRUE(check_template(load_template(out)).ok);
 }
 
 TEST(TemplateCli, ImportedMeshInMillimetres) {

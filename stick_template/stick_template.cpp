@@ -63,8 +63,14 @@ TemplateBuild build_template(const TriangleMesh& input, const TemplateOptions& o
     hi = hi.cwiseMax(p);
   }
   const double length = (hi - lo).maxCoeff();
+  // CAD and scanners mostly write millimetres: a stick's length in them is unmistakable.
+  if (length / 1000 >= options.min_length && length / 1000 <= options.max_length)
+    throw TemplateError(format("mesh is %.0f units long: it looks like millimetres; pass --scale 0.001 (a stick is %g to "
+                               "%g m long)",
+                               length, options.min_length, options.max_length));
   if (length < options.min_length || length > options.max_length)
-    throw TemplateError(format("mesh is %g long, not %g to %g m: is it in meters? (scale it, e.g. 0.001 for mm)",
+    throw TemplateError(format("mesh is %g long, not %g to %g m: is it in meters? (--scale converts, e.g. 0.0254 for "
+                               "inches)",
                                length, options.min_length, options.max_length));
 
   // TetGen occasionally needs a Steiner point for an unlucky vertex arrangement; another

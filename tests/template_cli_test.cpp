@@ -114,9 +114,9 @@ TEST(TemplateCli, ImportedMeshInMillimetres) {
   for (Vec3& p : mm.vertices) p *= 1000;
   write_triangle_mesh(dir / "stick_mm.obj", mm);
   const fs::path out = dir / "bundle";
-  // Without --scale the size check names the likely unit mistake.
-  EXPECT_NE(run_cli({"template", "--mesh", (dir / "stick_mm.obj").string(), "--out", out.string()}).find("is it in meters"),
-            std::string::npos);
+  // Without --scale the size check names the likely unit mistake and the fix.
+  const std::string e = run_cli({"template", "--mesh", (dir / "stick_mm.obj").string(), "--out", out.string()});
+  EXPECT_NE(e.find("units long: it looks like millimetres; pass --scale 0.001"), std::string::npos) << e;
   expect_no_output(out);
   ASSERT_EQ(run_cli({"template", "--mesh", (dir / "stick_mm.obj").string(), "--scale", "0.001", "--vertices", "2000",
                      "--out", out.string()}),

@@ -13,6 +13,8 @@
 
 namespace sb {
 
+std::size_t CurveProblem::hypotheses() const { return samples.size() / CURVE_SAMPLE_SIZE; }
+
 CurveProblem make_curve_problem(const std::vector<double>& s, const std::vector<Vec3>& points,
                                 const CurveRansacOptions& options) {
   CurveProblem p;

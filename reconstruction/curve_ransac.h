@@ -58,7 +58,7 @@ struct CurveProblem {
   double centre = 0, half_length = 1;
   float tolerance_squared = 0, min_determinant = 0;
   std::size_t point_count() const { return data.size() / 4; }
-  std::size_t hypotheses() const { return samples.size() / 6; }  // 6: CURVE_SAMPLE_SIZE
+  std::size_t hypotheses() const;  // samples.size() / CURVE_SAMPLE_SIZE
 };
 CurveProblem make_curve_problem(const std::vector<double>& s, const std::vector<Vec3>& points,
                                 const CurveRansacOptions& options);

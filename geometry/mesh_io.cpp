@@ -306,6 +306,9 @@ PlyContents read_ply(const fs::path& path) {
       out.triangles.reserve(static_cast<std::size_t>(element.count));
     }
 
+    // An element without properties takes no bytes, however many it declares (a damaged
+    // header can declare billions): nothing to read past.
+    if (element.properties.empty()) continue;
     std::vector<double> scalars(element.properties.size());
     std::vector<std::int32_t> corners;
     for (std::int64_t i = 0; i < element.count; ++i) {

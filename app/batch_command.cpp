@@ -159,7 +159,8 @@ void add_batch_command(CLI::App& app, const std::string& device) {
       if (args->no_final_alignment) command.push_back("--no-final-alignment");
       command.insert(command.end(), {"::::", list_path.string()});
       // The jobs share the cores: each process's loops (geometry/parallel.h) get its part of them.
-      const std::string threads = std::to_string(std::max<std::size_t>(1, worker_threads() / static_cast<std::size_t>(args->jobs)));
+      const std::size_t share = worker_threads() / static_cast<std::size_t>(args->jobs);
+      const std::string threads = std::to_string(std::max<std::size_t>(1, share));
       ::setenv("STICKBEND_THREADS", threads.c_str(), 0);
       const ProgramRun parallel = run_program(command);
       if (!parallel.error.empty()) throw std::runtime_error(parallel.error + parallel_hint);

@@ -111,17 +111,14 @@ IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose
     for (std::size_t i = begin; i < end; ++i) {
       points[i] = to_template.apply(cloud[i]);
       Searched& last = searched[i];
-      if (last.done) {
-        const double moved = (points[i] - last.at).norm();
-        if (last.nearest.nearest - longest_edge - moved >= cutoff) continue;  // triangle -1: left out
-        if (2 * moved + slack < last.nearest.gap) {
-          correspondences[i] = closest_.closest_from(points[i], last.nearest);
-          continue;
-        }
+      const double moved = (points[i] - last.at).norm();
+      if (last.nearest.nearest - longest_edge - moved >= cutoff) continue;  // triangle -1: left out
+      if (2 * moved + slack < last.nearest.gap) {
+        correspondences[i] = closest_.closest_from(points[i], last.nearest);
+        continue;
       }
       correspondences[i] = closest_.closest(points[i], &last.nearest);
       last.at = points[i];
-      last.done = true;
     }
   });
   // Summed in point order, whatever the threads.

@@ -81,8 +81,7 @@ class CpuIcp final : public IcpStage {
   // moving cloud is the player, far from the stick). Neither changes a sum.
   struct Searched {
     Vec3 at = Vec3::Zero();
-    CpuSurfaceCorrespondence::NearestVertices nearest;
-    bool done = false;
+    CpuSurfaceCorrespondence::NearestVertices nearest;  // before the first search: none
   };
   IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre,
                      std::vector<Searched>& searched);

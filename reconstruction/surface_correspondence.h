@@ -92,10 +92,14 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
                            DeviceCloud* resident = nullptr) override;
   // The vertices a search took the rings of, and how far the point may move before they could
   // change (distances to a vertex change no more than the point moves).
+  // Default-made (0, 0) it promises nothing: a point with it is searched.
   struct NearestVertices {
     std::array<std::uint32_t, CORRESPONDENCE_NEAREST> vertices{};
-    double nearest = 0;  // to the first: the point is at least this less SurfaceModel::longest_edge off the surface
-    double gap = 0;      // the next vertex's distance less the last one's: they stay the nearest while the point moves less than half of it
+    // To the first: the point is at least this less SurfaceModel::longest_edge off the surface.
+    double nearest = 0;
+    // The next vertex's distance less the last one's: they stay the nearest while the point
+    // moves less than half of it.
+    double gap = 0;
   };
   // One point, template frame (used by the CPU ICP); `found`, where given, gets its vertices.
   SurfacePoint closest(const Vec3& template_point, NearestVertices* found = nullptr) const;

@@ -14,7 +14,9 @@ add_executable(stickbend
   import_command.cpp
   capture_command.cpp
   bench_command.cpp
-  compare_command.cpp)
+  compare_command.cpp
+  live_session.cpp
+  live_command.cpp)
 target_include_directories(stickbend PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(stickbend PRIVATE
   stickbend_template stickbend_synth stickbend_analysis stickbend_gpu_runtime stickbend_reconstruction stickbend_capture stickbend_pipeline stickbend_viewer opencv_imgcodecs

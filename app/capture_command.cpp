@@ -2,6 +2,7 @@
 
 #include "app/progress.h"
 #include "app/shot_labels.h"
+#include "app/signals.h"
 #include "capture/aravis_source.h"
 #include "capture/capture_shot.h"
 
@@ -33,12 +34,8 @@ extern "C" void request_stop(int) { g_stop = true; }
 
 // SIGINT (Ctrl-C) and SIGUSR1 end the capture and write it; a second Ctrl-C kills as usual.
 void install_stop_signals() {
-  struct sigaction sa {};
-  sa.sa_handler = request_stop;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESETHAND;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGUSR1, &sa, nullptr);
+  on_signal(SIGINT, request_stop, true);
+  on_signal(SIGUSR1, request_stop, true);
 }
 
 // "672x608" (centred) or "672x608+16+8".

@@ -8,6 +8,7 @@
 #include "app/devices_command.h"
 #include "app/eval_command.h"
 #include "app/import_command.h"
+#include "app/live_command.h"
 #include "app/process_command.h"
 #include "app/summary_command.h"
 #include "app/synth_command.h"
@@ -67,6 +68,7 @@ int main(int argc, char** argv) {
   sb::app::add_import_command(app);
   sb::app::add_cameras_command(app);
   sb::app::add_capture_command(app);
+  sb::app::add_live_command(app, device);
   sb::app::add_capture_bench_command(app);
   sb::viewer::add_viewer_commands(app, device);
   sb::app::add_bench_command(app, device);

@@ -73,8 +73,8 @@ void add_process_command(CLI::App& app, const std::string& device) {
   cmd->add_option("--markers", args->markers, "marker frames A, B, C as JSON (default: the template's)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--resume", args->resume,
-                "continue an interrupted run in the same --out (where it holds none, start one: batch and Slurm "
-                "tasks resume every unfinished shot so)");
+                "continue an interrupted run in the same --out, over its frames unless --frames is given (where it "
+                "holds none, start one: batch and Slurm tasks resume every unfinished shot so)");
   cmd->add_option("--stereo", args->stereo,
                   "stereo matcher: sgbm (OpenCV), sgm (ours; on the gpu backend the GPU stage, on the cpu backend "
                   "its plain C++ reference), or auto: sgm on the gpu backend unless the device is a CPU (lavapipe), "

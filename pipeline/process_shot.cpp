@@ -6,10 +6,12 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "analysis/bend_angles.h"
+#include "analysis/bend_peak.h"
 #include "analysis/bend_plot.h"
 #include "capture/shot.h"
 #include "geometry/files.h"
@@ -96,8 +98,7 @@ void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& r
   summary.frames = static_cast<int>(frames.size());
   summary.failed_frames = 0;
   summary.failures.clear();
-  summary.max_angle_ab_deg = summary.max_angle_ac_deg = 0;
-  summary.max_angle_ab_frame = summary.max_angle_ac_frame = -1;
+  BendPeakWatch maxima;
   for (const json& f : frames) {
     const int k = f.at("frame").get<int>();
     if (!f.at("ok").get<bool>()) {
@@ -107,16 +108,13 @@ void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& r
     }
     for (const auto& [stage, value] : f.at("ms").items()) ms[stage].push_back(value.get<double>());
     for (const auto& [stage, value] : f.at("gpu_ms").items()) gpu_ms[stage].push_back(value.get<double>());
-    const double ab = f.at("angle_ab_deg").get<double>(), ac = f.at("angle_ac_deg").get<double>();
-    if (summary.max_angle_ab_frame < 0 || ab > summary.max_angle_ab_deg) {
-      summary.max_angle_ab_deg = ab;
-      summary.max_angle_ab_frame = k;
-    }
-    if (summary.max_angle_ac_frame < 0 || ac > summary.max_angle_ac_deg) {
-      summary.max_angle_ac_deg = ac;
-      summary.max_angle_ac_frame = k;
-    }
+    maxima.add(k, f.at("angle_ab_deg").get<double>(), f.at("angle_ac_deg").get<double>());
   }
+  const BendPeak& peak = maxima.peak();
+  summary.max_angle_ab_deg = peak.angle_ab_deg;
+  summary.max_angle_ac_deg = peak.angle_ac_deg;
+  summary.max_angle_ab_frame = peak.frame_ab;
+  summary.max_angle_ac_frame = peak.frame_ac;
   summary.median_ms.clear();
   json median_ms = json::object(), median_gpu_ms = json::object();
   for (const auto& [stage, values] : ms) median_ms[stage] = summary.median_ms[stage] = median(values);
@@ -164,21 +162,21 @@ json frame_json(int frame, double time_s, const FrameResult& r) {
 
 // Swapped cameras (shot.json, the folders, import's --left/--right) still give plausible clouds
 // and angles: judged once, on the first readable pairs of the run that give a verdict.
-void check_camera_order(const Shot& shot, const fs::path& shot_dir, int first, int end) {
+void check_camera_order(const Shot& shot, const PairReader& read, int first, int end) {
   const StereoRectification rectification = make_rectification(shot.calibration);
   constexpr int kTries = 3;
   for (int k = first, tried = 0; k < end && tried < kTries; ++k) {
     if (!shot.frames[static_cast<std::size_t>(k)].usable()) continue;
     StereoPair pair;
     try {
-      pair = read_stereo_pair(shot, k);
+      pair = read(k);
     } catch (const FrameError&) {
       continue;
     }
     ++tried;
     const StereoOrderCheck check = check_stereo_order(rectification, pair.left, pair.right);
     if (!check.problem.empty())
-      throw FileError(shot_dir, "frame " + std::to_string(k) + ": " + check.problem +
+      throw FileError(shot.dir, "frame " + std::to_string(k) + ": " + check.problem +
                                     ". Check the cameras in shot.json and their image folders (or import's "
                                     "--left and --right) against the calibration");
     if (check.decided) return;
@@ -271,14 +269,49 @@ std::vector<MarkerFrame> read_marker_frames(const fs::path& path, std::size_t ve
   return frames;
 }
 
-ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& template_in, const fs::path& out,
+std::unique_ptr<gpu::Context> open_gpu_backend_device(const std::string& name_filter) {
+  gpu::DeviceOptions device;
+  device.name_filter = name_filter;
+  try {
+    return gpu::Context::create(device);
+  } catch (const gpu::NoDeviceError& e) {
+    throw std::runtime_error(std::string(e.what()) + " (the cpu backend needs no GPU: --backend cpu)");
+  }
+}
+
+ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& stick, const fs::path& out,
                             const ProcessOptions& options) {
-  const auto start = std::chrono::steady_clock::now();
-  check_result_directory(out, shot_dir);
   const Shot shot = open_shot(shot_dir);
+  return process_shot(shot, [&shot](int k) { return read_stereo_pair(shot, k); }, stick, out, options);
+}
+
+ProcessSummary process_shot(const Shot& shot, const PairReader& read, const StickTemplate& template_in,
+                            const fs::path& out, const ProcessOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const fs::path& shot_dir = shot.dir;
+  check_result_directory(out, shot_dir);
   const int frame_count = static_cast<int>(shot.frames.size());
-  const int first = options.first_frame;
-  const int end = options.end_frame < 0 ? frame_count : options.end_frame;
+  const fs::path report_path = out / "report.json";
+  std::optional<json> old;  // the interrupted run's report
+  if (fs::exists(report_path)) {
+    if (!options.resume)
+      throw FileError(out, "already holds a result (report.json); pass --resume to continue it or choose another --out");
+    std::ifstream in(report_path);
+    try {
+      old = json::parse(in);
+    } catch (const json::exception& e) {
+      throw FileError(report_path, std::string("is not valid JSON (cannot resume): ") + e.what());
+    }
+  }
+  int first = options.first_frame;
+  int end = options.end_frame < 0 ? frame_count : options.end_frame;
+  // Resumed without a range of its own: the interrupted run's (live processes from the trigger on).
+  const json old_range = old ? old->value("frame_range", json()) : json();
+  if (options.first_frame == 0 && options.end_frame < 0 && old_range.is_array() && old_range.size() == 2 &&
+      old_range[0].is_number_integer() && old_range[1].is_number_integer()) {
+    first = old_range[0].get<int>();
+    end = old_range[1].get<int>();
+  }
   if (first < 0 || first >= end || end > frame_count)
     throw std::invalid_argument("frame range " + std::to_string(first) + ":" + std::to_string(end) +
                                 " is not within the shot's " + std::to_string(frame_count) + " frames");
@@ -288,17 +321,11 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
   std::unique_ptr<gpu::Context> own_context;
   gpu::Context* context = options.context;
   if (options.backend == Backend::gpu && context == nullptr) {
-    gpu::DeviceOptions device;
-    device.name_filter = options.device;
-    try {
-      own_context = gpu::Context::create(device);
-      context = own_context.get();
-    } catch (const gpu::NoDeviceError& e) {
-      throw std::runtime_error(std::string(e.what()) + " (the cpu backend needs no GPU: --backend cpu)");
-    }
+    own_context = open_gpu_backend_device(options.device);
+    context = own_context.get();
   }
   FramePipeline pipeline(stick, shot.calibration, options.backend, context, options.pipeline);
-  check_camera_order(shot, shot_dir, first, end);
+  check_camera_order(shot, read, first, end);
 
   ProcessSummary summary;
   summary.backend = to_string(options.backend);
@@ -308,22 +335,12 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
 
   // The result directory: a new one, or the one an interrupted run left (--resume); one writer.
   const DirectoryLock lock(out);
-  const fs::path report_path = out / "report.json";
   std::vector<json> frames;
   Track track;
   int resume_from = first;
-  if (fs::exists(report_path)) {
-    if (!options.resume)
-      throw FileError(out, "already holds a result (report.json); pass --resume to continue it or choose another --out");
-    std::ifstream in(report_path);
-    json old;
-    try {
-      in >> old;
-    } catch (const json::exception& e) {
-      throw FileError(report_path, std::string("is not valid JSON (cannot resume): ") + e.what());
-    }
-    check_same_run(old, report_path, out, shot_dir, first, end, stick);
-    for (const json& f : old.at("frames")) {
+  if (old) {
+    check_same_run(*old, report_path, out, shot_dir, first, end, stick);
+    for (const json& f : old->at("frames")) {
       const int k = f.at("frame").get<int>();
       if (k < first || k >= end) throw FileError(report_path, "cannot resume: it lists frame " + std::to_string(k) +
                                                                   ", outside its own frame range");
@@ -374,7 +391,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
   const auto left_of = [&](int k) -> cv::Mat {
     if (k < 0 || k >= frame_count || !shot.frames[static_cast<std::size_t>(k)].usable()) return {};
     try {
-      cv::Mat left = to_mono(read_stereo_pair(shot, k).left);
+      cv::Mat left = to_mono(read(k).left);
       return is_blank(left) ? cv::Mat() : left;
     } catch (const FrameError&) {
       return {};
@@ -384,13 +401,18 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
   const int total = end - first;
   cv::Mat previous_left = left_of(resume_from - 1);
   for (int k = resume_from; k < end; ++k) {
+    if (options.cancel && options.cancel->load())
+      throw Cancelled("cancelled after " + std::to_string(k - first) + " of " + std::to_string(total) +
+                      " frames; --resume continues it");
+    ProcessedFrame done;
+    done.frame = k;
     StereoPair pair;
     std::string skip;
     if (!shot.frames[static_cast<std::size_t>(k)].usable()) {
       skip = shot.frames[static_cast<std::size_t>(k)].dropped ? "frame: dropped in capture" : "frame: images missing";
     } else {
       try {
-        pair = read_stereo_pair(shot, k);
+        pair = read(k);
       } catch (const FrameError& e) {
         skip = std::string("frame: ") + e.what();
       }
@@ -398,6 +420,7 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
     if (!skip.empty()) {
       FrameResult skipped;
       skipped.failure = skip;
+      done.failure = skip;
       frames.push_back(frame_json(k, time_of(k), skipped));
       previous_left = cv::Mat();
       track.lost();
@@ -425,8 +448,8 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
         for (std::size_t t = 0; t < r.tet_strain.size(); ++t) strain << t << ',' << r.tet_strain[t] << '\n';
         write_text(out / "strain" / frame_file_name(k, ".csv"), strain.str());
         const BendAngles angles = bend_angles(stick, r.positions);
-        f["angle_ab_deg"] = angles.ab_deg;
-        f["angle_ac_deg"] = angles.ac_deg;
+        f["angle_ab_deg"] = done.angle_ab_deg = angles.ab_deg;
+        f["angle_ac_deg"] = done.angle_ac_deg = angles.ac_deg;
         f["tip_deflection_mm"] = tip_deflection_mm(r.curve, stick.labels.shaft_length);
         json markers = json::object();
         for (const MarkerFrame& m : stick.labels.markers)
@@ -437,12 +460,17 @@ ProcessSummary process_shot(const fs::path& shot_dir, const StickTemplate& templ
                       {"c1", vec_json(r.curve.c[1])}, {"c2", vec_json(r.curve.c[2])}, {"c3", vec_json(r.curve.c[3])},
                       {"knot", r.curve.knot},         {"jump", vec_json(r.curve.jump)}};
       }
+      done.ok = r.ok;
+      done.failure = r.failure;
+      done.ms = r.ms.count("total") ? r.ms.at("total") : 0;
       track.advance(r);
+      if (r.ok) done.positions = &track.shape;  // outlives r, until the next frame
       frames.push_back(f);
       previous_left = is_blank(left) ? cv::Mat() : left;  // a blank frame is no neighbour: all would move
     }
     write_tables(out, frames);
     save_report(false);
+    if (options.frame_done) options.frame_done(done);
     if (options.progress) options.progress(k - first + 1, total);
   }
 

@@ -3,17 +3,30 @@
 // at the end), resumable after an interruption.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "capture/shot.h"
 #include "pipeline/frame_pipeline.h"
 #include "stick_template/stick_template.h"
 
 namespace sb {
+
+// A frame as it is done, for a caller that shows the bend while the shot is processed (live).
+struct ProcessedFrame {
+  int frame = 0;
+  bool ok = false;
+  std::string failure;
+  double angle_ab_deg = 0, angle_ac_deg = 0;
+  const std::vector<Vec3>* positions = nullptr;  // the deformed template; null when !ok
+  double ms = 0;                                 // the frame's wall time
+};
 
 struct ProcessOptions {
   Backend backend = Backend::cpu;
@@ -26,6 +39,16 @@ struct ProcessOptions {
   PipelineOptions pipeline;
   // After each frame: (frames done, frames in all).
   std::function<void(int, int)> progress;
+  // After each frame is written, with its angles and shape.
+  std::function<void(const ProcessedFrame&)> frame_done;
+  // Set from outside to stop after the frame in hand: what was written stays, resumable, and
+  // process_shot throws Cancelled.
+  const std::atomic<bool>* cancel = nullptr;
+};
+
+class Cancelled : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 struct ProcessSummary {
@@ -42,6 +65,20 @@ struct ProcessSummary {
 // that cannot be used; frames that fail are reported, not thrown.
 ProcessSummary process_shot(const std::filesystem::path& shot_dir, const StickTemplate& stick,
                             const std::filesystem::path& out, const ProcessOptions& options);
+
+// Where frame k's images come from: the shot's files (read_stereo_pair), or for `live` the
+// frames still in memory while the shot is written. Throws FrameError for a frame that cannot
+// be used.
+using PairReader = std::function<StereoPair(int frame)>;
+
+// The same over a shot described by `shot` (its dir, info, calibration and frame records: the
+// result names shot.dir, which --resume reads from later) with its images from `read`.
+ProcessSummary process_shot(const Shot& shot, const PairReader& read, const StickTemplate& stick,
+                            const std::filesystem::path& out, const ProcessOptions& options);
+
+// The gpu backend's device: the first whose name holds `name_filter`. Throws std::runtime_error
+// saying the cpu backend needs none where there is no device.
+std::unique_ptr<gpu::Context> open_gpu_backend_device(const std::string& name_filter);
 
 // Marker frames from a JSON file: {"markers": [{"name": "A", "vertices": [origin, along, side]},
 // ...]} with at least three frames, vertex indices into the template. Throws FileError.

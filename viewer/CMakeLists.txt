@@ -23,6 +23,7 @@ add_library(stickbend_viewer STATIC
   view_panels.cpp
   view_renderer.cpp
   window.cpp
+  live_window.cpp
   commands.cpp)
 target_include_directories(stickbend_viewer PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(stickbend_viewer

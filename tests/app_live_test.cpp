@@ -9,10 +9,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -147,37 +145,20 @@ TEST(LiveReplay, HeadlessRunWritesTheShotAndItsResultAndReportsEachEvent) {
 TEST(LiveReplay, KilledWhileProcessingLeavesTheShotCompleteAndProcessResumesIt) {
   const fs::path shot = make_shot("kill", 10, 16);
   const fs::path session = scratch() / "session_kill";
-  const std::string command = std::string(STICKBEND_EXE) + " live --replay " + shot.string() + " --out " +
-                              session.string() + " --headless --replay-lead 0.1 2>&1 </dev/null";
-  int fds[2];
-  ASSERT_EQ(::pipe(fds), 0);
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::dup2(fds[1], 1);
-    ::close(fds[0]);
-    ::close(fds[1]);
-    ::execl("/bin/sh", "sh", "-c", ("exec " + command).c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  ::close(fds[1]);
-  FILE* out = ::fdopen(fds[0], "r");
+  testing::RunningStickbend live("live --replay " + shot.string() + " --out " + session.string() +
+                                 " --headless --replay-lead 0.1");
+  ASSERT_TRUE(live.started());
   bool saved = false;
   int frames = 0;
-  std::string seen;
-  char line[8192];
-  while ((!saved || frames < 2) && std::fgets(line, sizeof line, out)) {
-    seen += line;
-    if (line[0] != '{') continue;
+  for (std::string line; (!saved || frames < 2) && live.next_line(line);) {
+    if (line.empty() || line[0] != '{') continue;
     const json e = json::parse(line);
     saved = saved || e.at("event") == "saved";
     frames += e.at("event") == "frame";
   }
-  ::kill(pid, SIGKILL);
-  std::fclose(out);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(saved && frames >= 2) << seen;
+  live.send(SIGKILL);
+  live.wait();
+  ASSERT_TRUE(saved && frames >= 2) << live.output();
 
   const Shot live_shot = open_shot(session / "0001" / "shot");
   const fs::path result = session / "0001" / "result";

@@ -2,6 +2,7 @@
 // processes on loopback speaking the real GigE Vision protocol (GVCP/GVSP).
 #include "capture/aravis_source.h"
 #include "capture/capture_shot.h"
+#include "cli_test_support.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -268,3 +269,40 @@ TEST_F(FakeGvCameras, CameraThatStopsMidCaptureKeepsWhatWasCaptured) {
 }
 
 }  // namespace
+
+// `live` on the two fake GigE Vision cameras, free-running (the simulator serves software
+// triggers at 25 Hz only): armed, a shot triggered by SIGUSR1, written whole, and handed to the
+// processing, which refuses it with the reason: both simulated cameras deliver the same test
+// pattern, frame for frame, which is what one camera given twice looks like.
+TEST_F(FakeGvCameras, LiveShotTriggeredBySignalIsWrittenAndProcessed) {
+  ASSERT_TRUE(start()) << "Aravis did not see Aravis-Fake-CAM0 and -CAM1 within 5 s";
+  const fs::path dir = temp_dir("aravis_gv_live");
+  sb::write_stereo_calibration(dir / "calibration.yml", sb::placeholder_calibration(320, 240));
+  sb::testing::RunningStickbend live("live --camera Aravis-Fake-CAM0 --camera Aravis-Fake-CAM1 --calibration " +
+                                     (dir / "calibration.yml").string() +
+                                     " --procedural --trigger free --fps 20 --no-motion-trigger --posttrigger 0.4"
+                                     " --shots 1 --headless --out " + (dir / "session").string());
+  ASSERT_TRUE(live.started());
+  nlohmann::json done;
+  bool triggered = false, saved = false;
+  for (std::string line; done.is_null() && live.next_line(line);) {
+    if (line.empty() || line[0] != '{') continue;
+    const nlohmann::json e = nlohmann::json::parse(line);
+    if (e.at("event") == "armed" && !triggered) live.send(SIGUSR1);
+    triggered = triggered || (e.at("event") == "triggered" && e.at("trigger") == "signal");
+    saved = saved || e.at("event") == "saved";
+    if (e.at("event") == "done") done = e;
+  }
+  ASSERT_EQ(live.wait(), 0) << live.output();
+  ASSERT_TRUE(triggered && saved && !done.is_null()) << live.output();
+  const sb::Shot shot = sb::open_shot(done.at("shot_dir").get<std::string>());
+  EXPECT_EQ(shot.info.width, 320);
+  EXPECT_GE(shot.frames.size(), 8u) << "1 before the trigger, then 0.4 s at 20 fps";
+  for (const sb::FrameRecord& f : shot.frames) EXPECT_FALSE(f.dropped) << f.index;
+  EXPECT_NE(done.value("error", "").find("the left and right images are identical"), std::string::npos) << done.dump();
+  std::ifstream table(dir / "session" / "session.csv");
+  std::string header, row;
+  std::getline(table, header);
+  std::getline(table, row);
+  EXPECT_NE(row.find(",failed: "), std::string::npos) << row;
+}

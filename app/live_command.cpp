@@ -274,6 +274,9 @@ void add_live_command(CLI::App& app, const std::string& device) {
     restore_signals();
     if (!window_error.empty()) throw std::runtime_error(window_error);
     if (g_quit) std::fprintf(stderr, "stickbend: live: stopped; every shot captured is in %s\n", args.out.c_str());
+    if (!session.stream_error().empty())
+      throw std::runtime_error("the cameras stopped: " + session.stream_error() + "; the shots captured before are in " +
+                               args.out);
     if (replay_source && session.shots_done() == 0 && !g_quit)
       throw std::runtime_error("the replay of " + args.replay +
                                " ended without a trigger: no pair changed more than --motion-fraction " +

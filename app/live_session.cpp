@@ -146,6 +146,7 @@ void LiveSession::stream_ended(const std::string& error) {
   {
     std::lock_guard lock(mutex_);
     stream_ended_ = true;
+    stream_error_ = error;
     view_.status = error.empty() ? "the cameras stopped" : "the cameras stopped: " + error;
     ++view_.version;
   }
@@ -156,6 +157,11 @@ bool LiveSession::finished() const {
   std::lock_guard lock(mutex_);
   if (options_.shots > 0 && done_shots_ >= options_.shots) return true;
   return stream_ended_ && queue_.empty() && !busy_;
+}
+
+std::string LiveSession::stream_error() const {
+  std::lock_guard lock(mutex_);
+  return stream_error_;
 }
 
 int LiveSession::shots_done() const {

@@ -54,6 +54,7 @@ class LiveSession {
   // The shots asked for are done, or the stream ended and every queued shot is done.
   bool finished() const;
   int shots_done() const;
+  std::string stream_error() const;  // why the cameras stopped, if they failed
   // Waits until finished(), or until `stop` is set (then the shot in processing is cancelled
   // after its current frame, and every shot already captured is still written).
   void wait(const std::atomic<bool>& stop);
@@ -75,6 +76,7 @@ class LiveSession {
   int next_number_ = 1;
   int done_shots_ = 0;
   bool stream_ended_ = false;
+  std::string stream_error_;
   bool busy_ = false;
   viewer::LiveSnapshot view_;
   std::mutex emit_mutex_;

@@ -15,8 +15,7 @@ namespace sb::viewer {
 
 bool apply_input(ViewState& state, std::size_t frame_count, const PixelRect& scene) {
   bool quit = false;
-  ImGuiIO& io = ImGui::GetIO();
-  if (!io.WantCaptureKeyboard) {
+  if (!ImGui::GetIO().WantCaptureKeyboard) {
     if (ImGui::IsKeyPressed(GLFW_KEY_SPACE)) state.playing = !state.playing;
     if (ImGui::IsKeyPressed(GLFW_KEY_RIGHT) && state.position + 1 < frame_count) ++state.position;
     if (ImGui::IsKeyPressed(GLFW_KEY_LEFT) && state.position > 0) --state.position;
@@ -38,6 +37,12 @@ bool apply_input(ViewState& state, std::size_t frame_count, const PixelRect& sce
     }
     if (ImGui::IsKeyPressed(GLFW_KEY_R)) state.camera_fitted = false;
   }
+  apply_mouse(state, scene);
+  return quit;
+}
+
+void apply_mouse(ViewState& state, const PixelRect& scene) {
+  const ImGuiIO& io = ImGui::GetIO();
   if (!io.WantCaptureMouse) {
     const bool pan = ImGui::IsMouseDragging(ImGuiMouseButton_Right) ||
                      (ImGui::IsMouseDragging(ImGuiMouseButton_Left) && io.KeyShift);
@@ -54,7 +59,14 @@ bool apply_input(ViewState& state, std::size_t frame_count, const PixelRect& sce
     }
     if (io.MouseWheel != 0) state.distance *= std::pow(0.9, io.MouseWheel);
   }
-  return quit;
+}
+
+LiveKeys live_keys() {
+  LiveKeys keys;
+  if (ImGui::GetIO().WantCaptureKeyboard) return keys;
+  keys.trigger = ImGui::IsKeyPressed(GLFW_KEY_T) || ImGui::IsKeyPressed(GLFW_KEY_SPACE);
+  keys.quit = ImGui::IsKeyPressed(GLFW_KEY_Q) || ImGui::IsKeyPressed(GLFW_KEY_ESCAPE);
+  return keys;
 }
 
 void advance_playback(ViewState& state, double dt, std::size_t frame_count) {

@@ -10,68 +10,6 @@
 namespace sb::viewer {
 namespace {
 
-// The bend-angle curves, a line at the current frame and the maximum labelled.
-void angle_plot(const std::vector<AngleSample>& angles, int current_frame) {
-  const ImVec2 size(ImGui::GetContentRegionAvail().x, 140);
-  const ImVec2 p0 = ImGui::GetCursorScreenPos();
-  ImGui::InvisibleButton("angle plot", size);
-  ImDrawList* draw = ImGui::GetWindowDrawList();
-  const ImVec2 p1(p0.x + size.x, p0.y + size.y);
-  draw->AddRectFilled(p0, p1, IM_COL32(20, 20, 24, 255));
-  draw->AddRect(p0, p1, IM_COL32(90, 90, 90, 255));
-  if (angles.size() < 2) {
-    draw->AddText(ImVec2(p0.x + 8, p0.y + 8), IM_COL32(200, 200, 200, 255), "no angles.csv (yet)");
-    return;
-  }
-  const int f0 = angles.front().frame, f1 = std::max(angles.back().frame, f0 + 1);
-  double lo = 0, hi = 1;
-  for (const AngleSample& a : angles) {
-    lo = std::min({lo, a.angle_ab_deg, a.angle_ac_deg});
-    hi = std::max({hi, a.angle_ab_deg, a.angle_ac_deg});
-  }
-  const auto to_screen = [&](double frame, double deg) {
-    return ImVec2(p0.x + 4 + static_cast<float>((frame - f0) / (f1 - f0)) * (size.x - 8),
-                  p1.y - 14 - static_cast<float>((deg - lo) / (hi - lo)) * (size.y - 30));
-  };
-  const std::array<ImU32, 2> colours = {IM_COL32(90, 170, 255, 255), IM_COL32(255, 140, 60, 255)};
-  for (int series = 0; series < 2; ++series) {
-    for (std::size_t i = 1; i < angles.size(); ++i) {
-      const auto value = [&](const AngleSample& a) { return series == 0 ? a.angle_ab_deg : a.angle_ac_deg; };
-      draw->AddLine(to_screen(angles[i - 1].frame, value(angles[i - 1])), to_screen(angles[i].frame, value(angles[i])),
-                    colours[series], 1.5f);
-    }
-  }
-  const float x = to_screen(current_frame, 0).x;
-  draw->AddLine(ImVec2(x, p0.y), ImVec2(x, p1.y), IM_COL32(255, 255, 255, 160), 1.0f);
-  if (const auto max = angle_maximum(angles)) {
-    const ImVec2 at = to_screen(max->frame_ac, max->angle_ac_deg);
-    draw->AddCircleFilled(at, 4, colours[1]);
-    char label[64];
-    std::snprintf(label, sizeof label, "max A-C %.1f deg @ %d", max->angle_ac_deg, max->frame_ac);
-    draw->AddText(ImVec2(std::min(at.x + 6, p1.x - 150), at.y), colours[1], label);
-  }
-  ImGui::TextColored(ImVec4(0.35f, 0.67f, 1, 1), "A-B");
-  ImGui::SameLine();
-  ImGui::TextColored(ImVec4(1, 0.55f, 0.24f, 1), "A-C");
-  ImGui::SameLine();
-  ImGui::TextUnformatted("bend angle (deg) over frames");
-}
-
-void legend_panel(const LegendScale& scale) {
-  const ImVec2 p0 = ImGui::GetCursorScreenPos();
-  const float w = ImGui::GetContentRegionAvail().x, h = 14;
-  ImGui::InvisibleButton("legend", ImVec2(w, h));
-  ImDrawList* draw = ImGui::GetWindowDrawList();
-  constexpr int kSteps = 32;
-  for (int i = 0; i < kSteps; ++i) {
-    const auto c = colour_map((i + 0.5) / kSteps);
-    const float x0 = p0.x + w * static_cast<float>(i) / kSteps, x1 = p0.x + w * static_cast<float>(i + 1) / kSteps;
-    draw->AddRectFilled(ImVec2(x0, p0.y), ImVec2(x1, p0.y + h),
-                        IM_COL32(c[0] * 255, c[1] * 255, c[2] * 255, 255));
-  }
-  ImGui::Text("%s: 0 .. %.2f %s", scale.title.c_str(), scale.max_value, scale.unit.c_str());
-}
-
 void help_panel() {
   ImGui::TextUnformatted(
       "Space        play / pause\n"
@@ -93,6 +31,71 @@ void help_panel() {
 }
 
 }  // namespace
+
+void angle_plot(const std::vector<AngleSample>& angles, int current_frame, const AnglePlotOptions& options) {
+  const ImVec2 size(ImGui::GetContentRegionAvail().x, options.height);
+  const ImVec2 p0 = ImGui::GetCursorScreenPos();
+  ImGui::InvisibleButton("angle plot", size);
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  const ImVec2 p1(p0.x + size.x, p0.y + size.y);
+  draw->AddRectFilled(p0, p1, IM_COL32(20, 20, 24, 255));
+  draw->AddRect(p0, p1, IM_COL32(90, 90, 90, 255));
+  if (angles.size() < 2) {
+    draw->AddText(ImVec2(p0.x + 8, p0.y + 8), IM_COL32(200, 200, 200, 255), options.empty_text);
+    return;
+  }
+  const int f0 = angles.front().frame, f1 = std::max(angles.back().frame, f0 + 1);
+  double lo = 0, hi = 1;
+  for (const AngleSample& a : angles) {
+    lo = std::min({lo, a.angle_ab_deg, a.angle_ac_deg});
+    hi = std::max({hi, a.angle_ab_deg, a.angle_ac_deg});
+  }
+  const auto to_screen = [&](double frame, double deg) {
+    return ImVec2(p0.x + 4 + static_cast<float>((frame - f0) / (f1 - f0)) * (size.x - 8),
+                  p1.y - 14 - static_cast<float>((deg - lo) / (hi - lo)) * (size.y - 30));
+  };
+  const std::array<ImU32, 2> colours = {IM_COL32(90, 170, 255, 255), IM_COL32(255, 140, 60, 255)};
+  for (int series = 0; series < 2; ++series) {
+    for (std::size_t i = 1; i < angles.size(); ++i) {
+      const auto value = [&](const AngleSample& a) { return series == 0 ? a.angle_ab_deg : a.angle_ac_deg; };
+      draw->AddLine(to_screen(angles[i - 1].frame, value(angles[i - 1])), to_screen(angles[i].frame, value(angles[i])),
+                    colours[series], 1.5f);
+    }
+  }
+  if (options.peak_frame) {
+    const float px = to_screen(*options.peak_frame, 0).x;
+    draw->AddLine(ImVec2(px, p0.y), ImVec2(px, p1.y), IM_COL32(255, 220, 60, 220), 2.0f);
+  }
+  const float x = to_screen(current_frame, 0).x;
+  draw->AddLine(ImVec2(x, p0.y), ImVec2(x, p1.y), IM_COL32(255, 255, 255, 160), 1.0f);
+  if (const auto max = angle_maximum(angles)) {
+    const ImVec2 at = to_screen(max->frame_ac, max->angle_ac_deg);
+    draw->AddCircleFilled(at, 4, colours[1]);
+    char label[64];
+    std::snprintf(label, sizeof label, "max A-C %.1f deg @ %d", max->angle_ac_deg, max->frame_ac);
+    draw->AddText(ImVec2(std::min(at.x + 6, p1.x - 150), at.y), colours[1], label);
+  }
+  ImGui::TextColored(ImVec4(0.35f, 0.67f, 1, 1), "A-B");
+  ImGui::SameLine();
+  ImGui::TextColored(ImVec4(1, 0.55f, 0.24f, 1), "A-C");
+  ImGui::SameLine();
+  ImGui::TextUnformatted("bend angle (deg) over frames");
+}
+
+void legend_bar(const LegendScale& scale) {
+  const ImVec2 p0 = ImGui::GetCursorScreenPos();
+  const float w = ImGui::GetContentRegionAvail().x, h = 14;
+  ImGui::InvisibleButton("legend", ImVec2(w, h));
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  constexpr int kSteps = 32;
+  for (int i = 0; i < kSteps; ++i) {
+    const auto c = colour_map((i + 0.5) / kSteps);
+    const float x0 = p0.x + w * static_cast<float>(i) / kSteps, x1 = p0.x + w * static_cast<float>(i + 1) / kSteps;
+    draw->AddRectFilled(ImVec2(x0, p0.y), ImVec2(x1, p0.y + h),
+                        IM_COL32(c[0] * 255, c[1] * 255, c[2] * 255, 255));
+  }
+  ImGui::Text("%s: 0 .. %.2f %s", scale.title.c_str(), scale.max_value, scale.unit.c_str());
+}
 
 ViewLayout layout_view(PixelSize window, bool show_cameras) {
   ViewLayout l;
@@ -151,7 +154,7 @@ std::array<PixelRect, 2> draw_panels(const PanelContent& content, const ViewLayo
   ImGui::SameLine();
   ImGui::RadioButton("strain", &colour_by, 1);
   state.strain = colour_by == 1;
-  legend_panel(legend_scale(state.strain, loaded.max_deflection, loaded.max_strain));
+  legend_bar(legend_scale(state.strain, loaded.max_deflection, loaded.max_strain));
   ImGui::Checkbox("rest shape ghost (G)", &state.ghost);
   ImGui::SameLine();
   ImGui::Checkbox("point cloud (P)", &state.cloud);

@@ -4,8 +4,11 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
+#include <vector>
 
+#include "viewer/offscreen.h"
 #include "viewer/result.h"
 #include "viewer/view_state.h"
 
@@ -28,5 +31,16 @@ struct PanelContent {
 // One ImGui frame (after the backends' NewFrame; ends in ImGui::Render): the panels, which edit
 // `state`. Returns where the camera images go (empty rectangles without them).
 std::array<PixelRect, 2> draw_panels(const PanelContent& content, const ViewLayout& layout, ViewState& state);
+
+// Pieces `live` draws too, inside the current ImGui window, the full width of its content region.
+struct AnglePlotOptions {
+  float height = 140;
+  const char* empty_text = "no angles.csv (yet)";  // shown with fewer than two samples
+  std::optional<int> peak_frame;                    // a marked line at this frame
+};
+// The bend-angle curves (A-B, A-C over frames), a line at `current_frame`, the maximum labelled.
+void angle_plot(const std::vector<AngleSample>& angles, int current_frame, const AnglePlotOptions& options = {});
+// The colour scale bar with its range.
+void legend_bar(const LegendScale& scale);
 
 }  // namespace sb::viewer

@@ -1,7 +1,7 @@
 # The viewer: one mesh renderer (Vulkan graphics) that draws off-screen for `stickbend render`
-# and into a GLFW window with Dear ImGui panels for `stickbend view`. GLFW stays in the window
-# code (window_loop.cpp, view_input.cpp), ImGui there and in view_panels.cpp; Vulkan in the
-# renderer and window files.
+# and into a GLFW window with Dear ImGui panels for `stickbend view` and `stickbend live`. GLFW
+# stays in the window code (window_loop.cpp, view_input.cpp), ImGui there and in the panels
+# (view_panels.cpp, live_window.cpp); Vulkan in the renderer and window files.
 find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d imgcodecs videoio)
 find_package(glfw3 3.3 REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -21,6 +21,7 @@ add_library(stickbend_viewer STATIC
   render_command.cpp
   view_input.cpp
   view_panels.cpp
+  live_window.cpp
   view_renderer.cpp
   window_loop.cpp
   window.cpp

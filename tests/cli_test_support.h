@@ -1,5 +1,5 @@
-// Runs the stickbend program from a test (STICKBEND_EXE, set by the test's cmake file) and
-// collects what it printed.
+// Runs the stickbend program (STICKBEND_EXE, set by the test's cmake file) or another command
+// from a test and collects what it printed.
 #pragma once
 
 #include <signal.h>
@@ -17,17 +17,21 @@ struct CommandRun {
   std::string output;  // stdout and stderr
 };
 
-// `prefix` goes before the program (e.g. "timeout 120 "); stdin is empty.
-inline CommandRun run_stickbend(const std::string& args, const std::string& prefix = "") {
+// Runs `command` in the shell with stdin empty, collecting stdout and stderr.
+inline CommandRun run_command(const std::string& command) {
   CommandRun r;
-  const std::string command = prefix + std::string(STICKBEND_EXE) + " " + args + " 2>&1 </dev/null";
-  FILE* pipe = ::popen(command.c_str(), "r");
+  FILE* pipe = ::popen((command + " 2>&1 </dev/null").c_str(), "r");
   if (!pipe) return r;
   std::array<char, 4096> buffer{};
   while (std::fgets(buffer.data(), buffer.size(), pipe)) r.output += buffer.data();
   const int status = ::pclose(pipe);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+// `prefix` goes before the program (e.g. "timeout 120 "); stdin is empty.
+inline CommandRun run_stickbend(const std::string& args, const std::string& prefix = "") {
+  return run_command(prefix + std::string(STICKBEND_EXE) + " " + args);
 }
 
 // The program running beside the test (live), read line by line from its stdout and stderr;

@@ -8,8 +8,12 @@
 #include <opencv2/imgproc.hpp>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <numbers>
+#include <sstream>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -21,6 +25,7 @@
 #include "stick_template/tetgen_format.h"
 #include "synth/ray_renderer.h"
 #include "viewer/camera_overlay.h"
+#include "viewer/live_window.h"
 #include "viewer/offscreen.h"
 #include "viewer/result.h"
 #include "viewer/scene.h"
@@ -757,4 +762,134 @@ TEST(ViewerWindow, WithoutADisplayTheErrorPointsToRender) {
   const CommandRun headless = run_stickbend("view " + out.string() + " --frames 1", "env -u DISPLAY -u WAYLAND_DISPLAY ");
   EXPECT_NE(headless.exit_code, 0) << headless.output;
   EXPECT_NE(headless.output.find("stickbend render"), std::string::npos) << headless.output;
+}
+
+// The live window on made-up snapshots of the live loop, as `stickbend live` will run it: the
+// child half of ViewerLiveWindow.DrawsTheArmedCamerasAndTheProcessedShotUnderXvfb, which runs
+// this binary again under xvfb-run with STICKBEND_LIVE_WINDOW_CHILD=DIR (disabled on its own).
+// Writes DIR/armed.png and DIR/processing.png; fails on validation errors.
+namespace {
+
+std::vector<LiveShotRow> made_up_session(bool processing) {
+  std::vector<LiveShotRow> rows;
+  rows.push_back({1, "14:02:11", "done", 60, 11.42, 14.87, 21, 1.84});
+  rows.push_back({2, "14:03:40", "failed: no stick found in frame 0", 60, 0, 0, -1, -1});
+  if (processing) rows.push_back({3, "14:05:02", "processing 30/60", 30, 12.30, 15.10, 20, -1});
+  return rows;
+}
+
+cv::Mat made_up_camera(bool colour) {
+  cv::Mat image(480, 640, CV_8UC1);
+  for (int y = 0; y < image.rows; ++y)
+    for (int x = 0; x < image.cols; ++x) image.at<std::uint8_t>(y, x) = static_cast<std::uint8_t>(40 + (x + y) / 12);
+  cv::line(image, {80, 420}, {560, 90}, cv::Scalar(235), 14);  // the stick
+  if (!colour) return image;
+  cv::Mat bgr;
+  cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
+  return bgr;
+}
+
+}  // namespace
+
+TEST(ViewerLiveWindow, DISABLED_Child) {
+  const char* dir_env = std::getenv("STICKBEND_LIVE_WINDOW_CHILD");
+  ASSERT_NE(dir_env, nullptr) << "run by ViewerLiveWindow.DrawsTheArmedCamerasAndTheProcessedShotUnderXvfb";
+  const fs::path dir(dir_env);
+  const TriangleMesh rest = rest_stick();
+
+  LiveSnapshot armed;
+  armed.version = 1;
+  armed.status = "armed: waiting for motion (T to trigger)";
+  armed.armed = true;
+  armed.left = made_up_camera(false);
+  armed.right = made_up_camera(true);
+  armed.session = made_up_session(false);
+
+  LiveSnapshot processing = armed;
+  processing.version = 2;
+  processing.status = "processing shot 0003: frame 29 of 60";
+  processing.armed = false;
+  processing.triangles = rest.triangles;
+  processing.rest_positions = rest.vertices;
+  processing.positions = bent_and_posed(rest, 0.12).vertices;
+  processing.frame = 29;
+  for (int k = 0; k < 30; ++k) {
+    const double s = std::sin(std::numbers::pi * k / 40.0);
+    processing.angles.push_back({k, k != 7, 12.3 * s, 15.1 * s});  // frame 7 not measured
+  }
+  processing.peak = processing.angles[20];
+  processing.session = made_up_session(true);
+
+  std::vector<LiveCommand> commands;
+  for (const auto& [snap, name] : {std::pair{armed, "armed.png"}, std::pair{processing, "processing.png"}}) {
+    LiveWindowOptions options;
+    options.screenshot = dir / name;
+    int seen = 0;
+    options.screenshot_when = [&seen](const LiveSnapshot&) { return ++seen >= 3; };
+    std::ostringstream log;
+    const LiveWindowReport report = run_live_window(
+        options, [&snap] { return snap; }, [&commands](LiveCommand c) { commands.push_back(c); }, [] { return true; },
+        log);
+    EXPECT_GE(report.frames_drawn, 3) << name;
+    EXPECT_EQ(report.validation_errors, 0u) << report.validation_messages;
+    EXPECT_NE(log.str().find(name), std::string::npos) << log.str();
+  }
+  // keep_open ends the loop: two frames, no screenshot.
+  LiveWindowOptions options;
+  options.screenshot = dir / "never.png";
+  options.screenshot_when = [](const LiveSnapshot&) { return false; };
+  int asked = 0;
+  std::ostringstream log;
+  const LiveWindowReport report = run_live_window(
+      options, [&processing] { return processing; }, [&commands](LiveCommand c) { commands.push_back(c); },
+      [&asked] { return ++asked <= 2; }, log);
+  EXPECT_LE(report.frames_drawn, 2);
+  EXPECT_EQ(report.validation_errors, 0u) << report.validation_messages;
+  EXPECT_FALSE(fs::exists(dir / "never.png"));
+  EXPECT_TRUE(commands.empty()) << "no keys were pressed";
+}
+
+TEST(ViewerLiveWindow, DrawsTheArmedCamerasAndTheProcessedShotUnderXvfb) {
+  if (std::system("command -v xvfb-run > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "xvfb-run is missing (Debian: apt install xvfb xauth, or scripts/install-deps.sh)";
+  }
+  if (gpu::list_devices().empty()) return gpu::testing::skip_or_fail_without_gpu("no Vulkan device");
+  const fs::path dir = temp_dir("live_window");
+  const fs::path self = fs::read_symlink("/proc/self/exe");
+  const CommandRun r = sb::testing::run_command(
+      "STICKBEND_VALIDATION=1 STICKBEND_LIVE_WINDOW_CHILD=" + dir.string() + " xvfb-run -a -s '-screen 0 1280x800x24' " +
+      self.string() + " --gtest_also_run_disabled_tests --gtest_filter=ViewerLiveWindow.DISABLED_Child");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const cv::Mat armed = cv::imread((dir / "armed.png").string());
+  const cv::Mat processing = cv::imread((dir / "processing.png").string());
+  ASSERT_FALSE(armed.empty()) << r.output;
+  ASSERT_FALSE(processing.empty()) << r.output;
+  EXPECT_EQ(armed.size(), cv::Size(1280, 800));
+  EXPECT_EQ(processing.size(), cv::Size(1280, 800));
+  for (const cv::Mat* image : {&armed, &processing}) {
+    cv::Mat grey;
+    cv::cvtColor(*image, grey, cv::COLOR_BGR2GRAY);
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(grey, mean, stddev);
+    EXPECT_GT(stddev[0], 5.0) << "a flat image";
+  }
+  // Armed: the cameras' bright stick line fills the middle. Processing: the colour-mapped
+  // stick in the 3D view right of the Shot panel (at most 42% of the width).
+  const auto count = [](const cv::Mat& image, cv::Rect area, auto&& test) {
+    int n = 0;
+    for (int y = area.y; y < area.y + area.height; ++y)
+      for (int x = area.x; x < area.x + area.width; ++x) n += test(image.at<cv::Vec3b>(y, x)) ? 1 : 0;
+    return n;
+  };
+  const cv::Rect middle(20, 60, 1240, 480);
+  const auto bright = [](const cv::Vec3b& p) { return p[0] > 220 && p[1] > 220 && p[2] > 220; };
+  const auto saturated = [](const cv::Vec3b& p) {
+    return std::max({p[0], p[1], p[2]}) - std::min({p[0], p[1], p[2]}) > 80;
+  };
+  EXPECT_GT(count(armed, middle, bright), 5000) << "no camera images while armed";
+  EXPECT_GT(count(processing, cv::Rect(560, 60, 700, 480), saturated), 500) << "no coloured stick in the 3D view";
+  cv::Mat difference;
+  cv::absdiff(armed, processing, difference);
+  cv::cvtColor(difference, difference, cv::COLOR_BGR2GRAY);
+  EXPECT_GT(cv::countNonZero(difference > 30), armed.total() / 10) << "the armed and processing windows look alike";
 }

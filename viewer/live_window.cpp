@@ -42,9 +42,9 @@ LiveLayout layout_live(PixelSize window, std::size_t session_rows) {
   LiveLayout l;
   l.width = static_cast<float>(window.width);
   l.height = static_cast<float>(window.height);
-  // Title bar, header row and one 17 px row a shot, up to 30% of the window (then it scrolls).
+  // Title bar, header row and one 17 px row a shot, up to 25% of the window (then it scrolls).
   const float rows = static_cast<float>(std::max<std::size_t>(session_rows, 1));
-  l.session_height = std::clamp(64 + 17 * rows, 100.0f, std::max(100.0f, l.height * 0.3f));
+  l.session_height = std::clamp(64 + 17 * rows, 100.0f, std::max(100.0f, l.height * 0.25f));
   l.middle_top = kStatusHeight + kMargin;
   l.middle_height = std::max(50.0f, l.height - l.middle_top - l.session_height - 2 * kMargin);
   l.shot_width = std::min(470.0f, l.width * 0.42f);
@@ -55,16 +55,26 @@ LiveLayout layout_live(PixelSize window, std::size_t session_rows) {
   return l;
 }
 
+float image_aspect(PixelSize image) {
+  return image.height ? static_cast<float>(image.width) / static_cast<float>(image.height) : 4.0f / 3;
+}
+
 // Dummy items for the two camera images side by side, as large as `avail` allows; where the
 // renderer blits them.
 std::array<PixelRect, 2> camera_places(const std::array<PixelSize, 2>& images, ImVec2 avail, bool labels) {
   std::array<PixelRect, 2> rects{};
   const float label_h = labels ? ImGui::GetTextLineHeightWithSpacing() : 0;
-  for (int c = 0; c < 2; ++c) {
-    const PixelSize image = images[static_cast<std::size_t>(c)];
-    const float aspect = image.height ? static_cast<float>(image.width) / static_cast<float>(image.height) : 4.0f / 3;
+  std::array<ImVec2, 2> sizes;
+  for (std::size_t c = 0; c < 2; ++c) {
+    const float aspect = image_aspect(images[c]);
     const float w = std::max(1.0f, std::min(avail.x / 2 - 6, (avail.y - label_h) * aspect));
-    const ImVec2 size(w, std::max(1.0f, w / aspect));
+    sizes[c] = ImVec2(w, std::max(1.0f, w / aspect));
+  }
+  // Centred when the height limits them.
+  const float spare = avail.x - sizes[0].x - sizes[1].x - ImGui::GetStyle().ItemSpacing.x;
+  if (spare > 2) ImGui::SetCursorPosX(ImGui::GetCursorPosX() + spare / 2);
+  for (int c = 0; c < 2; ++c) {
+    const ImVec2 size = sizes[static_cast<std::size_t>(c)];
     if (c == 1) ImGui::SameLine();
     ImGui::BeginGroup();
     if (labels) ImGui::TextUnformatted(c == 0 ? "left camera" : "right camera");
@@ -103,7 +113,7 @@ std::array<PixelRect, 2> shot_panel(const LiveSnapshot& snap, const LiveLayout& 
                                     const std::array<PixelSize, 2>& images) {
   ImGui::SetNextWindowPos(ImVec2(kMargin, layout.middle_top), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(layout.shot_width, layout.middle_height), ImGuiCond_Always);
-  ImGui::Begin("Shot", nullptr, kFixed);
+  ImGui::Begin("Shot", nullptr, kFixed | ImGuiWindowFlags_NoScrollbar);
   ImGui::SetWindowFontScale(1.5f);
   if (snap.frame < 0 || snap.positions.empty()) {
     ImGui::TextDisabled("no frame processed yet");
@@ -142,18 +152,24 @@ std::array<PixelRect, 2> shot_panel(const LiveSnapshot& snap, const LiveLayout& 
   for (const LiveFrameAngles& a : snap.angles) {
     if (a.ok) samples.push_back({a.frame, a.angle_ab_deg, a.angle_ac_deg});
   }
+  // The plot takes what the thumbnails below it (at the panel's width) leave, within 80..160 px;
+  // below it go its caption, the frame count and the colour scale.
+  const bool thumbnails = !snap.left.empty() || !snap.right.empty();
+  const ImVec2 avail = ImGui::GetContentRegionAvail();
+  const float below = 4 * ImGui::GetTextLineHeightWithSpacing() + 8;
+  const float thumbnails_h = thumbnails ? (avail.x / 2 - 6) / image_aspect(images[0]) + 8 : 0;
   AnglePlotOptions plot;
-  plot.height = 150;
+  plot.height = std::clamp(avail.y - below - thumbnails_h, 80.0f, 160.0f);
   plot.empty_text = "no angles yet";
   if (snap.peak) plot.peak_frame = snap.peak->frame;
   angle_plot(samples, snap.frame, plot);
   ImGui::Text("%zu frames processed", snap.angles.size());
   legend_bar(legend_scale(false, max_deflection, 0));
   std::array<PixelRect, 2> rects{};
-  if (!snap.left.empty() || !snap.right.empty()) {
+  if (thumbnails) {
     ImGui::Spacing();
-    const ImVec2 avail = ImGui::GetContentRegionAvail();
-    if (avail.y > 40) rects = camera_places(images, avail, false);
+    const ImVec2 left = ImGui::GetContentRegionAvail();
+    if (left.y > 40) rects = camera_places(images, left, false);
   }
   ImGui::End();
   return rects;
@@ -220,6 +236,8 @@ void session_panel(const LiveSnapshot& snap, const LiveLayout& layout) {
         ImGui::TextDisabled("-");
       }
     }
+    // The newest shot (the last row) stays in view unless the user scrolled up.
+    if (ImGui::GetScrollY() >= ImGui::GetScrollMaxY() - 1) ImGui::SetScrollHereY(1.0f);
     ImGui::EndTable();
   }
   if (snap.session.empty()) ImGui::TextDisabled("no shots yet");
@@ -231,6 +249,11 @@ void session_panel(const LiveSnapshot& snap, const LiveLayout& layout) {
 DrawScene live_scene(const LiveSnapshot& snap, double& max_deflection, Bounds& bounds) {
   DrawScene scene;
   if (snap.armed || snap.positions.empty()) return scene;
+  for (const Triangle& t : snap.triangles) {
+    for (const auto v : t) {
+      if (v < 0 || static_cast<std::size_t>(v) >= snap.positions.size()) return scene;  // not this frame's mesh
+    }
+  }
   TriangleMesh mesh;
   mesh.vertices = snap.positions;
   mesh.triangles = snap.triangles;

@@ -820,16 +820,28 @@ TEST(ViewerLiveWindow, DISABLED_Child) {
   processing.peak = processing.angles[20];
   processing.session = made_up_session(true);
 
+  // While processing, each display frame gets the next frame, the stick moved 8 cm further
+  // along camera 0's x: the camera has to follow it.
+  int calls = 0;
+  const auto moving = [&processing, &calls] {
+    LiveSnapshot snap = processing;
+    snap.version += static_cast<std::uint64_t>(calls);
+    snap.frame = 24 + calls;
+    for (Vec3& p : snap.positions) p.x() += 0.08 * calls;
+    ++calls;
+    return snap;
+  };
   std::vector<LiveCommand> commands;
-  for (const auto& [snap, name] : {std::pair{armed, "armed.png"}, std::pair{processing, "processing.png"}}) {
+  const std::array<std::pair<std::function<LiveSnapshot()>, const char*>, 2> runs = {
+      {{[&armed] { return armed; }, "armed.png"}, {moving, "processing.png"}}};
+  for (const auto& [snapshot, name] : runs) {
     LiveWindowOptions options;
     options.screenshot = dir / name;
-    int seen = 0;
-    options.screenshot_when = [&seen](const LiveSnapshot&) { return ++seen >= 3; };
+    int seen = 0;  // a few frames in; processing: at its frame 29, the stick 40 cm from where it began
+    options.screenshot_when = [&seen](const LiveSnapshot& snap) { return ++seen >= 3 && (snap.armed || snap.frame == 29); };
     std::ostringstream log;
     const LiveWindowReport report = run_live_window(
-        options, [&snap] { return snap; }, [&commands](LiveCommand c) { commands.push_back(c); }, [] { return true; },
-        log);
+        options, snapshot, [&commands](LiveCommand c) { commands.push_back(c); }, [] { return true; }, log);
     EXPECT_GE(report.frames_drawn, 3) << name;
     EXPECT_EQ(report.validation_errors, 0u) << report.validation_messages;
     EXPECT_NE(log.str().find(name), std::string::npos) << log.str();

@@ -245,7 +245,7 @@ void session_panel(const LiveSnapshot& snap, const LiveLayout& layout) {
 }
 
 // The mesh of the snapshot coloured by deflection from its rest shape (fitted at the grip, as
-// `view` does); grey without a matching rest shape.
+// `view` does); grey without a matching rest shape. `max_deflection` and `bounds` grow by it.
 DrawScene live_scene(const LiveSnapshot& snap, double& max_deflection, Bounds& bounds) {
   DrawScene scene;
   if (snap.armed || snap.positions.empty()) return scene;
@@ -266,7 +266,6 @@ DrawScene live_scene(const LiveSnapshot& snap, double& max_deflection, Bounds& b
     for (const double d : deflection) max_deflection = std::max(max_deflection, d);
   }
   scene.mesh = make_draw_mesh(mesh, deflection, std::max(max_deflection, 1e-3));
-  bounds = Bounds{};
   bounds.add(mesh);
   return scene;
 }
@@ -279,7 +278,7 @@ LiveWindowReport run_live_window(const LiveWindowOptions& options, const std::fu
   WindowLoop window({"stickbend live", options.width, options.height, options.device, options.validation});
   ViewState view_state;  // the orbit camera of the 3D view
   DrawScene scene;
-  Bounds bounds;
+  Bounds bounds;  // what the camera frames: the shot so far, with room
   double max_deflection = 0;  // over the shot's frames shown so far
   bool have_version = false;
   std::uint64_t version = 0;
@@ -291,9 +290,24 @@ LiveWindowReport run_live_window(const LiveWindowOptions& options, const std::fu
     if (!have_version || snap.version != version) {
       if (snap.armed || snap.positions.empty()) {
         max_deflection = 0;  // a new shot starts its own colour scale and camera
+        bounds = Bounds{};
+      }
+      // The camera frames the shot's frames so far with room to spare, and is refitted (to the
+      // union, grown by a quarter) only when a frame leaves that room.
+      Bounds frame_bounds;
+      scene = live_scene(snap, max_deflection, frame_bounds);
+      if (!frame_bounds.empty() && (bounds.empty() || (frame_bounds.min.array() < bounds.min.array()).any() ||
+                                    (frame_bounds.max.array() > bounds.max.array()).any())) {
+        if (!bounds.empty()) {
+          frame_bounds.min = frame_bounds.min.cwiseMin(bounds.min);
+          frame_bounds.max = frame_bounds.max.cwiseMax(bounds.max);
+        }
+        const Eigen::Vector3d centre = (frame_bounds.min + frame_bounds.max) / 2;
+        const Eigen::Vector3d half = (frame_bounds.max - frame_bounds.min) / 2 * 1.25;
+        bounds.min = centre - half;
+        bounds.max = centre + half;
         view_state.camera_fitted = false;
       }
-      scene = live_scene(snap, max_deflection, bounds);
       window.wait_for_last_frame();  // the staging buffers are free
       if (snap.left.empty() && snap.right.empty()) {
         renderer.clear_camera_images();

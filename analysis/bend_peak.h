@@ -8,8 +8,11 @@
 namespace sb {
 
 struct BendPeakOptions {
-  double min_peak_deg = 3;     // a smaller bend is no shot yet (the stick at rest, or noise)
-  double fall_fraction = 0.6;  // passed once both angles are below this share of their maxima
+  double min_peak_deg = 5;     // a smaller bend is no shot yet (the stick at rest, or noise)
+  // Passed once both angles are below this share of their maxima. A spring-back takes a slap
+  // shot's angles from the peak to under 80% in 2 frames, under 60% in 3 to 4 (six synthetic
+  // shots); along the rise no frame fell 20% below the maximum so far.
+  double fall_fraction = 0.8;
 };
 
 struct BendPeak {

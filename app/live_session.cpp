@@ -234,7 +234,7 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
   std::string write_error;
   std::thread writer([&] {
     // Below the processing: the coach waits on the bend, not on the PNG encoder.
-    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
+    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19);
     try {
       ShotWriter w(shot_dir, shot.info, shot.calibration);
       for (std::size_t i = 0; i < recorded.pairs.size(); ++i)
@@ -258,6 +258,7 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
     ++view_.version;
   }
   BendPeakWatch watch(options_.peak);
+  std::vector<Vec3> peak_positions;  // the shape of the frame of most A-B bend so far, shown at the end
   const int total = static_cast<int>(recorded.pairs.size());
   const auto peak_event = [&](const char* kind, const BendPeak& p, double latency) {
     json e = {{"event", kind},           {"shot", number},
@@ -279,6 +280,7 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
       e["failure"] = f.failure;
     }
     const bool passed = f.ok && watch.add(f.frame, f.angle_ab_deg, f.angle_ac_deg);
+    if (f.positions && watch.peak().frame_ab == f.frame) peak_positions = *f.positions;
     const double latency = seconds_since(recorded.last_frame_at);
     {
       std::lock_guard lock(mutex_);
@@ -330,6 +332,10 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
     done["preview_angle_ac_deg"] = watch.peak().angle_ac_deg;
     std::lock_guard lock(mutex_);
     view_.peak = viewer::LiveFrameAngles{full.frame_ab, true, full.angle_ab_deg, full.angle_ac_deg};
+    if (!peak_positions.empty()) {
+      view_.positions = peak_positions;
+      view_.frame = full.frame_ab;
+    }
     row().max_angle_ab_deg = full.angle_ab_deg;
     row().max_angle_ac_deg = full.angle_ac_deg;
   } catch (const std::exception& e) {
@@ -345,6 +351,8 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
   {
     std::lock_guard lock(mutex_);
     row().state = state;
+    view_.status = "shot " + shot_name(number) + " " + state +
+                   (stream_ended_ ? "; the cameras stopped" : "; armed: waiting for motion (T or SIGUSR1 to trigger)");
     ++view_.version;
   }
   write_session_table();

@@ -99,12 +99,12 @@ TEST(ShotRecorder, AStreamThatEndsMidShotHandsOverWhatItHasAndDroppedPairsStayMa
 
 TEST(BendPeakWatch, PassesOnceBothAnglesHaveFallenBelowTheirShareOfTheMaxima) {
   BendPeakWatch watch;
-  const double ab[] = {0.5, 4, 9, 14, 15, 12, 9, 8.5, 3, 10};
+  const double ab[] = {0.5, 4, 9, 14, 15, 11.9, 9, 8.5, 3, 10};
   const double ac[] = {1, 6, 15, 24, 26, 25, 18, 15, 5, 20};
   int passed_at = -1;
   for (int k = 0; k < 10; ++k)
     if (watch.add(k, ab[k], ac[k])) passed_at = k;
-  EXPECT_EQ(passed_at, 7) << "A-B below 9 at 6 already, A-C below 15.6 from 7 on; once only";
+  EXPECT_EQ(passed_at, 6) << "A-B below 12 at 5 already, A-C below 20.8 only from 6; once only";
   EXPECT_EQ(watch.peak().frame_ab, 4);
   EXPECT_EQ(watch.peak().frame_ac, 4);
   EXPECT_DOUBLE_EQ(watch.peak().angle_ab_deg, 15);
@@ -112,7 +112,7 @@ TEST(BendPeakWatch, PassesOnceBothAnglesHaveFallenBelowTheirShareOfTheMaxima) {
 
 TEST(BendPeakWatch, ASmallWobbleIsNoPeak) {
   BendPeakWatch watch;
-  for (int k = 0; k < 20; ++k) EXPECT_FALSE(watch.add(k, k % 2 ? 2.5 : 0.5, k % 2 ? 4 : 1));
+  for (int k = 0; k < 20; ++k) EXPECT_FALSE(watch.add(k, k % 2 ? 4.5 : 0.5, k % 2 ? 6 : 1));
   EXPECT_FALSE(watch.passed());
 }
 

@@ -24,6 +24,7 @@
 #include "stick_template/procedural.h"
 #include "stick_template/tetgen_format.h"
 #include "synth/ray_renderer.h"
+#include "synth/synthesize.h"
 #include "viewer/camera_overlay.h"
 #include "viewer/live_window.h"
 #include "viewer/offscreen.h"
@@ -905,3 +906,50 @@ TEST(ViewerLiveWindow, DrawsTheArmedCamerasAndTheProcessedShotUnderXvfb) {
   cv::cvtColor(difference, difference, cv::COLOR_BGR2GRAY);
   EXPECT_GT(cv::countNonZero(difference > 30), armed.total() / 10) << "the armed and processing windows look alike";
 }
+
+namespace sb::viewer {
+namespace {
+
+// `stickbend live --replay` with its window under Xvfb: a synthetic shot armed, triggered by
+// its motion, processed, and the window's screenshot once it is done: the peak frame's stick
+// in colour in the 3D view, the session table's row done.
+TEST(LiveWindowCommand, ReplayedShotIsShownUnderXvfbUntilItsPeak) {
+  if (std::system("command -v xvfb-run > /dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "xvfb-run is missing (Debian: apt install xvfb xauth, or scripts/install-deps.sh)";
+  }
+  if (gpu::list_devices().empty()) return gpu::testing::skip_or_fail_without_gpu("no Vulkan device");
+  const fs::path dir = temp_dir("live_replay");
+  synth::SynthOptions o;
+  o.frames = 10;
+  o.peak_frame = 16;
+  o.seed = 7;
+  o.samples_per_pixel = 1;
+  synth::synthesize_shot(o, dir / "shot");
+  const fs::path png = dir / "live.png";
+  const sb::testing::CommandRun r =
+      sb::testing::run_stickbend("live --replay " + (dir / "shot").string() + " --out " + (dir / "session").string() +
+                                     " --replay-lead 0.1 --size 1024x640 --screenshot " + png.string(),
+                                 "timeout 100 env STICKBEND_VALIDATION=1 xvfb-run -a -s '-screen 0 1280x800x24' ");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("\"event\":\"done\""), std::string::npos) << r.output;
+  const cv::Mat image = cv::imread(png.string());
+  ASSERT_FALSE(image.empty()) << r.output;
+  EXPECT_EQ(image.size(), cv::Size(1024, 640));
+  // The 3D view: right of the Shot panel (at most 42% of the width), above the session table.
+  const cv::Rect view(450, 60, image.cols - 460, 380);
+  int saturated = 0;
+  for (int y = view.y; y < view.y + view.height; ++y)
+    for (int x = view.x; x < view.x + view.width; ++x) {
+      const cv::Vec3b p = image.at<cv::Vec3b>(y, x);
+      saturated += std::max({p[0], p[1], p[2]}) - std::min({p[0], p[1], p[2]}) > 80 ? 1 : 0;
+    }
+  EXPECT_GT(saturated, 300) << "no coloured stick in the 3D view";
+  std::ifstream table(dir / "session" / "session.csv");
+  std::string header, row;
+  std::getline(table, header);
+  std::getline(table, row);
+  EXPECT_NE(row.find(",done,"), std::string::npos) << row;
+}
+
+}  // namespace
+}  // namespace sb::viewer

@@ -24,6 +24,9 @@
 namespace sb::viewer {
 namespace {
 
+// At most 20 display frames a second: enough for a preview; on lavapipe every frame drawn is
+// CPU time taken from the processing the coach waits for.
+constexpr double kDisplayPeriodS = 1.0 / 20;
 constexpr float kMargin = 10;
 constexpr float kStatusHeight = 34;
 constexpr ImGuiWindowFlags kFixed = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse;
@@ -283,7 +286,7 @@ LiveWindowReport run_live_window(const LiveWindowOptions& options, const std::fu
   bool have_version = false;
   std::uint64_t version = 0;
   while (window.open()) {
-    window.poll_events();
+    window.wait_events(kDisplayPeriodS);
     if (keep_open && !keep_open()) break;
     const LiveSnapshot snap = snapshot();
     ViewRenderer& renderer = window.renderer();

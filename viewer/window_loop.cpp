@@ -233,6 +233,7 @@ WindowLoop::~WindowLoop() = default;
 bool WindowLoop::open() const { return !glfwWindowShouldClose(s_->window.window); }
 void WindowLoop::close() { glfwSetWindowShouldClose(s_->window.window, 1); }
 void WindowLoop::poll_events() { glfwPollEvents(); }
+void WindowLoop::wait_events(double seconds) { glfwWaitEventsTimeout(seconds); }
 double WindowLoop::time() const { return glfwGetTime(); }
 PixelSize WindowLoop::extent() const { return {s_->sc.extent.width, s_->sc.extent.height}; }
 ViewRenderer& WindowLoop::renderer() { return *s_->renderer; }

@@ -37,6 +37,9 @@ class WindowLoop {
   bool open() const;   // false once the user closed the window or close() was called
   void close();
   void poll_events();
+  // Waits up to `seconds` for an event: a loop that need not run flat out (lavapipe draws on
+  // the CPU the processing needs) caps its rate so.
+  void wait_events(double seconds);
   double time() const;  // seconds since the window opened
   PixelSize extent() const;  // the swapchain image's size (0 x 0 when minimised)
   ViewRenderer& renderer();

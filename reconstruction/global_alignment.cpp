@@ -91,6 +91,10 @@ std::vector<RigidPose> shaft_line_candidates(const TriangleMesh& surface, const 
   // Per placement (direction along the line, butt or hosel at the run's end): the two ends
   // of a shaft score alike, and one placement's rolls can crowd out the right one's.
   std::vector<std::vector<Scored>> scored;
+  // The rolls are told apart on half the line's sample: 96 exact closest-point searches of
+  // 4,000 points took 0.4 s. (On a quarter, slap shot 31 kept another roll and its track changed.)
+  std::vector<Vec3> roll_sample;
+  for (std::size_t i = 0; i < sample.size(); i += 2) roll_sample.push_back(sample[i]);
   CpuSurfaceCorrespondence closest;
   closest.set_surface(surface);
   const double near = o.icp.max_distance;
@@ -105,7 +109,7 @@ std::vector<RigidPose> shaft_line_candidates(const TriangleMesh& surface, const 
         RigidPose pose;
         pose.rotation = Eigen::AngleAxisd(2 * M_PI * step / o.shaft_line_roll_steps, direction).toRotationMatrix() * onto;
         pose.translation = line_origin + butt_t * direction - pose.rotation * axis.origin;
-        const CorrespondenceResult c = closest.run(sample, pose);
+        const CorrespondenceResult c = closest.run(roll_sample, pose);
         std::size_t hits = 0;
         for (const SurfacePoint& q : c.closest) hits += q.distance < near;
         scored.back().push_back({static_cast<double>(hits), pose});
@@ -183,30 +187,54 @@ GlobalAlignmentResult align_global(const TriangleMesh& template_surface, const S
   // RANSAC maps cloud -> template; the pose maps template -> camera.
   result.ransac_pose = RigidPose::from_matrix(ransac.transformation_).inverse();
   const auto icp_start = Clock::now();
-  CpuIcp icp(o.icp);
-  icp.set_surface(template_surface);
-  IcpResult best;
-  best.fitness = -1;
-  const auto refine = [&](const RigidPose& candidate) {
-    const IcpResult r = icp.run(finite, candidate);
-    if (r.fitness > best.fitness || (r.fitness == best.fitness && r.rmse < best.rmse)) best = r;
-    return r.fitness;
+  // The candidates: FPFH's pose and its turn about the shaft, and the shaft line's.
+  struct Candidate {
+    RigidPose pose;
+    std::string method;
+    bool flipped = false;
+    double coarse_fitness = -1;
   };
-  if (!ransac.correspondence_set_.empty()) {
-    result.method = "fpfh";
-    result.fitness_direct = refine(result.ransac_pose);
-    if (o.try_flipped) {
-      result.fitness_flipped = refine(flipped_about_axis(result.ransac_pose, axis));
-      result.flipped = result.fitness_flipped > result.fitness_direct;
-    }
+  std::vector<Candidate> candidates;
+  const bool fpfh = !ransac.correspondence_set_.empty();
+  if (fpfh) {
+    candidates.push_back({result.ransac_pose, "fpfh"});
+    if (o.try_flipped) candidates.push_back({flipped_about_axis(result.ransac_pose, axis), "fpfh", true});
   }
   // FPFH features along a plain shaft all look alike, and a wrong FPFH pose can score above
   // min_fitness on a cloud that holds the player too; the shaft's line in the cloud gives
   // candidates of its own, and the best fitness of all wins.
-  if (o.shaft_line_candidates) {
-    const IcpResult before = best;
-    for (const RigidPose& candidate : shaft_line_candidates(template_surface, axis, finite, o)) refine(candidate);
-    if (best.fitness > before.fitness) result.method = "shaft line";
+  if (o.shaft_line_candidates)
+    for (const RigidPose& c : shaft_line_candidates(template_surface, axis, finite, o)) candidates.push_back({c, "shaft line"});
+  // Each is ranked by a coarse ICP (a share of the points, few iterations), and only the best
+  // few refined in full from where they started: ten full refinements took 1.7 of a slap shot's
+  // 1.9 s first frame.
+  std::vector<Vec3> coarse_points;
+  const std::size_t stride = std::max(1, o.coarse_point_stride);
+  for (std::size_t i = 0; i < finite.size(); i += stride) coarse_points.push_back(finite[i]);
+  IcpOptions coarse_options = o.icp;
+  coarse_options.max_iterations = std::min(o.icp.max_iterations, o.coarse_iterations);
+  CpuIcp coarse(coarse_options);
+  coarse.set_surface(template_surface);
+  for (Candidate& c : candidates) c.coarse_fitness = coarse.run(coarse_points, c.pose).fitness;
+  if (fpfh) result.fitness_direct = candidates[0].coarse_fitness;
+  if (fpfh && o.try_flipped) result.fitness_flipped = candidates[1].coarse_fitness;
+  std::vector<std::size_t> order(candidates.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return candidates[a].coarse_fitness > candidates[b].coarse_fitness;
+  });
+  CpuIcp icp(o.icp);
+  icp.set_surface(template_surface);
+  IcpResult best;
+  best.fitness = -1;
+  for (std::size_t k = 0; k < order.size() && k < static_cast<std::size_t>(std::max(1, o.refined_in_full)); ++k) {
+    const Candidate& c = candidates[order[k]];
+    const IcpResult r = icp.run(finite, c.pose);
+    if (r.fitness > best.fitness || (r.fitness == best.fitness && r.rmse < best.rmse)) {
+      best = r;
+      result.method = c.method;
+      result.flipped = c.flipped;
+    }
   }
   result.icp_ms = ms_since(icp_start);
   if (best.fitness < 0) return fail("RANSAC found no consistent correspondences and no shaft line was found");

@@ -42,6 +42,12 @@ struct GlobalAlignmentOptions {
   // butt at either end of the run): seed 31 of the slap shot, with the 6 best of all refined,
   // got 6 rolls of the end-for-end pose (fitness 0.338, 0.85 m off) and none of the right one.
   int shaft_line_refined = 2;
+  // Every candidate pose (FPFH's, its flip, the shaft line's) is ranked by an ICP on every
+  // coarse_point_stride-th cloud point for at most coarse_iterations; the refined_in_full best
+  // are then refined on the whole cloud from their candidate poses, and the best of those kept.
+  int coarse_point_stride = 4;
+  int coarse_iterations = 10;
+  int refined_in_full = 2;
   // ICP fitness below this: the frame fails. The moving cloud holds the player too: on a
   // synthetic slap shot the true pose scores 0.34 to 0.59, wrong ones below 0.25.
   double min_fitness = 0.3;
@@ -61,7 +67,7 @@ struct GlobalAlignmentResult {
   double fitness = 0, rmse = 0;        // of the kept ICP
   std::string method;                  // "fpfh" or "shaft line": where the kept pose came from
   bool flipped = false;                // the 180-degree turn of the FPFH pose won
-  double fitness_direct = 0, fitness_flipped = 0;
+  double fitness_direct = 0, fitness_flipped = 0;  // theirs in the coarse ranking
   double features_ms = 0, ransac_ms = 0, icp_ms = 0, wall_ms = 0;
 };
 

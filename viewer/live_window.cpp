@@ -24,9 +24,10 @@
 namespace sb::viewer {
 namespace {
 
-// At most 20 display frames a second: enough for a preview; on lavapipe every frame drawn is
-// CPU time taken from the processing the coach waits for.
-constexpr double kDisplayPeriodS = 1.0 / 20;
+// At most 20 display frames a second while armed (the cameras), 8 while a shot is processed
+// (a frame or two of bend a second): on lavapipe every frame drawn is CPU time taken from the
+// processing the coach waits for.
+constexpr double kArmedPeriodS = 1.0 / 20, kProcessingPeriodS = 1.0 / 8;
 constexpr float kMargin = 10;
 constexpr float kStatusHeight = 34;
 constexpr ImGuiWindowFlags kFixed = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse;
@@ -285,10 +286,12 @@ LiveWindowReport run_live_window(const LiveWindowOptions& options, const std::fu
   double max_deflection = 0;  // over the shot's frames shown so far
   bool have_version = false;
   std::uint64_t version = 0;
+  bool armed = true;
   while (window.open()) {
-    window.wait_events(kDisplayPeriodS);
+    window.wait_events(armed ? kArmedPeriodS : kProcessingPeriodS);
     if (keep_open && !keep_open()) break;
     const LiveSnapshot snap = snapshot();
+    armed = snap.armed;
     ViewRenderer& renderer = window.renderer();
     if (!have_version || snap.version != version) {
       if (snap.armed || snap.positions.empty()) {

@@ -10,6 +10,7 @@
 #include "viewer/render_command.h"
 #include "viewer/window.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -37,15 +38,22 @@ extern "C" void on_trigger_signal(int) { g_trigger_signals.fetch_add(1); }
 
 // SIGINT and SIGTERM end the session (the shot in hand is written, its processing stopped
 // resumable); a second SIGINT kills as usual. SIGUSR1 triggers a shot.
-void install_signals() {
-  on_signal(SIGINT, on_quit_signal, true);
-  on_signal(SIGTERM, on_quit_signal, true);
-  on_signal(SIGUSR1, on_trigger_signal, false);
-}
-
-void restore_signals() {
-  for (const int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, SIG_DFL);
-}
+// Installed first thing, so that a SIGUSR1 sent while the cameras start is counted, not fatal.
+// A second SIGTERM is handled like the first (a supervisor may repeat it); a second SIGINT kills.
+struct LiveSignals {
+  LiveSignals() {
+    g_quit = false;
+    g_trigger_signals = 0;
+    on_signal(SIGINT, on_quit_signal, true);
+    on_signal(SIGTERM, on_quit_signal, false);
+    on_signal(SIGUSR1, on_trigger_signal, false);
+  }
+  ~LiveSignals() {
+    for (const int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, SIG_DFL);
+  }
+  LiveSignals(const LiveSignals&) = delete;
+  LiveSignals& operator=(const LiveSignals&) = delete;
+};
 
 struct LiveArgs {
   std::vector<std::string> cameras;
@@ -80,10 +88,13 @@ void add_live_command(CLI::App& app, const std::string& device) {
       "live", "The coach's loop: armed cameras, a shot on motion, key or signal, its bend on screen as it is processed");
   cmd->footer(
       "Each shot goes to SESSION/NNNN/shot (the shot format) and SESSION/NNNN/result (the output format), listed in\n"
-      "SESSION/session.csv. Keys in the window: T or space triggers a shot, Q or Esc quits. SIGUSR1 triggers a shot;\n"
+      "SESSION/session.csv. Keys in the window: T or space triggers a shot, Q or Esc quits. SIGUSR1 triggers a shot\n"
+      "once `armed` is printed (earlier it is ignored);\n"
       "SIGINT or SIGTERM ends the session: a shot in processing is written and left resumable\n"
       "(stickbend process SESSION/NNNN/shot --out SESSION/NNNN/result --resume).\n"
-      "--headless prints one JSON object a line per event: armed, triggered, saved, frame, peak, done (and error).");
+      "--headless prints one JSON object a line per event: armed, triggered, saved, frame, peak, done (and error).\n"
+      "Exit status: 0; 1 on an error in the input, the options or the cameras; 3 when a shot failed (none of its\n"
+      "frames reconstructed, or it could not be written).");
   auto* camera_ids = cmd->add_option("--camera", a->cameras, "camera id (see stickbend cameras), given twice: camera 0, camera 1")
                       ->expected(2);
   auto* replay = cmd->add_option("--replay", a->replay,
@@ -114,7 +125,7 @@ void add_live_command(CLI::App& app, const std::string& device) {
       ->check(CLI::Range(1e-6, 1.0))
       ->capture_default_str();
   cmd->add_option("--shots", a->shots, "end the session after this many shots (default: 1 with --replay, else no limit)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 1000000));
   cmd->add_option("--replay-lead", a->replay_lead_s, "with --replay: seconds of its first frame held still before it plays")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
@@ -133,6 +144,7 @@ void add_live_command(CLI::App& app, const std::string& device) {
   cmd->add_flag("--fake-interface", a->fake_interface, "allow Aravis's in-process fake camera (Fake_1)");
   cmd->callback([a, &device] {
     LiveArgs& args = *a;
+    const LiveSignals signals;
     if (args.cameras.empty() && args.replay.empty())
       throw CLI::ValidationError("live", "give --camera ID0 --camera ID1, or --replay SHOT");
     if (!args.cameras.empty() && args.calibration.empty())
@@ -151,6 +163,12 @@ void add_live_command(CLI::App& app, const std::string& device) {
     const fs::path calibration =
         !args.calibration.empty() ? fs::path(args.calibration) : replay_source->shot().dir / replay_source->shot().info.calibration;
     s.calibration = read_stereo_calibration(calibration);
+    if (replay_source) {
+      const fs::path shot = fs::weakly_canonical(fs::absolute(args.replay));
+      const fs::path session = fs::weakly_canonical(fs::absolute(args.out));
+      if (std::mismatch(shot.begin(), shot.end(), session.begin(), session.end()).first == shot.end())
+        throw FileError(args.out, "is the replayed shot or inside it: choose an --out outside " + shot.string());
+    }
     if (!replay_source) {
       CameraSettings c;
       c.ids[0] = args.cameras[0];
@@ -202,9 +220,6 @@ void add_live_command(CLI::App& app, const std::string& device) {
     }
     LiveSession session(std::move(s));
 
-    g_quit = false;
-    g_trigger_signals = 0;
-    install_signals();
     std::atomic<bool> stop_cameras{false};
     AcquisitionOptions acquisition;
     acquisition.stop = &stop_cameras;
@@ -271,16 +286,24 @@ void add_live_command(CLI::App& app, const std::string& device) {
     stop_cameras = true;
     camera_thread.join();
     session.wait(g_quit);
-    restore_signals();
     if (!window_error.empty()) throw std::runtime_error(window_error);
     if (g_quit) std::fprintf(stderr, "stickbend: live: stopped; every shot captured is in %s\n", args.out.c_str());
     if (!session.stream_error().empty())
       throw std::runtime_error("the cameras stopped: " + session.stream_error() + "; the shots captured before are in " +
                                args.out);
+    if (session.shots_failed() > 0) {
+      std::fprintf(stderr, "stickbend: live: %d of %d shots failed (session.csv says why)\n", session.shots_failed(),
+                   session.shots_done());
+      throw CLI::RuntimeError(3);
+    }
     if (replay_source && session.shots_done() == 0 && !g_quit)
-      throw std::runtime_error("the replay of " + args.replay +
-                               " ended without a trigger: no pair changed more than --motion-fraction " +
-                               std::to_string(args.trigger_options.motion_fraction) + " of its pixels");
+      throw std::runtime_error(
+          "the replay of " + args.replay + " ended without a trigger: " +
+          (args.no_motion ? std::string("--no-motion-trigger, and no key or SIGUSR1")
+                          : "no pair changed more than --motion-fraction " +
+                                std::to_string(args.trigger_options.motion_fraction) +
+                                " of its pixels after a still --pretrigger time (a shot that moves from its first "
+                                "frame needs --replay-lead)"));
   });
 }
 

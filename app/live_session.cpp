@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <ctime>
+#include <fstream>
 #include <sstream>
 
 #include <sys/resource.h>
@@ -92,11 +93,17 @@ LiveSession::LiveSession(LiveSessionOptions options)
                     ++view_.version;
                   }
                   changed_.notify_all();
+                  write_session_table();
                   emit({{"event", "armed"}, {"shot", number + 1}});
                 }) {
   check_session_directory(options_.out);
   fs::create_directories(options_.out);
   next_number_ = first_free_number(options_.out);
+  // An earlier session's rows stay in session.csv, before this run's.
+  std::ifstream earlier(options_.out / "session.csv");
+  std::string line;
+  for (bool header = true; std::getline(earlier, line); header = false)
+    if (!header && !line.empty()) earlier_rows_ += line + "\n";
   view_.triangles = options_.stick.surface.triangles;
   view_.rest_positions = options_.stick.surface.vertices;
   view_.armed = true;
@@ -162,6 +169,11 @@ bool LiveSession::finished() const {
 std::string LiveSession::stream_error() const {
   std::lock_guard lock(mutex_);
   return stream_error_;
+}
+
+int LiveSession::shots_failed() const {
+  std::lock_guard lock(mutex_);
+  return failed_shots_;
 }
 
 int LiveSession::shots_done() const {
@@ -314,6 +326,10 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
         throw FrameError(k, "dropped in capture");
       return StereoPair{p.left.clone(), p.right.clone()};
     }, options_.stick, result_dir, process);
+    if (s.frames > 0 && s.failed_frames == s.frames)
+      throw std::runtime_error("every one of the " + std::to_string(s.frames) +
+                               " frames failed: no frame reconstructed (" + result_dir.string() +
+                               "/report.json says why, frame by frame)");
     const BendPeak full{s.max_angle_ab_frame, s.max_angle_ac_frame, s.max_angle_ab_deg, s.max_angle_ac_deg};
     const double latency = seconds_since(recorded.last_frame_at);
     if (!watch.passed()) {
@@ -339,14 +355,22 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
     row().max_angle_ab_deg = full.angle_ab_deg;
     row().max_angle_ac_deg = full.angle_ac_deg;
   } catch (const std::exception& e) {
-    state = std::string(dynamic_cast<const Cancelled*>(&e) ? "stopped: " : "failed: ") + e.what();
+    const bool stopped = dynamic_cast<const Cancelled*>(&e) != nullptr;
+    state = std::string(stopped ? "stopped: " : "failed: ") + e.what();
     done["error"] = e.what();
     done["latency_s"] = seconds_since(recorded.last_frame_at);
+    if (!stopped) {
+      emit({{"event", "error"}, {"shot", number}, {"error", std::string("processing the shot: ") + e.what()}});
+      std::lock_guard lock(mutex_);
+      ++failed_shots_;
+    }
   }
   writer.join();
   if (!write_error.empty()) {
     state = "failed: writing the shot: " + write_error;
     done["error"] = state;
+    std::lock_guard lock(mutex_);
+    ++failed_shots_;
   }
   {
     std::lock_guard lock(mutex_);
@@ -361,7 +385,7 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
 
 void LiveSession::write_session_table() {
   std::ostringstream table;
-  table << "shot,time,frames,state,max_angle_ab_deg,max_angle_ac_deg,peak_frame,peak_latency_s\n";
+  table << "shot,time,frames,state,max_angle_ab_deg,max_angle_ac_deg,peak_frame,peak_latency_s\n" << earlier_rows_;
   {
     std::lock_guard lock(mutex_);
     for (const viewer::LiveShotRow& r : view_.session) {

@@ -54,6 +54,7 @@ class LiveSession {
   // The shots asked for are done, or the stream ended and every queued shot is done.
   bool finished() const;
   int shots_done() const;
+  int shots_failed() const;  // not processed (no frame reconstructed, or refused), or not written
   std::string stream_error() const;  // why the cameras stopped, if they failed
   // Waits until finished(), or until `stop` is set (then the shot in processing is cancelled
   // after its current frame, and every shot already captured is still written).
@@ -75,6 +76,8 @@ class LiveSession {
   std::deque<std::pair<int, RecordedShot>> queue_;
   int next_number_ = 1;
   int done_shots_ = 0;
+  int failed_shots_ = 0;
+  std::string earlier_rows_;  // session.csv's rows from an earlier run into the same SESSION
   bool stream_ended_ = false;
   std::string stream_error_;
   bool busy_ = false;

@@ -18,6 +18,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cctype>
+#include <csignal>
 #include <exception>
 #include <iostream>
 #include <sstream>
@@ -48,6 +49,9 @@ std::string shorten_long_numbers(const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // capture and live take SIGUSR1 as a trigger once they are ready; a script's signal sent
+  // earlier (while the cameras open) is ignored rather than fatal.
+  std::signal(SIGUSR1, SIG_IGN);
   CLI::App app{
       "stickbend: 3D shape of a bending hockey stick from two synchronized high-speed cameras.\n"
       "Run 'stickbend <command> --help' for the options of a command."};

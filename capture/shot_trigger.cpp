@@ -98,7 +98,8 @@ void ShotRecorder::add(const StereoPair& pair, std::int64_t t0_ns, std::int64_t 
                        changed_fraction_small(previous_small_, small, options_.motion_level) > options_.motion_fraction;
     // Motion triggers only out of a still scene: after a shot, the follow-through is no new one.
     if (why.empty() && options_.motion && moved && still_pairs_ >= pre_pairs_) why = "motion";
-    still_pairs_ = moved || small.empty() ? 0 : still_pairs_ + 1;
+    // A dropped pair neither moves nor breaks the stillness: the next is judged against the last seen.
+    if (!small.empty()) still_pairs_ = moved ? 0 : still_pairs_ + 1;
     if (!small.empty()) previous_small_ = small;
     if (why.empty()) {
       ring_.push_back({kept, record});

@@ -399,6 +399,8 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
   };
 
   const int total = end - first;
+  // The run's range is on disk before its first frame: a run stopped then resumes the same.
+  if (!old) save_report(false);
   cv::Mat previous_left = left_of(resume_from - 1);
   for (int k = resume_from; k < end; ++k) {
     if (options.cancel && options.cancel->load())

@@ -138,6 +138,16 @@ TEST(LiveReplay, HeadlessRunWritesTheShotAndItsResultAndReportsEachEvent) {
   EXPECT_NE(again.exit_code, 0) << "no motion trigger and no key: the replay ends without a shot";
   EXPECT_NE(again.output.find("ended without a trigger"), std::string::npos) << again.output;
   EXPECT_FALSE(fs::exists(session / "0002"));
+  // One with a trigger appends shot 0002, and session.csv keeps 0001's row.
+  const auto third = run_stickbend("live --replay " + shot.string() + " --out " + session.string() +
+                                       " --headless --replay-lead 0.1",
+                                   "timeout 90 ");
+  ASSERT_EQ(third.exit_code, 0) << third.output;
+  std::ifstream rows(session / "session.csv");
+  std::string line, all;
+  while (std::getline(rows, line)) all += line + "\n";
+  EXPECT_NE(all.find("\n0001,"), std::string::npos) << all;
+  EXPECT_NE(all.find("\n0002,"), std::string::npos) << all;
 }
 
 // Killed (SIGKILL) while processing: the shot is complete on disk and `process --resume`
@@ -199,7 +209,9 @@ TEST(LiveErrors, BadInputIsRefusedBeforeArming) {
   fs::create_directories(scratch() / "s5");
   std::ofstream(scratch() / "s5" / "notes.txt") << "mine";
   refused("--replay " + shot.string() + " --out " + (scratch() / "s5").string(), "no part of a live session");
-  EXPECT_FALSE(fs::exists(scratch() / "s1") || fs::exists(scratch() / "s2") || fs::exists(scratch() / "s3"));
+  refused("--replay " + shot.string() + " --out " + (shot / "session").string(), "inside it");
+  EXPECT_FALSE(fs::exists(scratch() / "s1") || fs::exists(scratch() / "s2") || fs::exists(scratch() / "s3") ||
+               fs::exists(shot / "session"));
 }
 
 }  // namespace

@@ -62,6 +62,19 @@ TEST(ShotRecorder, StillFramesDoNotTriggerAndTheFirstMovingPairDoes) {
   EXPECT_FALSE(rec.recording()) << "armed again";
 }
 
+TEST(ShotRecorder, ADroppedPairWhereTheMotionStartsDoesNotHideIt) {
+  Recorded r;
+  ShotRecorder rec = recorder(r);
+  for (int k = 0; k < 30; ++k) {
+    StereoPair p = scene(k, 20);
+    if (k == 20) p = {};
+    rec.add(p, t_ns(k), t_ns(k), k == 20);
+  }
+  ASSERT_EQ(r.triggers.size(), 1u) << "the first moving pair after the dropped one triggers";
+  ASSERT_EQ(r.shots.size(), 1u);
+  EXPECT_TRUE(r.shots[0].frames[1].dropped) << "kept in the ring, marked";
+}
+
 TEST(ShotRecorder, ARequestedTriggerStartsAShotOnStillFramesAndTheNextShotIsArmed) {
   Recorded r;
   ShotTriggerOptions o{.pretrigger_s = 0.02, .posttrigger_s = 0.05, .motion = false};

@@ -8,8 +8,6 @@
 #include <fstream>
 #include <sstream>
 
-#include <sys/resource.h>
-#include <unistd.h>
 
 #include "geometry/files.h"
 
@@ -242,13 +240,13 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
   shot.calibration = options_.calibration;
   shot.frames = recorded.frames;
 
-  // The shot goes to disk beside the processing, which reads the same frames from memory.
+  // The shot goes to disk beside the processing, which reads the same frames from memory. At
+  // the same priority: below it, a busy machine starved the writer until after the result.
   std::string write_error;
   std::thread writer([&] {
-    // Below the processing: the coach waits on the bend, not on the PNG encoder.
-    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19);
     try {
       ShotWriter w(shot_dir, shot.info, shot.calibration);
+      w.set_png_compression(0);
       for (std::size_t i = 0; i < recorded.pairs.size(); ++i)
         w.write_frame(recorded.pairs[i], recorded.frames[i].t0_ns, recorded.frames[i].t1_ns, recorded.frames[i].dropped);
       w.finish();

@@ -248,10 +248,11 @@ void ShotWriter::write_frame(const StereoPair& pair, std::int64_t t0_ns, std::in
       throw std::invalid_argument("ShotWriter: image size or type differs from the shot's");
     }
     const fs::path path = staging_ / info_.cameras[static_cast<std::size_t>(cam)] / frame_file_name(r.index);
-    // Fast PNG compression: capture and synth write hundreds of frames a second. Encoded here
-    // and written with a checked stream: cv::imwrite reports success on a full disk.
+    // Fast PNG compression (set_png_compression): capture and synth write hundreds of frames a
+    // second. Encoded here and written with a checked stream: cv::imwrite reports success on a
+    // full disk.
     std::vector<std::uint8_t> png;
-    if (!cv::imencode(".png", image, png, {cv::IMWRITE_PNG_COMPRESSION, 1})) {
+    if (!cv::imencode(".png", image, png, {cv::IMWRITE_PNG_COMPRESSION, png_compression_})) {
       throw FileError(path, "cannot encode image");
     }
     std::ofstream out(path, std::ios::binary);

@@ -102,6 +102,9 @@ class ShotWriter {
   ShotWriter(const ShotWriter&) = delete;
   ShotWriter& operator=(const ShotWriter&) = delete;
 
+  // zlib level of the PNGs (default 1). live writes 0: twice as fast to encode, 1.7x the bytes,
+  // so the shot is on disk sooner and takes less CPU from the processing beside it.
+  void set_png_compression(int level) { png_compression_ = level; }
   // Writes the pair for the next frame index; an empty image is allowed only when dropped.
   void write_frame(const StereoPair& pair, std::int64_t t0_ns, std::int64_t t1_ns, bool dropped = false);
   // The directory being written, for extra content such as truth/.
@@ -118,6 +121,7 @@ class ShotWriter {
   std::vector<FrameRecord> frames_;
   bool force_ = false;
   bool finished_ = false;
+  int png_compression_ = 1;
 };
 
 }  // namespace sb

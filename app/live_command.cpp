@@ -68,11 +68,7 @@ struct LiveArgs {
 StickTemplate load_stick(const LiveArgs& a, std::optional<fs::path>& template_dir, const ReplaySource* replay) {
   if (a.procedural) return build_template(make_procedural_stick(StickParams{})).stick;
   fs::path dir = a.template_dir;
-  if (dir.empty() && replay) {
-    const auto named = replay->shot().info.extra.find("template");
-    if (named != replay->shot().info.extra.end() && named->is_string())
-      dir = replay->shot().dir / named->get<std::string>();
-  }
+  if (dir.empty() && replay) dir = named_template(replay->shot()).value_or(fs::path());
   if (dir.empty())
     throw CLI::ValidationError("live", "give a template: --template DIR or --procedural" +
                                            std::string(replay ? " (the replayed shot names none)" : ""));

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <system_error>
 
 namespace sb::app {
@@ -93,11 +94,10 @@ void add_process_command(CLI::App& app, const std::string& device) {
   cmd->add_flag("--no-final-alignment", args->no_final_alignment, "skip the last rigid fit of the bent shape");
   cmd->callback([args, &device] {
     if (args->template_dir.empty() && !args->procedural) {
-      const Shot shot = open_shot(args->shot);
-      const auto named = shot.info.extra.find("template");
-      if (named == shot.info.extra.end() || !named->is_string())
+      const std::optional<std::filesystem::path> named = named_template(open_shot(args->shot));
+      if (!named)
         throw CLI::ValidationError("process", "give a template: --template DIR or --procedural (shot.json names none)");
-      args->template_dir = (std::filesystem::path(args->shot) / named->get<std::string>()).string();
+      args->template_dir = named->string();
     }
     ProcessOptions options;
     options.backend = backend_from_string(args->backend);

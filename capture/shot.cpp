@@ -175,6 +175,12 @@ Shot open_shot(const fs::path& dir) {
   return shot;
 }
 
+std::optional<fs::path> named_template(const Shot& shot) {
+  const auto named = shot.info.extra.find("template");
+  if (named == shot.info.extra.end() || !named->is_string()) return std::nullopt;
+  return shot.dir / named->get<std::string>();
+}
+
 StereoPair read_stereo_pair(const Shot& shot, int index) {
   if (index < 0 || index >= static_cast<int>(shot.frames.size())) {
     throw FrameError(index, "no such frame (the shot has " + std::to_string(shot.frames.size()) + ")");

@@ -84,6 +84,9 @@ class FrameError : public std::runtime_error {
 // listed in Shot::warnings.
 Shot open_shot(const std::filesystem::path& dir);
 
+// The template bundle shot.json names ("template", relative to the shot or absolute), if any.
+std::optional<std::filesystem::path> named_template(const Shot& shot);
+
 // Reads one frame pair; throws FrameError for a dropped, missing, corrupt or wrongly sized image.
 StereoPair read_stereo_pair(const Shot& shot, int index);
 

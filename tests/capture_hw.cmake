@@ -8,8 +8,12 @@ stickbend_add_test(capture_acquisition_tests SOURCES capture_acquisition_test.cp
 stickbend_add_test(capture_aravis_tests SOURCES capture_aravis_test.cpp
   LIBS stickbend_capture LABELS cpu capture
   SLOW FakeGvCameras.CameraThatStopsMidCaptureKeepsWhatWasCaptured 60)  # 17 s alone
-target_compile_definitions(capture_aravis_tests PRIVATE STICKBEND_EXE="$<TARGET_FILE:stickbend>")
-add_dependencies(capture_aravis_tests stickbend)
+# Two fake GigE Vision cameras that show a shot's images, for live end to end.
+add_executable(fake_stick_cameras support/fake_stick_cameras.cpp)
+target_link_libraries(fake_stick_cameras PRIVATE stickbend_capture PkgConfig::ARAVIS stickbend_warnings)
+target_compile_definitions(capture_aravis_tests PRIVATE STICKBEND_EXE="$<TARGET_FILE:stickbend>"
+  FAKE_STICK_CAMERAS_EXE="$<TARGET_FILE:fake_stick_cameras>")
+add_dependencies(capture_aravis_tests stickbend fake_stick_cameras)
 # The calibrate, import, cameras and capture commands as a user runs them.
 stickbend_add_test(capture_cli_tests SOURCES capture_cli_test.cpp
   LIBS stickbend_capture opencv_imgcodecs opencv_videoio LABELS cpu capture TIMEOUT 45)  # 7 s alone at most

@@ -6,9 +6,15 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
+#include <algorithm>
+#include <atomic>
 #include <csignal>
+#include <cstdio>
 #include <fstream>
+#include <iostream>
+#include <iterator>
 #include <thread>
 
 #include <fcntl.h>
@@ -150,10 +156,21 @@ class FakeGvCameras : public ::testing::Test {
   // Starts both cameras (`lost_per_thousand` GVSP packets dropped by camera 1) and waits until
   // Aravis sees them.
   bool start(int lost_per_thousand = 0) {
-    pids_[0] = spawn({"-i", "127.0.0.1", "-s", "CAM0"});
+    pids_[0] = spawn(kFakeCamera, {"-i", "127.0.0.1", "-s", "CAM0"});
     std::vector<std::string> args1 = {"-i", "127.0.0.2", "-s", "CAM1"};
     if (lost_per_thousand > 0) args1.insert(args1.end(), {"-r", std::to_string(lost_per_thousand)});
-    pids_[1] = spawn(args1);
+    pids_[1] = spawn(kFakeCamera, args1);
+    return both_seen();
+  }
+
+  // Starts the same two cameras showing `shot` (tests/support/fake_stick_cameras.cpp), its first
+  // frame for `lead` frames, its messages into `log`, and waits until Aravis sees them.
+  bool start_showing(const fs::path& shot, int lead, const fs::path& log) {
+    pids_[0] = spawn(FAKE_STICK_CAMERAS_EXE, {shot.string(), std::to_string(lead)}, log.c_str());
+    return both_seen();
+  }
+
+  static bool both_seen() {
     for (int attempt = 0; attempt < 50; ++attempt) {
       int seen = 0;
       for (const sb::CameraInfo& c : sb::list_cameras())
@@ -164,15 +181,15 @@ class FakeGvCameras : public ::testing::Test {
     return false;
   }
 
-  static pid_t spawn(const std::vector<std::string>& args) {
+  static pid_t spawn(const char* program, const std::vector<std::string>& args, const char* log = "/dev/null") {
     const pid_t pid = ::fork();
     if (pid == 0) {
-      std::vector<char*> argv = {const_cast<char*>(kFakeCamera)};
+      std::vector<char*> argv = {const_cast<char*>(program)};
       for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
       argv.push_back(nullptr);
-      std::freopen("/dev/null", "w", stdout);
-      std::freopen("/dev/null", "w", stderr);
-      ::execv(kFakeCamera, argv.data());
+      std::freopen(log, "a", stdout);
+      std::freopen(log, "a", stderr);
+      ::execv(program, argv.data());
       ::_exit(127);
     }
     return pid;
@@ -273,7 +290,8 @@ TEST_F(FakeGvCameras, CameraThatStopsMidCaptureKeepsWhatWasCaptured) {
 // `live` on the two fake GigE Vision cameras, free-running (the simulator serves software
 // triggers at 25 Hz only): armed, a shot triggered by SIGUSR1, written whole, and handed to the
 // processing, which refuses it with the reason: both simulated cameras deliver the same test
-// pattern, frame for frame, which is what one camera given twice looks like.
+// pattern, frame for frame, which is what one camera given twice looks like. The failed shot's
+// path (exit 3, a failed row); a shot of a stick processed whole is the test below.
 TEST_F(FakeGvCameras, LiveShotTriggeredBySignalIsWrittenAndProcessed) {
   ASSERT_TRUE(start()) << "Aravis did not see Aravis-Fake-CAM0 and -CAM1 within 5 s";
   const fs::path dir = temp_dir("aravis_gv_live");
@@ -305,4 +323,111 @@ TEST_F(FakeGvCameras, LiveShotTriggeredBySignalIsWrittenAndProcessed) {
   std::getline(table, header);
   std::getline(table, row);
   EXPECT_NE(row.find(",failed: "), std::string::npos) << row;
+}
+
+namespace {
+
+// The largest A-B and A-C bends of a synthetic shot's truth (truth/angles.csv).
+std::pair<double, double> truth_peaks(const fs::path& shot) {
+  std::ifstream in(shot / "truth" / "angles.csv");
+  std::string line;
+  std::getline(in, line);
+  double ab = 0, ac = 0;
+  for (int frame = 0; std::getline(in, line);) {
+    double a = 0, b = 0;
+    if (std::sscanf(line.c_str(), "%d,%lf,%lf", &frame, &a, &b) != 3) continue;
+    ab = std::max(ab, a);
+    ac = std::max(ac, b);
+  }
+  return {ab, ac};
+}
+
+bool same_image(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0;
+}
+
+}  // namespace
+
+// `live` end to end on two fake GigE Vision cameras that show a synthetic slap shot, free-running
+// at 20 fps: its first frame still, then its motion, which triggers the shot; written whole,
+// processed from the trigger, and its peak bend the truth's.
+TEST_F(FakeGvCameras, LiveShotOfAStickIsTriggeredByMotionAndProcessedEndToEnd) {
+  const fs::path dir = temp_dir("aravis_gv_stick");
+  const fs::path synth = dir / "synth";
+  // 21 frames of the slap shot that starts straight (the first frame's alignment needs it) with
+  // its peak at frame 16, as the pipeline's tests make it; frames 1 to 20 are the 1 s after the
+  // trigger at 20 fps.
+  const auto made =
+      sb::testing::run_stickbend("synth --frames 21 --peak-frame 16 --seed 7 --samples 1 --out " + synth.string());
+  ASSERT_EQ(made.exit_code, 0) << made.output;
+  constexpr int kLead = 10;  // still frames from the acquisition's start: 0.5 s armed
+  ASSERT_TRUE(start_showing(synth, kLead, dir / "cameras.log"))
+      << "Aravis did not see Aravis-Fake-CAM0 and -CAM1 within 5 s";
+  sb::testing::RunningStickbend live("live --camera Aravis-Fake-CAM0 --camera Aravis-Fake-CAM1 --calibration " +
+                                     (synth / "calibration.yml").string() + " --template " +
+                                     (synth / "truth" / "template").string() +
+                                     " --trigger free --fps 20 --posttrigger 1 --shots 1 --headless --out " +
+                                     (dir / "session").string());
+  ASSERT_TRUE(live.started());
+  // A live that never triggers waits for ever: stopped, so that the cameras are torn down.
+  std::atomic<bool> ended{false};
+  std::thread watchdog([&] {
+    for (int i = 0; i < 600 && !ended; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (!ended) live.send(SIGTERM);
+  });
+  nlohmann::json triggered, saved, done;
+  int peaks = 0;
+  for (std::string line; done.is_null() && live.next_line(line);) {
+    if (line.empty() || line[0] != '{') continue;
+    const nlohmann::json e = nlohmann::json::parse(line);
+    if (e.at("event") == "triggered") triggered = e;
+    if (e.at("event") == "saved") saved = e;
+    peaks += e.at("event") == "peak";
+    if (e.at("event") == "done") done = e;
+  }
+  const int exit_code = live.wait();
+  ended = true;
+  watchdog.join();
+  std::ifstream log(dir / "cameras.log");
+  const std::string cameras_said{std::istreambuf_iterator<char>(log), {}};
+  ASSERT_EQ(exit_code, 0) << live.output() << "cameras:\n" << cameras_said;
+  ASSERT_FALSE(triggered.is_null() || saved.is_null() || done.is_null()) << live.output();
+  EXPECT_EQ(triggered.at("trigger"), "motion");
+  EXPECT_FALSE(done.contains("error")) << done.dump();
+  EXPECT_GE(peaks, 1);
+
+  // The shot on disk: complete, no pair dropped, and each pair one frame of the synthetic
+  // shot in both cameras: the still frame before the trigger, then frames 1 to 20.
+  const int trigger = triggered.at("frame").get<int>();
+  ASSERT_GE(trigger, 1) << "the still pairs kept from before the motion";
+  const sb::Shot shot = sb::open_shot(done.at("shot_dir").get<std::string>());
+  const sb::Shot original = sb::open_shot(synth);
+  ASSERT_EQ(static_cast<int>(shot.frames.size()), trigger + 20) << "the pre-trigger pairs, then 1 s at 20 fps";
+  EXPECT_EQ(saved.at("frames").get<int>(), trigger + 20);
+  EXPECT_EQ(shot.info.width, 672);
+  for (const sb::FrameRecord& f : shot.frames) {
+    ASSERT_FALSE(f.dropped) << f.index;
+    const sb::StereoPair got = sb::read_stereo_pair(shot, f.index);
+    const sb::StereoPair shown = sb::read_stereo_pair(original, std::max(0, f.index - trigger + 1));
+    EXPECT_TRUE(same_image(got.left, shown.left) && same_image(got.right, shown.right)) << "pair " << f.index;
+  }
+
+  // The result: processed from the trigger, nearly every frame reconstructed, and the peaks
+  // near the truth's. The images are the synthetic shot's, pixel for pixel and paired as
+  // rendered (checked above), so this is process's accuracy on frames 1 to 20: when this test
+  // was written 0.97 deg under the truth A-B and 0.36 deg A-C, the same peaks to the last digit
+  // as `stickbend process --frames 1:21` of the synthetic shot. Issue 7 asks 1 degree of
+  // process; 1.5 leaves the -0.97 room to move on another machine, and the pairing itself is
+  // checked exactly above.
+  const nlohmann::json report = read_json(done.at("result_dir").get<std::string>() + "/report.json");
+  EXPECT_TRUE(report.at("complete").get<bool>());
+  EXPECT_EQ(report.at("frames_processed").get<int>(), 20);
+  EXPECT_LE(report.at("failed_frames").get<int>(), 2) << report.dump();
+  const auto [truth_ab, truth_ac] = truth_peaks(synth);
+  std::cout << "peak A-B " << done.at("angle_ab_deg").get<double>() << " deg (truth " << truth_ab << "), A-C "
+            << done.at("angle_ac_deg").get<double>() << " deg (truth " << truth_ac << "); failed frames "
+            << report.at("failed_frames") << " of 20\n";
+  EXPECT_NEAR(done.at("angle_ab_deg").get<double>(), truth_ab, 1.5);
+  EXPECT_NEAR(done.at("angle_ac_deg").get<double>(), truth_ac, 1.5);
+  if (!HasFailure()) fs::remove_all(dir);  // 40 MB of shots
 }

@@ -7,7 +7,8 @@ stickbend_add_test(capture_acquisition_tests SOURCES capture_acquisition_test.cp
   LIBS stickbend_capture LABELS cpu capture)
 stickbend_add_test(capture_aravis_tests SOURCES capture_aravis_test.cpp
   LIBS stickbend_capture LABELS cpu capture
-  SLOW FakeGvCameras.CameraThatStopsMidCaptureKeepsWhatWasCaptured 60)  # 17 s alone
+  SLOW FakeGvCameras.CameraThatStopsMidCaptureKeepsWhatWasCaptured 60  # 17 s alone
+       FakeGvCameras.LiveShotOfAStickIsTriggeredByMotionAndProcessedEndToEnd 90)  # 27 s alone
 # Two fake GigE Vision cameras that show a shot's images, for live end to end.
 add_executable(fake_stick_cameras support/fake_stick_cameras.cpp)
 target_link_libraries(fake_stick_cameras PRIVATE stickbend_capture PkgConfig::ARAVIS stickbend_warnings)

@@ -153,8 +153,11 @@ void add_compare_command(CLI::App& app, const std::string& device) {
         gpu_closest.set_surface(with_positions(stick.surface, a.positions));
         const SurfacePruneResult pa = SurfacePrune(cpu_closest, options.prune).run(a.cloud, RigidPose{});
         const SurfacePruneResult pb = SurfacePrune(gpu_closest, options.prune).run(a.cloud, RigidPose{});
+        // The CPU's search stops at the cut-off (a point beyond gets the cut-off): the GPU's
+        // distances count up to it, so a point the two keep differently differs.
+        const auto cut = static_cast<float>(options.prune.max_distance);
         for (std::size_t i = 0; i < pa.distances.size() && i < pb.distances.size(); ++i)
-          prune.add(pa.distances[i], pb.distances[i]);
+          prune.add(pa.distances[i], std::min(pb.distances[i], cut));
         // ICP: this frame's kept cloud against the previous CPU shape, from the previous move.
         if (!track_cpu.shape.empty()) {
           cpu_icp.set_surface(with_positions(stick.surface, track_cpu.shape));

@@ -103,6 +103,10 @@ IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose
   const RigidPose to_template = pose.inverse();
   const double cutoff = options().max_distance;
   const double longest_edge = closest_.model().longest_edge;
+  // Embree is asked whether anything lies within twice the cut-off: a point with nothing that
+  // near (most of a moving cloud is the player) needs no search until it has moved by a cut-off,
+  // which ICP's updates within a frame seldom add up to.
+  const double reach = 2 * cutoff;
   // Far above double rounding of the distances (about 1e-15 m), far below any move that counts.
   constexpr double slack = 1e-12;
   std::vector<SurfacePoint> correspondences(cloud.size());
@@ -112,13 +116,19 @@ IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose
       points[i] = to_template.apply(cloud[i]);
       Searched& last = searched[i];
       const double moved = (points[i] - last.at).norm();
-      if (last.nearest.nearest - longest_edge - moved >= cutoff) continue;  // triangle -1: left out
+      if (std::max(last.beyond, last.nearest.nearest - longest_edge) - moved >= cutoff) continue;  // triangle -1: left out
       if (2 * moved + slack < last.nearest.gap) {
         correspondences[i] = closest_.closest_from(points[i], last.nearest);
         continue;
       }
-      correspondences[i] = closest_.closest(points[i], &last.nearest);
       last.at = points[i];
+      // Nothing within the reach: left out until it has moved by reach - cutoff.
+      if (!closest_.any_within(points[i], reach)) {
+        last = {points[i], {}, reach};
+        continue;
+      }
+      correspondences[i] = closest_.closest(points[i], &last.nearest);
+      last.beyond = 0;
     }
   });
   // Summed in point order, whatever the threads.

@@ -74,14 +74,16 @@ class CpuIcp final : public IcpStage {
   IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial, DeviceCloud* resident = nullptr) override;
 
  private:
-  // Per cloud point, where its nearest template vertices were last found (template frame), and
-  // those vertices. ICP moves the points less and less: while a point's move since then is
-  // under half their gap they are still its nearest, and the k-d tree is not asked again; while
-  // it stays beyond the cut-off by more than its move, it needs no search at all (most of a
-  // moving cloud is the player, far from the stick). Neither changes a sum.
+  // Per cloud point, where it was last searched (template frame), and its nearest template
+  // vertices found there, or (beyond) how far it was then at least from every triangle. ICP
+  // moves the points less and less: while a point's move since then is under half their gap
+  // they are still its nearest, and the k-d tree is not asked again; while it stays beyond the
+  // cut-off by more than its move, it needs no search at all (most of a moving cloud is the
+  // player, far from the stick). Neither changes a sum.
   struct Searched {
     Vec3 at = Vec3::Zero();
     CpuSurfaceCorrespondence::NearestVertices nearest;  // before the first search: none
+    double beyond = 0;
   };
   IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre,
                      std::vector<Searched>& searched);

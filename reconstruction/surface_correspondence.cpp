@@ -43,6 +43,9 @@ SurfaceModel SurfaceModel::from_mesh(const TriangleMesh& mesh) {
     const Vec3& b = m.vertices[static_cast<std::size_t>(f[1])];
     const Vec3& c = m.vertices[static_cast<std::size_t>(f[2])];
     m.normals.push_back((b - a).cross(c - a).normalized());
+    const Vec3 centre = (a + b + c) / 3;
+    const double radius = std::max({(a - centre).norm(), (b - centre).norm(), (c - centre).norm()});
+    m.balls.emplace_back(centre.x(), centre.y(), centre.z(), radius * (1 + 1e-12) + 1e-15);  // over double rounding
     m.longest_edge = std::max({m.longest_edge, (b - a).norm(), (c - b).norm(), (a - c).norm()});
   }
   return m;
@@ -75,6 +78,12 @@ struct CpuSurfaceCorrespondence::Tree {
 };
 
 namespace {
+
+// Whether p lies farther than `distance` from every point of triangle t (its ball says so).
+bool beyond_ball(const SurfaceModel& m, std::size_t t, const Vec3& p, double distance) {
+  const Eigen::Vector4d& ball = m.balls[t];
+  return (p - ball.head<3>()).norm() - ball[3] > distance;
+}
 
 SurfacePoint on_one_triangle(const SurfaceModel& m, std::int32_t t, const Vec3& p) {
   const Triangle& f = m.triangles[static_cast<std::size_t>(t)];
@@ -109,7 +118,7 @@ SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3
     for (std::uint32_t k = m.ring_offsets[static_cast<std::size_t>(v)]; k < m.ring_offsets[static_cast<std::size_t>(v) + 1];
          ++k) {
       const auto other = static_cast<std::int32_t>(m.ring_triangles[k]);
-      if (other == best.triangle) continue;
+      if (other == best.triangle || beyond_ball(m, static_cast<std::size_t>(other), p, best.distance + tie)) continue;
       const SurfacePoint q = on_one_triangle(m, other, p);
       if (q.distance < best.distance - tie || (q.distance <= best.distance + tie && other < best.triangle)) best = q;
     }
@@ -131,6 +140,8 @@ SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32
       const std::uint32_t t = m.ring_triangles[k];
       if (std::find(tested.begin(), tested.begin() + tested_count, t) != tested.begin() + tested_count) continue;
       if (tested_count < tested.size()) tested[tested_count++] = t;
+      // Not nearer than the best so far (a tie goes to the first seen anyway).
+      if (out.triangle >= 0 && beyond_ball(m, t, p, std::sqrt(best))) continue;
       const Triangle& f = m.triangles[t];
       const Vec3 x = closest_point_on_triangle(p, m.vertices[static_cast<std::size_t>(f[0])],
                                                m.vertices[static_cast<std::size_t>(f[1])],
@@ -152,6 +163,7 @@ void CpuSurfaceCorrespondence::set_surface(const TriangleMesh& surface) {
   tree_.reset();
   model_ = SurfaceModel::from_mesh(surface);
   if (!model_.vertices.empty()) tree_ = std::make_unique<Tree>(model_.vertices);
+  triangles_.set(model_);
 }
 
 SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* found) const {
@@ -180,13 +192,22 @@ SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* f
 }
 
 CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose,
-                                                   DeviceCloud*) {
+                                                   DeviceCloud*, double within) {
   const auto start = Clock::now();
   CorrespondenceResult result;
   const RigidPose to_template = pose.inverse();
   result.closest.resize(points.size());
+  const bool bounded = std::isfinite(within);
   parallel_for(points.size(), [&](std::size_t begin, std::size_t end) {
-    for (std::size_t i = begin; i < end; ++i) result.closest[i] = closest(to_template.apply(points[i]));
+    for (std::size_t i = begin; i < end; ++i) {
+      const Vec3 p = to_template.apply(points[i]);
+      // Farther than `within` from every triangle, the one-ring search (never nearer than the
+      // closest point) would find it farther too.
+      if (bounded && !any_within(p, within))
+        result.closest[i].distance = within;
+      else
+        result.closest[i] = closest(p);
+    }
   });
   result.wall_ms = ms_since(start);
   return result;
@@ -194,13 +215,32 @@ CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& poin
 
 // ---- Embree --------------------------------------------------------------------------------
 
-struct EmbreeClosestPoint::Scene {
-  RTCDevice device = nullptr;
+namespace {
+
+// One Embree device for the process, made on first use, on Embree's default threading: its
+// "threads=N" config caps TBB's parallelism process-wide, OpenCV's stereo included.
+RTCDevice embree_device() {
+  static const std::unique_ptr<RTCDeviceTy, decltype(&rtcReleaseDevice)> device(rtcNewDevice(nullptr),
+                                                                                 &rtcReleaseDevice);
+  if (!device) throw std::runtime_error("embree: rtcNewDevice failed");
+  return device.get();
+}
+
+// Embree's boxes are float: a double triangle may poke out of its box by float rounding of
+// coordinates a few metres from the origin (about 2e-7 m), so query radii keep that much over
+// the distance they stand for, and ties within kTie of the best are still visited.
+constexpr double kBoxSlack = 1e-6;
+constexpr double kTie = 1e-12;  // m: as point_on_triangle's
+
+}  // namespace
+
+struct EmbreeTriangles::Scene {
   RTCScene scene = nullptr;
-  SurfaceModel model;
+  RTCGeometry geometry = nullptr;  // owned by the scene
+  const SurfaceModel* model = nullptr;
+  std::vector<Triangle> triangles;  // of the tree, to tell a new shape from a new surface
   ~Scene() {
     if (scene) rtcReleaseScene(scene);
-    if (device) rtcReleaseDevice(device);
   }
 };
 
@@ -210,74 +250,107 @@ struct QueryState {
   const SurfaceModel* model;
   Vec3 p;
   SurfacePoint best;
+  bool any = false;  // any_within: stop at the first triangle within reach
 };
 
 bool closest_point_callback(RTCPointQueryFunctionArguments* args) {
   auto* state = static_cast<QueryState*>(args->userPtr);
+  SurfacePoint& best = state->best;
+  if (state->any && best.triangle >= 0) return false;
+  const auto t = static_cast<std::int32_t>(args->primID);
   const SurfaceModel& m = *state->model;
+  if (beyond_ball(m, args->primID, state->p, best.distance + kTie)) return false;
   const Triangle& f = m.triangles[args->primID];
   const Vec3 x = closest_point_on_triangle(state->p, m.vertices[static_cast<std::size_t>(f[0])],
                                            m.vertices[static_cast<std::size_t>(f[1])],
                                            m.vertices[static_cast<std::size_t>(f[2])]);
   const double d = (state->p - x).norm();
-  if (d < state->best.distance) {
-    state->best.distance = d;
-    state->best.point = x;
-    state->best.triangle = static_cast<std::int32_t>(args->primID);
-    args->query->radius = static_cast<float>(d) * (1.0f + 1e-6f) + 1e-9f;
-    return true;
-  }
-  return false;
+  // Nearest wins; a tie (a point on an edge or a vertex two triangles share) goes to the
+  // smaller index, whatever order the tree visits them in.
+  const bool nearer = best.triangle < 0 ? d <= best.distance
+                                        : d < best.distance - kTie || (d <= best.distance + kTie && t < best.triangle);
+  if (!nearer) return false;
+  best.distance = d;
+  best.point = x;
+  best.triangle = t;
+  args->query->radius = state->any ? 0.0f : static_cast<float>(d + kBoxSlack);
+  return true;
 }
 
 }  // namespace
+
+EmbreeTriangles::EmbreeTriangles() = default;
+EmbreeTriangles::~EmbreeTriangles() = default;
+
+void EmbreeTriangles::set(const SurfaceModel& model) {
+  // A new shape of the same template (every call within a shot) refits the tree to the moved
+  // vertices; new triangles build it.
+  const bool refit = scene_ && scene_->triangles == model.triangles;
+  if (!refit) {
+    auto s = std::make_unique<Scene>();
+    s->scene = rtcNewScene(embree_device());
+    s->geometry = rtcNewGeometry(embree_device(), RTC_GEOMETRY_TYPE_TRIANGLE);
+    rtcSetGeometryBuildQuality(s->geometry, RTC_BUILD_QUALITY_REFIT);
+    rtcSetNewGeometryBuffer(s->geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                            model.vertices.size());
+    auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(s->geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                              3 * sizeof(unsigned), model.triangles.size()));
+    for (std::size_t t = 0; t < model.triangles.size(); ++t)
+      for (std::size_t k = 0; k < 3; ++k) ib[3 * t + k] = static_cast<unsigned>(model.triangles[t][k]);
+    rtcAttachGeometry(s->scene, s->geometry);
+    rtcReleaseGeometry(s->geometry);
+    s->triangles = model.triangles;
+    scene_ = std::move(s);
+  }
+  Scene& s = *scene_;
+  s.model = &model;
+  auto* vb = static_cast<float*>(rtcGetGeometryBufferData(s.geometry, RTC_BUFFER_TYPE_VERTEX, 0));
+  for (std::size_t v = 0; v < model.vertices.size(); ++v)
+    for (int k = 0; k < 3; ++k) vb[3 * v + static_cast<std::size_t>(k)] = static_cast<float>(model.vertices[v][k]);
+  if (refit) rtcUpdateGeometryBuffer(s.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
+  rtcCommitGeometry(s.geometry);
+  rtcCommitScene(s.scene);
+}
+
+SurfacePoint EmbreeTriangles::query(const Vec3& p, double within, bool any) const {
+  const Scene* s = scene_.get();
+  if (!s) throw std::logic_error("EmbreeTriangles: set() first");
+  QueryState state{s->model, p, {}, any};
+  state.best.distance = within;
+  RTCPointQuery q;
+  q.x = static_cast<float>(p.x());
+  q.y = static_cast<float>(p.y());
+  q.z = static_cast<float>(p.z());
+  q.radius = std::isfinite(within) ? static_cast<float>(within + kBoxSlack) : std::numeric_limits<float>::infinity();
+  q.time = 0.0f;
+  RTCPointQueryContext context;
+  rtcInitPointQueryContext(&context);
+  rtcPointQuery(s->scene, &q, &context, closest_point_callback, &state);
+  if (state.best.triangle >= 0) state.best.normal = s->model->normals[static_cast<std::size_t>(state.best.triangle)];
+  return state.best;
+}
+
+SurfacePoint EmbreeTriangles::closest(const Vec3& p, double within) const { return query(p, within, false); }
+
+bool EmbreeTriangles::any_within(const Vec3& p, double within) const { return query(p, within, true).triangle >= 0; }
 
 EmbreeClosestPoint::EmbreeClosestPoint() = default;
 EmbreeClosestPoint::~EmbreeClosestPoint() = default;
 
 void EmbreeClosestPoint::set_surface(const TriangleMesh& surface) {
-  auto s = std::make_unique<Scene>();
-  s->model = SurfaceModel::from_mesh(surface);
-  s->device = rtcNewDevice("threads=1");
-  if (!s->device) throw std::runtime_error("embree: rtcNewDevice failed");
-  s->scene = rtcNewScene(s->device);
-  RTCGeometry geometry = rtcNewGeometry(s->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                         3 * sizeof(float), s->model.vertices.size()));
-  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                            3 * sizeof(unsigned), s->model.triangles.size()));
-  for (std::size_t v = 0; v < s->model.vertices.size(); ++v)
-    for (int k = 0; k < 3; ++k) vb[3 * v + static_cast<std::size_t>(k)] = static_cast<float>(s->model.vertices[v][k]);
-  for (std::size_t t = 0; t < s->model.triangles.size(); ++t)
-    for (std::size_t k = 0; k < 3; ++k) ib[3 * t + k] = static_cast<unsigned>(s->model.triangles[t][k]);
-  rtcCommitGeometry(geometry);
-  rtcAttachGeometry(s->scene, geometry);
-  rtcReleaseGeometry(geometry);
-  rtcCommitScene(s->scene);
-  scene_ = std::move(s);
+  model_ = SurfaceModel::from_mesh(surface);
+  triangles_.set(model_);
 }
 
-CorrespondenceResult EmbreeClosestPoint::run(const std::vector<Vec3>& points, const RigidPose& pose, DeviceCloud*) {
+CorrespondenceResult EmbreeClosestPoint::run(const std::vector<Vec3>& points, const RigidPose& pose, DeviceCloud*,
+                                             double within) {
   const auto start = Clock::now();
-  if (!scene_) throw std::logic_error("EmbreeClosestPoint: set_surface first");
   CorrespondenceResult result;
   const RigidPose to_template = pose.inverse();
   result.closest.resize(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    QueryState state{&scene_->model, to_template.apply(points[i]), {}};
-    state.best.distance = std::numeric_limits<double>::infinity();
-    RTCPointQuery query;
-    query.x = static_cast<float>(state.p.x());
-    query.y = static_cast<float>(state.p.y());
-    query.z = static_cast<float>(state.p.z());
-    query.radius = std::numeric_limits<float>::infinity();
-    query.time = 0.0f;
-    RTCPointQueryContext context;
-    rtcInitPointQueryContext(&context);
-    rtcPointQuery(scene_->scene, &query, &context, closest_point_callback, &state);
-    if (state.best.triangle >= 0) state.best.normal = scene_->model.normals[static_cast<std::size_t>(state.best.triangle)];
-    result.closest[i] = state.best;
-  }
+  parallel_for(points.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) result.closest[i] = triangles_.closest(to_template.apply(points[i]), within);
+  });
   result.wall_ms = ms_since(start);
   return result;
 }
@@ -292,13 +365,13 @@ SurfacePruneResult SurfacePrune::run(const PointCloud& cloud, const RigidPose& p
     result.wall_ms = ms_since(start);
     return result;
   }
-  CorrespondenceResult closest = closest_.run(cloud.points, pose, resident);
+  CorrespondenceResult closest = closest_.run(cloud.points, pose, resident, options_.max_distance);
   result.gpu_ms = closest.gpu_ms;
   result.distances.resize(cloud.size());
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const SurfacePoint& s = closest.closest[i];
     result.distances[i] = static_cast<float>(s.distance);
-    if (!(s.distance <= options_.max_distance)) continue;
+    if (s.triangle < 0 || !(s.distance <= options_.max_distance)) continue;  // none within it
     result.kept.push_back(static_cast<std::uint32_t>(i));
     result.cloud.points.push_back(cloud.points[i]);
     result.cloud.normals.push_back(pose.rotation * s.normal);

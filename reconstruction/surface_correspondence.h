@@ -4,13 +4,16 @@
 //   CpuSurfaceCorrespondence / GpuSurfaceCorrespondence: the CORRESPONDENCE_NEAREST nearest
 //     template vertices, then the closest point on their one-rings of triangles (the ICP
 //     correspondence; in double on the CPU; on the GPU the search in float and the point on
-//     the triangle in double, compute_shaders/surface_search.glsl).
+//     the triangle in double, compute_shaders/surface_search.glsl). The CPU asks Embree first
+//     whether anything lies within the caller's reach, and leaves the points that are farther
+//     (most of a moving cloud is the player) without a search.
 //   EmbreeClosestPoint: the exact closest point on the whole surface (rtcPointQuery), an
 //     independent reference.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -34,6 +37,9 @@ struct SurfaceModel {
   std::vector<Vec3> vertices;
   std::vector<Triangle> triangles;
   std::vector<Vec3> normals;                  // per triangle, unit
+  // Per triangle a ball around it (centroid, radius): a point farther from the ball than the
+  // best distance so far needs no closest point on that triangle, which costs more.
+  std::vector<Eigen::Vector4d> balls;
   std::vector<std::uint32_t> ring_offsets;    // vertices.size() + 1
   std::vector<std::uint32_t> ring_triangles;  // triangles around vertex v: [offsets[v], offsets[v+1])
   // No point of the surface is farther than this from a vertex (its longest edge), so a point
@@ -66,6 +72,25 @@ SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3
 // list. The search both correspondence stages run (the GPU's in float, the host's in double).
 SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32_t> vertices, const Vec3& p);
 
+// Embree's tree over a SurfaceModel's triangles (float boxes, double distances), refitted
+// where a new shape keeps the triangles. The model must outlive it, unmoved, until the next set().
+class EmbreeTriangles {
+ public:
+  EmbreeTriangles();
+  ~EmbreeTriangles();
+  void set(const SurfaceModel& model);
+  // The exact closest point to p within `within` (m), ties (1e-12 m) to the smallest triangle
+  // index whatever order the tree is visited in; none that near: triangle -1, distance `within`.
+  SurfacePoint closest(const Vec3& p, double within) const;
+  // Whether some triangle comes within `within` of p (stops at the first found).
+  bool any_within(const Vec3& p, double within) const;
+
+ private:
+  SurfacePoint query(const Vec3& p, double within, bool any) const;
+  struct Scene;
+  std::unique_ptr<Scene> scene_;
+};
+
 struct CorrespondenceResult {
   std::vector<SurfacePoint> closest;  // one per cloud point
   double wall_ms = 0.0;
@@ -78,9 +103,12 @@ class SurfaceCorrespondenceStage {
   virtual ~SurfaceCorrespondenceStage() = default;
   virtual void set_surface(const TriangleMesh& surface) = 0;
   // resident: the same points on the device, which a GPU stage reads instead of uploading them;
-  // the CPU stages ignore it.
+  // the CPU stages ignore it. within (m): how near the caller needs the answers; the CPU stages
+  // give a point with nothing that near triangle -1 and distance `within` (a lower bound of its
+  // distance), and the GPU answers every point.
   virtual CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose,
-                                   DeviceCloud* resident = nullptr) = 0;
+                                   DeviceCloud* resident = nullptr,
+                                   double within = std::numeric_limits<double>::infinity()) = 0;
 };
 
 class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
@@ -88,8 +116,8 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
   CpuSurfaceCorrespondence();
   ~CpuSurfaceCorrespondence() override;
   void set_surface(const TriangleMesh& surface) override;
-  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose,
-                           DeviceCloud* resident = nullptr) override;
+  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose, DeviceCloud* resident = nullptr,
+                           double within = std::numeric_limits<double>::infinity()) override;
   // The vertices a search took the rings of, and how far the point may move before they could
   // change (distances to a vertex change no more than the point moves).
   // Default-made (0, 0) it promises nothing: a point with it is searched.
@@ -107,12 +135,15 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
   SurfacePoint closest_from(const Vec3& template_point, const NearestVertices& found) const {
     return closest_on_rings(model_, found.vertices, template_point);
   }
+  // Whether some triangle comes within `within` of the point (template frame).
+  bool any_within(const Vec3& template_point, double within) const { return triangles_.any_within(template_point, within); }
   const SurfaceModel& model() const { return model_; }
 
  private:
   struct Tree;
   SurfaceModel model_;
   std::unique_ptr<Tree> tree_;
+  EmbreeTriangles triangles_;
 };
 
 class EmbreeClosestPoint final : public SurfaceCorrespondenceStage {
@@ -120,12 +151,12 @@ class EmbreeClosestPoint final : public SurfaceCorrespondenceStage {
   EmbreeClosestPoint();
   ~EmbreeClosestPoint() override;
   void set_surface(const TriangleMesh& surface) override;
-  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose,
-                           DeviceCloud* resident = nullptr) override;
+  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose, DeviceCloud* resident = nullptr,
+                           double within = std::numeric_limits<double>::infinity()) override;
 
  private:
-  struct Scene;
-  std::unique_ptr<Scene> scene_;
+  SurfaceModel model_;
+  EmbreeTriangles triangles_;
 };
 
 // A surface on the device for the GPU correspondence and ICP kernels: its topology (triangles
@@ -158,8 +189,8 @@ class GpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
  public:
   explicit GpuSurfaceCorrespondence(gpu::Context& context, std::uint32_t workgroup_size = 64);
   void set_surface(const TriangleMesh& surface) override { surface_.set(surface); }
-  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose,
-                           DeviceCloud* resident = nullptr) override;
+  CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose, DeviceCloud* resident = nullptr,
+                           double within = std::numeric_limits<double>::infinity()) override;
 
  private:
   gpu::Context& context_;
@@ -179,7 +210,7 @@ struct SurfacePruneResult {
   PointCloud cloud;                      // kept points; normals: template normals in camera frame
   std::vector<std::uint32_t> kept;       // indices into the input
   std::vector<SurfacePoint> surface;     // the kept points' closest template points (template frame)
-  std::vector<float> distances;          // per input point (m)
+  std::vector<float> distances;          // per input point (m); past max_distance maybe a lower bound
   double wall_ms = 0.0;
   std::optional<double> gpu_ms;
 };

@@ -83,7 +83,7 @@ GpuSurfaceCorrespondence::GpuSurfaceCorrespondence(gpu::Context& context, std::u
       surface_(context) {}
 
 CorrespondenceResult GpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose,
-                                                   DeviceCloud* resident) {
+                                                   DeviceCloud* resident, double) {
   const auto start = Clock::now();
   if (surface_.vertex_count() == 0) throw std::logic_error("GpuSurfaceCorrespondence: set_surface first");
   CorrespondenceResult result;

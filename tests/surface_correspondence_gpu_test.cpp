@@ -72,13 +72,17 @@ TEST_F(SurfaceCorrespondenceGpu, PruneMatchesEmbree) {
   ASSERT_TRUE(c.ok) << c.failure;
   ASSERT_TRUE(g.ok) << g.failure;
   std::size_t disagree = 0;
+  std::vector<bool> kept_cpu(cloud.size(), false), kept_gpu(cloud.size(), false);
+  for (const std::uint32_t i : c.kept) kept_cpu[i] = true;
+  for (const std::uint32_t i : g.kept) kept_gpu[i] = true;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const double dc = c.distances[i], dg = g.distances[i];
-    if (dc < 2 * options.max_distance) {
+    // Embree's search stops at the cut-off: beyond it dc is the cut-off, a lower bound.
+    if (kept_cpu[i]) {
       EXPECT_NEAR(dg, dc, 3e-4) << "point " << i;
     }
     EXPECT_GE(dg, dc - 2e-6) << "the exact closest point cannot be farther, point " << i;
-    const bool kc = dc <= options.max_distance, kg = dg <= options.max_distance;
+    const bool kc = kept_cpu[i], kg = kept_gpu[i];
     if (kc != kg) {
       ++disagree;
       EXPECT_LT(std::abs(dc - options.max_distance), 3e-4) << "point " << i;

@@ -279,6 +279,44 @@ TEST(SurfaceCorrespondence, NearestVertexLessLongestEdgeBoundsTheDistance) {
   EXPECT_GT(near_bound, 1000u);  // not so loose that it never skips a point
 }
 
+// A search bounded to the pruning's cut-off (what the second pruning asks) answers every point
+// that lies within it as the unbounded search does, and leaves out only points that Embree's
+// exact distance puts beyond it. Embree's tree refitted to a new shape of the same triangles
+// answers as one built for that shape.
+TEST(SurfaceCorrespondence, BoundedSearchLeavesOutOnlyWhatLiesBeyondItsReach) {
+  const TemplateSearches t;
+  const double within = SurfacePruneOptions{}.max_distance;
+  const std::vector<Vec3> points = sb::testing::visible_cloud(t.stick.surface, t.pose, 4000, 0.03, 21);
+  const CorrespondenceResult full = t.cpu.run(points, t.pose), bounded = t.cpu.run(points, t.pose, nullptr, within);
+  const CorrespondenceResult exact = t.exact.run(points, t.pose);
+  std::size_t inside = 0, beyond = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double d = exact.closest[i].distance;
+    if (d < within - kExact) {
+      ++inside;
+      EXPECT_EQ(bounded.closest[i].triangle, full.closest[i].triangle) << i;
+      EXPECT_EQ(bounded.closest[i].point, full.closest[i].point) << i;
+    } else if (d > within + kExact) {
+      ++beyond;
+      EXPECT_EQ(bounded.closest[i].triangle, -1) << i;
+      EXPECT_EQ(bounded.closest[i].distance, within) << i;
+    }
+  }
+  EXPECT_GT(inside, 500u);
+  EXPECT_GT(beyond, 500u);
+
+  TriangleMesh bent = t.stick.surface;
+  for (Vec3& v : bent.vertices) v.y() += 0.05 * std::sin(2.0 * v.x()) + 0.01 * v.z();
+  EmbreeClosestPoint fresh;
+  fresh.set_surface(bent);
+  t.exact.set_surface(bent);  // refits the tree built for the straight template
+  const CorrespondenceResult a = fresh.run(points, t.pose), b = t.exact.run(points, t.pose);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    EXPECT_EQ(a.closest[i].triangle, b.closest[i].triangle) << i;
+    EXPECT_EQ(a.closest[i].distance, b.closest[i].distance) << i;
+  }
+}
+
 // The correspondences are the same bit for bit on 1 and on 3 threads.
 TEST(SurfaceCorrespondence, TheSameOnAnyThreadCount) {
   const StickTemplate& stick = procedural_template();
@@ -302,7 +340,7 @@ TEST(SurfaceCorrespondence, TheSameOnAnyThreadCount) {
 // The second pruning keeps the points within max_distance of the aligned box and drops the
 // rest, over either correspondence stage: points 0 to 20 mm off the top face (and 5 mm inside),
 // the cut-off between 9.9 and 10.1 mm. Kept points carry the face's normal in the camera frame,
-// their pixels and their closest box points; distances are reported for every point.
+// their pixels and their closest box points; distances are reported for every point, up to the cut-off.
 TEST(SurfaceCorrespondence, SurfacePruneKeepsThePointsWithinItsCutOff) {
   const TriangleMesh box = box_mesh();
   const RigidPose pose = box_pose();
@@ -324,8 +362,10 @@ TEST(SurfaceCorrespondence, SurfacePruneKeepsThePointsWithinItsCutOff) {
     ASSERT_TRUE(r.ok) << r.failure;
     EXPECT_EQ(r.kept, (std::vector<std::uint32_t>{0, 1, 2, 5}));
     ASSERT_EQ(r.distances.size(), heights.size());
-    // Distances are floats: half a float ulp at 20 mm is 0.9e-9 m.
-    for (std::size_t i = 0; i < heights.size(); ++i) EXPECT_NEAR(r.distances[i], std::abs(heights[i]), 2e-9) << i;
+    // Distances are floats: half a float ulp at 20 mm is 0.9e-9 m. Past the cut-off the search
+    // stops, and gives the cut-off, a lower bound.
+    for (std::size_t i = 0; i < heights.size(); ++i)
+      EXPECT_NEAR(r.distances[i], std::min(std::abs(heights[i]), options.max_distance), 2e-9) << i;
     ASSERT_EQ(r.cloud.size(), r.kept.size());
     ASSERT_EQ(r.surface.size(), r.kept.size());
     for (std::size_t k = 0; k < r.kept.size(); ++k) {

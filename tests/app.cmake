@@ -10,6 +10,6 @@ target_compile_definitions(app_batch_tests PRIVATE STICKBEND_EXE="$<TARGET_FILE:
 add_dependencies(app_batch_tests stickbend)
 # The coach's loop: live --replay headless, killed and resumed, bad input.
 stickbend_add_test(app_live_tests SOURCES app_live_test.cpp LIBS stickbend_capture stickbend_synth opencv_imgcodecs
-  nlohmann_json::nlohmann_json LABELS cpu TIMEOUT 120)
+  nlohmann_json::nlohmann_json util LABELS cpu TIMEOUT 120)
 target_compile_definitions(app_live_tests PRIVATE STICKBEND_EXE="$<TARGET_FILE:stickbend>")
 add_dependencies(app_live_tests stickbend)

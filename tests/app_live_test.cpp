@@ -8,7 +8,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <poll.h>
+#include <pty.h>
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -183,6 +186,55 @@ TEST(LiveReplay, KilledWhileProcessingLeavesTheShotCompleteAndProcessResumesIt) 
   const int first = report.at("frame_range")[0].get<int>();
   EXPECT_EQ(report.at("frames").size(), live_shot.frames.size() - static_cast<std::size_t>(first));
   EXPECT_EQ(report.at("failed_frames").get<int>(), 0);
+}
+
+// Headless on a terminal, Enter triggers a shot (the coach's key when there is no window): live
+// on a pseudo-terminal, motion trigger off, Enter typed once it is armed. The key lands in the
+// replay's still lead, so the shot holds still frames only, which processing cannot track.
+TEST(LiveReplay, EnterOnTheTerminalTriggersAShot) {
+  const fs::path shot = make_shot("rising", 10, 16);
+  const fs::path session = scratch() / "session_key";
+  const std::string command = "exec timeout 60 " + std::string(STICKBEND_EXE) + " live --replay " + shot.string() +
+                              " --out " + session.string() +
+                              " --headless --no-motion-trigger --replay-lead 0.3 --posttrigger 0.03 2>&1";
+  int terminal = -1;
+  const pid_t pid = ::forkpty(&terminal, nullptr, nullptr, nullptr);
+  ASSERT_GE(pid, 0) << "forkpty";
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::string output, line;
+  json triggered, saved;
+  bool typed = false;
+  for (char c = 0;;) {
+    pollfd p{terminal, POLLIN, 0};
+    if (::poll(&p, 1, 60000) <= 0 || ::read(terminal, &c, 1) != 1) break;  // closed: live ended
+    output += c;
+    if (c != '\n') {
+      line += c;
+      continue;
+    }
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (!line.empty() && line[0] == '{') {
+      const json e = json::parse(line);
+      if (e.at("event") == "armed" && !typed) typed = ::write(terminal, "\n", 1) == 1;
+      if (e.at("event") == "triggered") triggered = e;
+      if (e.at("event") == "saved") saved = e;
+    }
+    line.clear();
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ::close(terminal);
+  ASSERT_TRUE(typed) << output;
+  ASSERT_FALSE(triggered.is_null()) << output;
+  EXPECT_EQ(triggered.at("trigger"), "key") << output;
+  ASSERT_FALSE(saved.is_null()) << output;
+  const Shot kept = open_shot(session / "0001" / "shot");
+  EXPECT_GE(kept.frames.size(), 2u) << "the trigger's frame and those after it";
+  ASSERT_TRUE(WIFEXITED(status)) << output;
+  EXPECT_EQ(WEXITSTATUS(status), 3) << "still frames only: nothing to reconstruct\n" << output;
 }
 
 // Each is refused with a message that says what is wrong, before anything is armed.

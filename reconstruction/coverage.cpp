@@ -1,5 +1,8 @@
 #include "reconstruction/coverage.h"
 
+#include <cmath>
+#include <limits>
+
 #include "geometry/rigid_fit.h"
 #include "reconstruction/vertex_kdtree.h"
 
@@ -16,13 +19,45 @@ CloudCoverage::CloudCoverage(std::vector<Vec3> cloud) : cloud_(std::move(cloud))
 
 CloudCoverage::~CloudCoverage() = default;
 
-const Vec3* CloudCoverage::nearest(const Vec3& p, double reach, double* distance2) const {
-  if (cloud_.empty()) return nullptr;
-  std::uint32_t index = 0;
-  double d2 = 0;
-  tree_->index.knnSearch(p.data(), 1, &index, &d2);
-  if (distance2) *distance2 = d2;
-  return d2 <= reach * reach ? &cloud_[index] : nullptr;
+namespace {
+
+// nanoflann's result set for the nearest point within a reach: the tree's search starts with
+// the reach as its bound, so it leaves out every branch beyond it (where a plain nearest-point
+// search goes on until it finds one). Nearer replaces, as nanoflann's own k = 1 set does, so
+// the point found is the same.
+class NearestWithin {
+ public:
+  explicit NearestWithin(double reach2) : worst_(std::nextafter(reach2, std::numeric_limits<double>::infinity())) {}
+  bool full() const { return true; }
+  double worstDist() const { return worst_; }
+  bool addPoint(double d2, std::uint32_t index) {
+    if (d2 < worst_) {
+      worst_ = d2;
+      index_ = index;
+    }
+    return true;
+  }
+  bool found() const { return index_ != kNone; }
+  std::uint32_t index() const { return index_; }
+
+ private:
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+  double worst_;
+  std::uint32_t index_ = kNone;
+};
+
+}  // namespace
+
+const Vec3* CloudCoverage::nearest(const Vec3& p, double reach) const {
+  return nearest_within(p, reach).first;
+}
+
+std::pair<const Vec3*, double> CloudCoverage::nearest_within(const Vec3& p, double reach) const {
+  if (cloud_.empty()) return {nullptr, 0};
+  NearestWithin near(reach * reach);
+  tree_->index.findNeighbors(near, p.data(), nanoflann::SearchParams());
+  if (!near.found()) return {nullptr, 0};
+  return {&cloud_[near.index()], near.worstDist()};
 }
 
 CloudCoverage::Fit CloudCoverage::fit(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices,
@@ -44,8 +79,8 @@ CloudCoverage::Fit CloudCoverage::fit(const std::vector<Vec3>& shape, const std:
   if (!reaches.empty()) {
     const double r2 = reaches.back() * reaches.back();
     for (const std::int32_t v : vertices) {
-      double d2 = 0;
-      if (nearest(out.pose.apply(shape[static_cast<std::size_t>(v)]), reaches.back(), &d2)) {
+      const auto [point, d2] = nearest_within(out.pose.apply(shape[static_cast<std::size_t>(v)]), reaches.back());
+      if (point) {
         ++out.covered;
         out.score += 1 - d2 / r2;
       }

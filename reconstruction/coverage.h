@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "geometry/types.h"
@@ -34,8 +35,9 @@ class CloudCoverage {
           const std::vector<double>& reaches) const;
 
  private:
-  // The nearest cloud point, if within reach; its squared distance, within reach or not.
-  const Vec3* nearest(const Vec3& p, double reach, double* distance2 = nullptr) const;
+  // The nearest cloud point, if within reach; and its squared distance.
+  const Vec3* nearest(const Vec3& p, double reach) const;
+  std::pair<const Vec3*, double> nearest_within(const Vec3& p, double reach) const;
 
   struct Tree;
   std::vector<Vec3> cloud_;

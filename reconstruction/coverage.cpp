@@ -48,10 +48,6 @@ class NearestWithin {
 
 }  // namespace
 
-const Vec3* CloudCoverage::nearest(const Vec3& p, double reach) const {
-  return nearest_within(p, reach).first;
-}
-
 std::pair<const Vec3*, double> CloudCoverage::nearest_within(const Vec3& p, double reach) const {
   if (cloud_.empty()) return {nullptr, 0};
   NearestWithin near(reach * reach);
@@ -69,7 +65,7 @@ CloudCoverage::Fit CloudCoverage::fit(const std::vector<Vec3>& shape, const std:
     to.clear();
     for (const std::int32_t v : vertices) {
       const Vec3 p = out.pose.apply(shape[static_cast<std::size_t>(v)]);
-      if (const Vec3* q = nearest(p, reach)) {
+      if (const Vec3* q = nearest_within(p, reach).first) {
         from.push_back(p);
         to.push_back(*q);
       }

@@ -35,8 +35,7 @@ class CloudCoverage {
           const std::vector<double>& reaches) const;
 
  private:
-  // The nearest cloud point, if within reach; and its squared distance.
-  const Vec3* nearest(const Vec3& p, double reach) const;
+  // The nearest cloud point and its squared distance; none (null) beyond reach.
   std::pair<const Vec3*, double> nearest_within(const Vec3& p, double reach) const;
 
   struct Tree;

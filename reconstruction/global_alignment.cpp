@@ -109,7 +109,8 @@ std::vector<RigidPose> shaft_line_candidates(const TriangleMesh& surface, const 
         RigidPose pose;
         pose.rotation = Eigen::AngleAxisd(2 * M_PI * step / o.shaft_line_roll_steps, direction).toRotationMatrix() * onto;
         pose.translation = line_origin + butt_t * direction - pose.rotation * axis.origin;
-        const CorrespondenceResult c = closest.run(roll_sample, pose);
+        // Only whether a point is within `near` counts: farther ones are left without a search.
+        const CorrespondenceResult c = closest.run(roll_sample, pose, nullptr, near);
         std::size_t hits = 0;
         for (const SurfacePoint& q : c.closest) hits += q.distance < near;
         scored.back().push_back({static_cast<double>(hits), pose});

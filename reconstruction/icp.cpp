@@ -121,13 +121,13 @@ IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose
         correspondences[i] = closest_.closest_from(points[i], last.nearest);
         continue;
       }
-      last.at = points[i];
       // Nothing within the reach: left out until it has moved by reach - cutoff.
       if (!closest_.any_within(points[i], reach)) {
         last = {points[i], {}, reach};
         continue;
       }
       correspondences[i] = closest_.closest(points[i], &last.nearest);
+      last.at = points[i];
       last.beyond = 0;
     }
   });

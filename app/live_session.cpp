@@ -8,7 +8,6 @@
 #include <fstream>
 #include <sstream>
 
-
 #include "geometry/files.h"
 
 namespace sb::app {
@@ -357,21 +356,17 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
     state = std::string(stopped ? "stopped: " : "failed: ") + e.what();
     done["error"] = e.what();
     done["latency_s"] = seconds_since(recorded.last_frame_at);
-    if (!stopped) {
-      emit({{"event", "error"}, {"shot", number}, {"error", std::string("processing the shot: ") + e.what()}});
-      std::lock_guard lock(mutex_);
-      ++failed_shots_;
-    }
+    if (!stopped) emit({{"event", "error"}, {"shot", number}, {"error", std::string("processing the shot: ") + e.what()}});
   }
   writer.join();
   if (!write_error.empty()) {
     state = "failed: writing the shot: " + write_error;
     done["error"] = state;
-    std::lock_guard lock(mutex_);
-    ++failed_shots_;
   }
   {
     std::lock_guard lock(mutex_);
+    // Once per shot, whether its processing or its writing failed, or both.
+    if (state.rfind("failed: ", 0) == 0) ++failed_shots_;
     row().state = state;
     view_.status = "shot " + shot_name(number) + " " + state +
                    (stream_ended_ ? "; the cameras stopped" : "; armed: waiting for motion (T or SIGUSR1 to trigger)");

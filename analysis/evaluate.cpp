@@ -70,6 +70,15 @@ ShotEvaluation evaluate_reconstruction(const fs::path& out, const fs::path& shot
   }
   if (!fs::is_directory(out / "meshes")) throw FileError(out, "has no meshes/ directory: not a process output");
 
+  std::map<int, std::string> quality;
+  if (std::ifstream report{out / "report.json"}) {
+    try {
+      const nlohmann::json parsed = nlohmann::json::parse(report);
+      for (const nlohmann::json& f : parsed.at("frames")) quality[f.at("frame").get<int>()] = f.value("quality", "unchecked");
+    } catch (const nlohmann::json::exception& ex) {
+      throw FileError(out / "report.json", std::string("is not a process report: ") + ex.what());
+    }
+  }
   ShotEvaluation e;
   int good = 0;
   for (int f = 0; f < shot.info.frame_count; ++f) {
@@ -103,6 +112,15 @@ ShotEvaluation evaluate_reconstruction(const fs::path& out, const fs::path& shot
       e.max_vertex_error_mm = std::max({e.max_vertex_error_mm, fe.shaft_max_mm, fe.blade_max_mm});
       e.max_angle_ab_deg = std::max(e.max_angle_ab_deg, a.ab_deg);
       e.max_angle_ac_deg = std::max(e.max_angle_ac_deg, a.ac_deg);
+      const auto rated = quality.find(f);
+      fe.quality = rated == quality.end() ? "unchecked" : rated->second;
+      const double worst = std::max(std::abs(fe.angle_ab_error_deg), std::abs(fe.angle_ac_error_deg));
+      if (fe.quality == "doubtful") {
+        ++e.doubtful_frames;
+        e.worst_doubtful_angle_error_deg = std::max(e.worst_doubtful_angle_error_deg, worst);
+      } else {
+        e.worst_ok_angle_error_deg = std::max(e.worst_ok_angle_error_deg, worst);
+      }
       ++good;
     } catch (const std::exception& ex) {
       fe.failed = true;
@@ -126,7 +144,7 @@ ShotEvaluation evaluate_reconstruction(const fs::path& out, const fs::path& shot
 nlohmann::json to_json(const ShotEvaluation& e) {
   nlohmann::json frames = nlohmann::json::array();
   for (const FrameEvaluation& f : e.frames) {
-    nlohmann::json j = {{"frame", f.frame}, {"failed", f.failed}};
+    nlohmann::json j = {{"frame", f.frame}, {"failed", f.failed}, {"quality", f.failed ? "failed" : f.quality}};
     if (f.failed) {
       j["failure"] = f.failure;
     } else {
@@ -139,6 +157,9 @@ nlohmann::json to_json(const ShotEvaluation& e) {
   }
   return {{"frames_evaluated", e.frames.size()},
           {"failed_frames", e.failed_frames},
+          {"doubtful_frames", e.doubtful_frames},
+          {"worst_ok_angle_error_deg", e.worst_ok_angle_error_deg},
+          {"worst_doubtful_angle_error_deg", e.worst_doubtful_angle_error_deg},
           {"mean_shaft_rms_mm", e.mean_shaft_rms_mm},
           {"mean_blade_rms_mm", e.mean_blade_rms_mm},
           {"max_vertex_error_mm", e.max_vertex_error_mm},

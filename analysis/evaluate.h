@@ -18,11 +18,16 @@ struct FrameEvaluation {
   double angle_ab_deg = 0, angle_ac_deg = 0;              // measured
   double truth_angle_ab_deg = 0, truth_angle_ac_deg = 0;  // from truth/angles.csv
   double angle_ab_error_deg = 0, angle_ac_error_deg = 0;  // measured - truth
+  std::string quality;  // report.json's frames[].quality (ok, doubtful, failed); "unchecked" without one
 };
 
 struct ShotEvaluation {
   std::vector<FrameEvaluation> frames;
   int failed_frames = 0;
+  int doubtful_frames = 0;  // frames the reconstruction itself flagged (report.json)
+  // The largest |angle error| (A-B or A-C) over the frames rated ok and over those rated
+  // doubtful: whether the ratings single out the wrong frames.
+  double worst_ok_angle_error_deg = 0, worst_doubtful_angle_error_deg = 0;
   double mean_shaft_rms_mm = 0;  // over frames that did not fail
   double mean_blade_rms_mm = 0;
   double max_vertex_error_mm = 0;
@@ -32,7 +37,8 @@ struct ShotEvaluation {
 };
 
 // Compares OUT/meshes/NNNNNN.ply with SHOT/truth/meshes/NNNNNN.ply frame by frame, using the
-// template in SHOT/truth/template for the shaft/blade split and the marker frames. Throws
+// template in SHOT/truth/template for the shaft/blade split and the marker frames, and takes
+// each frame's quality from OUT/report.json where it is there. Throws
 // FileError when the truth is missing or malformed; a missing or mismatched output mesh is a
 // failed frame.
 ShotEvaluation evaluate_reconstruction(const std::filesystem::path& out, const std::filesystem::path& shot);

@@ -21,17 +21,17 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--json", args->json, "also write the evaluation as JSON here");
   cmd->callback([args] {
     const ShotEvaluation e = evaluate_reconstruction(args->out, args->truth);
-    std::printf("frame  shaft rms/max mm  blade rms/max mm  A-B meas/true deg  A-C meas/true deg\n");
+    std::printf("frame  shaft rms/max mm  blade rms/max mm  A-B meas/true deg  A-C meas/true deg  quality\n");
     for (const FrameEvaluation& f : e.frames) {
       if (f.failed) {
         std::printf("%5d  failed: %s\n", f.frame, f.failure.c_str());
         continue;
       }
-      std::printf("%5d  %6.2f / %6.2f   %6.2f / %6.2f   %6.2f / %6.2f    %6.2f / %6.2f\n", f.frame, f.shaft_rms_mm,
+      std::printf("%5d  %6.2f / %6.2f   %6.2f / %6.2f   %6.2f / %6.2f    %6.2f / %6.2f   %s\n", f.frame, f.shaft_rms_mm,
                   f.shaft_max_mm, f.blade_rms_mm, f.blade_max_mm, f.angle_ab_deg, f.truth_angle_ab_deg, f.angle_ac_deg,
-                  f.truth_angle_ac_deg);
+                  f.truth_angle_ac_deg, f.quality.c_str());
     }
-    std::printf("\nframes: %zu, failed: %d\n", e.frames.size(), e.failed_frames);
+    std::printf("\nframes: %zu, failed: %d, doubtful: %d\n", e.frames.size(), e.failed_frames, e.doubtful_frames);
     if (e.failed_frames == static_cast<int>(e.frames.size())) {
       if (!args->json.empty())
         write_file_atomically(args->json, [&](std::ostream& out) { out << to_json(e).dump(2) << '\n'; }, false);
@@ -45,6 +45,8 @@ void add_eval_command(CLI::App& app) {
                 e.truth_max_angle_ab_deg, e.max_angle_ab_error_deg);
     std::printf("maximum bend A-C: measured %.2f deg, true %.2f deg, error %+.2f deg\n", e.max_angle_ac_deg,
                 e.truth_max_angle_ac_deg, e.max_angle_ac_error_deg);
+    std::printf("largest angle error of a frame: %.2f deg rated ok, %.2f deg rated doubtful\n",
+                e.worst_ok_angle_error_deg, e.worst_doubtful_angle_error_deg);
     if (!args->json.empty()) {
       write_file_atomically(args->json, [&](std::ostream& out) { out << to_json(e).dump(2) << '\n'; }, false);
       std::printf("wrote %s\n", args->json.c_str());

@@ -285,6 +285,8 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
     if (f.ok) {
       e["angle_ab_deg"] = f.angle_ab_deg;
       e["angle_ac_deg"] = f.angle_ac_deg;
+      e["quality"] = to_string(f.assessment.quality);
+      if (!f.assessment.reasons.empty()) e["quality_reasons"] = f.assessment.reasons;
     } else {
       e["failure"] = f.failure;
     }

@@ -127,8 +127,19 @@ void print_process_summary(const ProcessSummary& s, const std::string& out) {
   std::printf("processed %d frames (%d resumed) on %s (%s, stereo %s, bend solver %s) in %.1f s; %d failed\n", s.frames,
               s.resumed_frames, s.backend.c_str(), s.device.c_str(), s.stereo.c_str(), s.bend_solver.c_str(), s.seconds, s.failed_frames);
   for (const std::string& f : s.failures) std::printf("  %s\n", f.c_str());
-  std::printf("maximum bend A-B %.2f deg (frame %d), A-C %.2f deg (frame %d)\n", s.max_angle_ab_deg,
-              s.max_angle_ab_frame, s.max_angle_ac_deg, s.max_angle_ac_frame);
+  if (s.doubtful_frames > 0) {
+    // A doubtful frame keeps its shape and angles; it is listed so that none passes as plainly good.
+    std::printf("%d doubtful (in report.json and angles.csv):\n", s.doubtful_frames);
+    constexpr std::size_t kShown = 8;
+    std::size_t shown = 0;
+    for (const auto& [frame, why] : s.doubts)
+      if (shown++ < kShown) std::printf("  frame %d: %s\n", frame, why.c_str());
+    if (s.doubts.size() > kShown) std::printf("  ... %zu more\n", s.doubts.size() - kShown);
+  }
+  const auto doubtful = [&](int frame) { return s.doubts.count(frame) ? ", doubtful" : ""; };
+  std::printf("maximum bend A-B %.2f deg (frame %d%s), A-C %.2f deg (frame %d%s)\n", s.max_angle_ab_deg,
+              s.max_angle_ab_frame, doubtful(s.max_angle_ab_frame), s.max_angle_ac_deg, s.max_angle_ac_frame,
+              doubtful(s.max_angle_ac_frame));
   std::printf("median ms per frame:");
   for (const auto& [stage, ms] : s.median_ms) std::printf(" %s %.1f", stage.c_str(), ms);
   std::printf("\nwrote %s (meshes/, angles.csv, markers.csv, strain/, report.json, bend.png)\n", out.c_str());

@@ -1,6 +1,8 @@
 #include "pipeline/frame_pipeline.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 #include "analysis/strain.h"
@@ -100,6 +102,20 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
 }
 
 FramePipeline::~FramePipeline() = default;
+
+void FramePipeline::measure_checks(FrameResult& r, const Track& track) const {
+  FrameChecks& c = r.checks;
+  const double length = stages_->axis.length;
+  c.curve_coverage = (r.curve.s_max - r.curve.s_min) / length;
+  c.curve_length_ratio = curve_length_ratio(r.curve, length);
+  c.blade_drop_mm = blade_drop_mm(stick_, r.positions);
+  double jump_sum = 0;
+  for (const std::int32_t v : stick_.labels.shaft_vertices) {
+    const auto i = static_cast<std::size_t>(v);
+    if (!r.global_alignment) jump_sum += (r.positions[i] - track.motion.apply(track.shape[i])).squaredNorm();
+  }
+  c.pose_jump_mm = 1000 * std::sqrt(jump_sum / static_cast<double>(std::max<std::size_t>(1, stick_.labels.shaft_vertices.size())));
+}
 
 std::string FramePipeline::bend_solver_name() const { return stages_->bend->name(); }
 
@@ -231,7 +247,9 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     predicted = std::move(searched.shape);
   }
 
+  std::vector<Vec3> before_last_pass;
   for (int pass = 0; pass < std::max(1, options_.passes); ++pass) {
+    before_last_pass = predicted;
     // Second pruning: keep what lies on the predicted shape (drops gloves, arms, puck).
     s.closest->set_surface(with_positions(stick_.surface, predicted));
     const SurfacePruneResult near =
@@ -274,10 +292,18 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.fem_residual = bent.gpu_milliseconds ? bent.relative_residual : bent.last_update_m;
     r.fem_converged = bent.converged;
     if (!bent.converged) return fail("fem", bent.message);
+    double line_sum = 0;
+    for (std::size_t i = 0; i < targets.line_vertices.size(); ++i)
+      line_sum += (bent.positions[static_cast<std::size_t>(constraints[i].vertex)] - constraints[i].target).squaredNorm();
+    r.checks.line_residual_mm = 1000 * std::sqrt(line_sum / static_cast<double>(std::max<std::size_t>(1, targets.line_vertices.size())));
     predicted = bent.positions;
     r.cloud = near.cloud;
   }
   r.positions = predicted;
+  for (const std::int32_t v : stick_.labels.shaft_vertices) {
+    const auto i = static_cast<std::size_t>(v);
+    r.checks.last_pass_change_mm = std::max(r.checks.last_pass_change_mm, 1000 * (predicted[i] - before_last_pass[i]).norm());
+  }
 
   // Final alignment: the bent shape moved rigidly onto the kept cloud.
   if (options_.final_alignment) {
@@ -289,6 +315,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     if (fin.ok)
       for (Vec3& x : r.positions) x = fin.pose.apply(x);
   }
+  measure_checks(r, track);
   r.tet_strain = equivalent_strain(stick_.volume, r.positions);
   r.ok = true;
   count();

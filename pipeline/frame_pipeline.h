@@ -23,6 +23,7 @@
 #include "fem_gpu/stick_constraints.h"
 #include "geometry/types.h"
 #include "pipeline/bend_search.h"
+#include "pipeline/frame_quality.h"
 #include "pipeline/shaft_curve.h"
 #include "reconstruction/curve_ransac.h"
 #include "reconstruction/global_alignment.h"
@@ -121,6 +122,9 @@ struct FrameResult {
   double fem_residual = 0;
   bool fem_converged = false;
   double final_fitness = 0;
+  // What the frame's trust is judged on (pipeline/frame_quality.h); bend_rate_deg_s is the
+  // caller's, which knows the frames before.
+  FrameChecks checks;
   std::map<std::string, double> ms;      // wall time per stage (kStageNames)
   std::map<std::string, double> gpu_ms;  // GPU time per stage, where timestamps exist
   std::map<std::string, double> gpu_counters;  // kCounterNames
@@ -155,6 +159,9 @@ class FramePipeline {
 
  private:
   struct Stages;
+  // FrameResult::checks of a good frame, from its final shape and curve (the bend step's own
+  // ones are set as it runs).
+  void measure_checks(FrameResult& r, const Track& track) const;
   const StickTemplate& stick_;
   const StereoCalibration& calibration_;
   Backend backend_;

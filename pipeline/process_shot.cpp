@@ -63,7 +63,7 @@ double tip_deflection_mm(const ShaftCurve& c, double shaft_length) {
 
 void write_tables(const fs::path& out, const std::vector<json>& frames) {
   std::ostringstream angles, markers, curves;
-  angles << "frame,time_s,angle_ab_deg,angle_ac_deg,tip_deflection_mm\n";
+  angles << "frame,time_s,angle_ab_deg,angle_ac_deg,tip_deflection_mm,quality\n";
   markers << "frame,marker,x,y,z\n";
   curves << "frame,s_min,s_max,c0x,c0y,c0z,c1x,c1y,c1z,c2x,c2y,c2z,c3x,c3y,c3z,knot,jx,jy,jz\n";
   angles.precision(10);
@@ -73,7 +73,9 @@ void write_tables(const fs::path& out, const std::vector<json>& frames) {
     if (!f.at("ok").get<bool>()) continue;
     const int k = f.at("frame").get<int>();
     angles << k << ',' << f.at("time_s").get<double>() << ',' << f.at("angle_ab_deg").get<double>() << ','
-           << f.at("angle_ac_deg").get<double>() << ',' << f.at("tip_deflection_mm").get<double>() << '\n';
+           << f.at("angle_ac_deg").get<double>() << ',' << f.at("tip_deflection_mm").get<double>() << ','
+           // A frame resumed from a run before frames were assessed was never checked.
+           << f.value("quality", "unchecked") << '\n';
     for (const auto& [name, p] : f.at("markers").items())
       markers << k << ',' << name << ',' << p[0].get<double>() << ',' << p[1].get<double>() << ','
               << p[2].get<double>() << '\n';
@@ -96,8 +98,9 @@ void write_tables(const fs::path& out, const std::vector<json>& frames) {
 void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& report) {
   std::map<std::string, std::vector<double>> ms, gpu_ms;
   summary.frames = static_cast<int>(frames.size());
-  summary.failed_frames = 0;
+  summary.failed_frames = summary.doubtful_frames = 0;
   summary.failures.clear();
+  summary.doubts.clear();
   BendPeakWatch maxima;
   for (const json& f : frames) {
     const int k = f.at("frame").get<int>();
@@ -105,6 +108,12 @@ void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& r
       ++summary.failed_frames;
       summary.failures.push_back("frame " + std::to_string(k) + ": " + f.at("failure").get<std::string>());
       continue;
+    }
+    if (f.value("quality", "unchecked") == "doubtful") {
+      ++summary.doubtful_frames;
+      std::string why;
+      for (const json& reason : f.at("quality_reasons")) why += (why.empty() ? "" : "; ") + reason.get<std::string>();
+      summary.doubts[k] = why;
     }
     for (const auto& [stage, value] : f.at("ms").items()) ms[stage].push_back(value.get<double>());
     for (const auto& [stage, value] : f.at("gpu_ms").items()) gpu_ms[stage].push_back(value.get<double>());
@@ -123,6 +132,7 @@ void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& r
   report["median_gpu_ms"] = median_gpu_ms;
   report["frames_processed"] = summary.frames;
   report["failed_frames"] = summary.failed_frames;
+  report["doubtful_frames"] = summary.doubtful_frames;
   report["max_angle_ab_deg"] = summary.max_angle_ab_deg;
   report["max_angle_ab_frame"] = summary.max_angle_ab_frame;
   report["max_angle_ac_deg"] = summary.max_angle_ac_deg;
@@ -154,6 +164,17 @@ json frame_json(int frame, double time_s, const FrameResult& r) {
             {"fem_residual", r.fem_residual},
             {"fem_converged", r.fem_converged},
             {"final_alignment_fitness", r.final_fitness},
+            // A good frame's quality is set with its angles (process_shot).
+            {"quality", "failed"},
+            {"quality_reasons", std::vector<std::string>{r.failure}},
+            {"checks",
+             {{"curve_coverage", r.checks.curve_coverage},
+              {"curve_length_ratio", r.checks.curve_length_ratio},
+              {"line_residual_mm", r.checks.line_residual_mm},
+              {"last_pass_change_mm", r.checks.last_pass_change_mm},
+              {"blade_drop_mm", r.checks.blade_drop_mm},
+              {"pose_jump_mm", r.checks.pose_jump_mm},
+              {"bend_rate_deg_s", r.checks.bend_rate_deg_s}}},
             {"ms", r.ms},
             {"gpu_ms", r.gpu_ms},
             {"gpu_counters", r.gpu_counters}};
@@ -337,6 +358,12 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
   const DirectoryLock lock(out);
   std::vector<json> frames;
   Track track;
+  // The last good frame's time and angles, which a frame's bend rate is measured from.
+  struct LastBend {
+    double time_s = 0;
+    BendAngles angles;
+  };
+  std::optional<LastBend> last_bend;
   int resume_from = first;
   if (old) {
     check_same_run(*old, report_path, out, shot_dir, first, end, stick);
@@ -351,6 +378,7 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
         if (mesh.vertices.size() != stick.surface.vertices.size())
           throw FileError(out / "meshes" / frame_file_name(k, ".ply"), "does not match the template (cannot resume)");
         track.good(mesh.vertices, pose_from_json(f.at("motion")));
+        last_bend = LastBend{f.at("time_s").get<double>(), {f.at("angle_ab_deg").get<double>(), f.at("angle_ac_deg").get<double>()}};
       } else {
         track.lost();
       }
@@ -450,6 +478,17 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
         for (std::size_t t = 0; t < r.tet_strain.size(); ++t) strain << t << ',' << r.tet_strain[t] << '\n';
         write_text(out / "strain" / frame_file_name(k, ".csv"), strain.str());
         const BendAngles angles = bend_angles(stick, r.positions);
+        if (last_bend) {
+          const double dt = time_of(k) - last_bend->time_s;
+          const double turn = std::max(std::abs(angles.ab_deg - last_bend->angles.ab_deg),
+                                       std::abs(angles.ac_deg - last_bend->angles.ac_deg));
+          if (dt > 0) r.checks.bend_rate_deg_s = turn / dt;
+        }
+        last_bend = LastBend{time_of(k), angles};
+        done.assessment = assess_frame(r.checks, options.quality);
+        f["quality"] = to_string(done.assessment.quality);
+        f["quality_reasons"] = done.assessment.reasons;
+        f["checks"]["bend_rate_deg_s"] = r.checks.bend_rate_deg_s;
         f["angle_ab_deg"] = done.angle_ab_deg = angles.ab_deg;
         f["angle_ac_deg"] = done.angle_ac_deg = angles.ac_deg;
         f["tip_deflection_mm"] = tip_deflection_mm(r.curve, stick.labels.shaft_length);

@@ -14,6 +14,7 @@
 
 #include "capture/shot.h"
 #include "pipeline/frame_pipeline.h"
+#include "pipeline/frame_quality.h"
 #include "stick_template/stick_template.h"
 
 namespace sb {
@@ -24,6 +25,7 @@ struct ProcessedFrame {
   bool ok = false;
   std::string failure;
   double angle_ab_deg = 0, angle_ac_deg = 0;
+  FrameAssessment assessment;                    // ok or doubtful with reasons; failed when !ok
   const std::vector<Vec3>* positions = nullptr;  // the deformed template; null when !ok
   double ms = 0;                                 // the frame's wall time
 };
@@ -37,6 +39,7 @@ struct ProcessOptions {
   std::optional<std::filesystem::path> markers;  // marker frames A, B, C instead of the template's
   bool resume = false;             // continue an interrupted run in the same OUT; none there: start one
   PipelineOptions pipeline;
+  FrameQualityOptions quality;     // when a frame that did not fail is still doubtful
   // After each frame: (frames done, frames in all).
   std::function<void(int, int)> progress;
   // After each frame is written, with its angles and shape.
@@ -54,11 +57,13 @@ class Cancelled : public std::runtime_error {
 struct ProcessSummary {
   std::string backend, device, bend_solver, stereo;
   int frames = 0, failed_frames = 0, resumed_frames = 0;
+  int doubtful_frames = 0;  // good frames whose checks did not all pass (pipeline/frame_quality.h)
   double max_angle_ab_deg = 0, max_angle_ac_deg = 0;
   int max_angle_ab_frame = -1, max_angle_ac_frame = -1;
   std::map<std::string, double> median_ms;  // per stage, over the frames processed in this run
   double seconds = 0;
   std::vector<std::string> failures;        // "frame N: stage: why"
+  std::map<int, std::string> doubts;        // doubtful frame -> "reason; reason"
 };
 
 // Throws FileError / std::invalid_argument for a shot, template, marker file or frame range

@@ -22,3 +22,7 @@ stickbend_add_test(pipeline_bend_search_tests
   SOURCES pipeline_bend_search_test.cpp
   LIBS stickbend_pipeline stickbend_synth stickbend_analysis
   LABELS cpu pipeline)
+stickbend_add_test(pipeline_quality_tests
+  SOURCES pipeline_quality_test.cpp
+  LIBS stickbend_pipeline stickbend_synth
+  LABELS cpu pipeline)

@@ -115,6 +115,24 @@ TEST(Process, CpuBackendMatchesTheTruth) {
   for (const char* file : {"angles.csv", "markers.csv", "curves.csv", "bend.png", "meshes/000035.ply",
                            "clouds/000035.ply", "strain/000035.csv", "template/template.json"})
     EXPECT_TRUE(fs::exists(result / file)) << file;
+
+  // Every frame is rated, in report.json, angles.csv and eval alike (pipeline/frame_quality.h).
+  int doubtful = 0;
+  for (const nlohmann::json& f : report.at("frames")) {
+    const std::string q = f.at("quality").get<std::string>();
+    EXPECT_TRUE(q == "ok" || q == "doubtful") << "frame " << f.at("frame") << ": " << q;
+    EXPECT_EQ(f.at("quality_reasons").empty(), q == "ok") << "frame " << f.at("frame");
+    EXPECT_TRUE(f.at("checks").contains("bend_rate_deg_s"));
+    doubtful += q == "doubtful";
+  }
+  EXPECT_EQ(report.at("doubtful_frames").get<int>(), doubtful);
+  EXPECT_EQ(e.doubtful_frames, doubtful);
+  std::ifstream angles(result / "angles.csv");
+  std::string header;
+  std::getline(angles, header);
+  EXPECT_EQ(header, "frame,time_s,angle_ab_deg,angle_ac_deg,tip_deflection_mm,quality");
+  std::cout << doubtful << " doubtful frames; largest angle error of a frame rated ok " << e.worst_ok_angle_error_deg
+            << " deg, rated doubtful " << e.worst_doubtful_angle_error_deg << " deg\n";
 }
 
 class ProcessGpu : public gpu::testing::GpuTest {};

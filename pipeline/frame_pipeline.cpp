@@ -10,7 +10,9 @@
 #include "fem_gpu/corotational_gpu.h"
 #include "geometry/stats.h"
 #include "pipeline/shaft_offsets.h"
+#include "reconstruction/coverage.h"
 #include "reconstruction/device_cloud.h"
+#include "stick_template/surface.h"
 #include "runtime/context.h"
 
 namespace sb {
@@ -109,6 +111,18 @@ void FramePipeline::measure_checks(FrameResult& r, const Track& track) const {
   c.curve_coverage = (r.curve.s_max - r.curve.s_min) / length;
   c.curve_length_ratio = curve_length_ratio(r.curve, length);
   c.blade_drop_mm = blade_drop_mm(stick_, r.positions);
+  // Coverage per third of the shaft, of the vertices facing camera 0 (at the origin).
+  const CloudCoverage coverage(r.cloud.points);
+  const std::vector<Vec3> normals = vertex_normals({r.positions, stick_.surface.triangles});
+  std::array<std::vector<std::int32_t>, 3> thirds;
+  for (const std::int32_t v : stick_.labels.shaft_vertices) {
+    const auto i = static_cast<std::size_t>(v);
+    if (normals[i].dot(r.positions[i]) >= 0) continue;
+    thirds[static_cast<std::size_t>(std::clamp(static_cast<int>(3 * stages_->axial.s[i] / length), 0, 2))].push_back(v);
+  }
+  for (std::size_t t = 0; t < 3; ++t)
+    c.shaft_thirds_covered[t] =
+        thirds[t].empty() ? 0 : static_cast<double>(coverage.covered(r.positions, thirds[t], 0.005)) / static_cast<double>(thirds[t].size());
   double jump_sum = 0;
   for (const std::int32_t v : stick_.labels.shaft_vertices) {
     const auto i = static_cast<std::size_t>(v);

@@ -46,6 +46,12 @@ FrameAssessment assess_frame(const FrameChecks& c, const FrameQualityOptions& o)
   if (c.bend_rate_deg_s > o.max_bend_rate_deg_s)
     r.push_back(reason("bend turned since the last good frame at", c.bend_rate_deg_s, " deg/s", "at most",
                        o.max_bend_rate_deg_s));
+  static const char* const kThirds[3] = {"butt", "middle", "hosel"};
+  for (std::size_t t = 0; t < 3; ++t)
+    if (c.shaft_thirds_covered[t] < o.min_shaft_third_covered)
+      r.push_back(reason((std::string("shaft's ") + kThirds[t] + " third off the cloud: covered").c_str(),
+                         c.shaft_thirds_covered[t], " of its vertices facing the camera", "at least",
+                         o.min_shaft_third_covered));
   a.quality = r.empty() ? FrameQuality::ok : FrameQuality::doubtful;
   return a;
 }

@@ -6,6 +6,7 @@
 // so that it is never reported as plainly good.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,9 @@ struct FrameChecks {
   double last_pass_change_mm = 0;  // the most a shaft vertex moved in the last prune-to-FEM pass
   double blade_drop_mm = 0;        // the blade's centre below the butt end, along camera 0's image rows
   double pose_jump_mm = 0;         // tracked frames: shaft RMS from the last frame's motion carried on
+  // Per third of the shaft (butt, middle, hosel): of its vertices facing the camera, the share
+  // with a kept cloud point within 5 mm of the final shape.
+  std::array<double, 3> shaft_thirds_covered{};
   double bend_rate_deg_s = 0;      // the larger of |change of A-B| and |of A-C| since the last good frame, per second
 };
 
@@ -42,6 +46,10 @@ struct FrameQualityOptions {
   // A slap shot's stick springs back at up to 2,000 deg/s (7.3 degrees a frame at 275 fps, the
   // synthetic shots' truth); a track that turns faster has lost the bend.
   double max_bend_rate_deg_s = 3000;
+  // A third of the shaft that the kept cloud barely touches is not where the stick is: when
+  // the stick springs back the shape's butt end is left off the cloud (a wrong frame's third
+  // 0.09 to 0.23 covered, right ones 0.38 and more).
+  double min_shaft_third_covered = 0.3;
 };
 
 struct FrameAssessment {

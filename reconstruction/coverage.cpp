@@ -56,6 +56,13 @@ std::pair<const Vec3*, double> CloudCoverage::nearest_within(const Vec3& p, doub
   return {&cloud_[near.index()], near.worstDist()};
 }
 
+std::size_t CloudCoverage::covered(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices,
+                                   double reach) const {
+  std::size_t n = 0;
+  for (const std::int32_t v : vertices) n += nearest_within(shape[static_cast<std::size_t>(v)], reach).first != nullptr;
+  return n;
+}
+
 CloudCoverage::Fit CloudCoverage::fit(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices,
                                       const std::vector<double>& reaches) const {
   Fit out;

@@ -34,6 +34,9 @@ class CloudCoverage {
   Fit fit(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices,
           const std::vector<double>& reaches) const;
 
+  // How many of `vertices` of `shape`, where it is, have a cloud point within `reach`.
+  std::size_t covered(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices, double reach) const;
+
  private:
   // The nearest cloud point and its squared distance; none (null) beyond reach.
   std::pair<const Vec3*, double> nearest_within(const Vec3& p, double reach) const;

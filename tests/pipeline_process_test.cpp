@@ -133,6 +133,9 @@ TEST(Process, CpuBackendMatchesTheTruth) {
   EXPECT_EQ(header, "frame,time_s,angle_ab_deg,angle_ac_deg,tip_deflection_mm,quality");
   std::cout << doubtful << " doubtful frames; largest angle error of a frame rated ok " << e.worst_ok_angle_error_deg
             << " deg, rated doubtful " << e.worst_doubtful_angle_error_deg << " deg\n";
+  // No frame rated ok is far off (1.53 degrees at most here; the spring-back frames 3 degrees
+  // off are doubtful: their butt end is off the cloud).
+  EXPECT_LE(e.worst_ok_angle_error_deg, 2.0);
 }
 
 class ProcessGpu : public gpu::testing::GpuTest {};

@@ -35,6 +35,7 @@ FrameChecks clean() {
   c.last_pass_change_mm = 2;
   c.blade_drop_mm = 1040;
   c.pose_jump_mm = 3;
+  c.shaft_thirds_covered = {0.55, 0.5, 0.85};
   return c;
 }
 
@@ -59,6 +60,8 @@ TEST(FrameQuality, CleanChecksAreOkAndEachFailingCheckSaysWhy) {
   doubtful_by([&](FrameChecks& c) { c.blade_drop_mm = -200; }, "upside down");
   doubtful_by([&](FrameChecks& c) { c.pose_jump_mm = o.max_pose_jump_mm + 0.1; }, "pose jumped");
   doubtful_by([&](FrameChecks& c) { c.bend_rate_deg_s = o.max_bend_rate_deg_s + 1; }, "bend turned since");
+  doubtful_by([&](FrameChecks& c) { c.shaft_thirds_covered[0] = o.min_shaft_third_covered - 0.01; }, "butt third");
+  doubtful_by([&](FrameChecks& c) { c.shaft_thirds_covered[2] = 0; }, "hosel third");
   EXPECT_STREQ(to_string(FrameQuality::doubtful), "doubtful");
 }
 

@@ -12,8 +12,8 @@
 #include "pipeline/shaft_offsets.h"
 #include "reconstruction/coverage.h"
 #include "reconstruction/device_cloud.h"
-#include "stick_template/surface.h"
 #include "runtime/context.h"
+#include "stick_template/surface.h"
 
 namespace sb {
 
@@ -120,9 +120,11 @@ void FramePipeline::measure_checks(FrameResult& r, const Track& track) const {
     if (normals[i].dot(r.positions[i]) >= 0) continue;
     thirds[static_cast<std::size_t>(std::clamp(static_cast<int>(3 * stages_->axial.s[i] / length), 0, 2))].push_back(v);
   }
-  for (std::size_t t = 0; t < 3; ++t)
-    c.shaft_thirds_covered[t] =
-        thirds[t].empty() ? 0 : static_cast<double>(coverage.covered(r.positions, thirds[t], 0.005)) / static_cast<double>(thirds[t].size());
+  for (std::size_t t = 0; t < 3; ++t) {
+    if (thirds[t].empty()) continue;
+    const std::size_t covered = coverage.covered(r.positions, thirds[t], 0.005);
+    c.shaft_thirds_covered[t] = static_cast<double>(covered) / static_cast<double>(thirds[t].size());
+  }
   double jump_sum = 0;
   for (const std::int32_t v : stick_.labels.shaft_vertices) {
     const auto i = static_cast<std::size_t>(v);
@@ -306,7 +308,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.fem_residual = bent.gpu_milliseconds ? bent.relative_residual : bent.last_update_m;
     r.fem_converged = bent.converged;
     if (!bent.converged) return fail("fem", bent.message);
-    double line_sum = 0;
+    double line_sum = 0;  // the line's constraints come first, in its order
     for (std::size_t i = 0; i < targets.line_vertices.size(); ++i)
       line_sum += (bent.positions[static_cast<std::size_t>(constraints[i].vertex)] - constraints[i].target).squaredNorm();
     r.checks.line_residual_mm = 1000 * std::sqrt(line_sum / static_cast<double>(std::max<std::size_t>(1, targets.line_vertices.size())));

@@ -58,7 +58,7 @@ FrameAssessment assess_frame(const FrameChecks& c, const FrameQualityOptions& o)
 
 double curve_length_ratio(const ShaftCurve& curve, double shaft_length) {
   // Midpoint rule on 1 mm steps: the curve bends a few degrees over a 1.3 m shaft, so the
-  // error is far under the bound's 2%.
+  // error is far under the bound's 3%.
   const int steps = std::max(1, static_cast<int>(std::lround(shaft_length * 1000)));
   const double h = shaft_length / steps;
   double length = 0;

@@ -10,6 +10,10 @@
 
 namespace sb {
 
+namespace {
+const cv::Scalar kDoubtful(170, 220, 250);  // BGR: light amber
+}  // namespace
+
 void write_bend_plot(const std::filesystem::path& path, const std::vector<BendSample>& samples) {
   const int width = 900, height = 450;
   cv::Mat image(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -23,6 +27,18 @@ void write_bend_plot(const std::filesystem::path& path, const std::vector<BendSa
     axes.y1 = plot::round_up(axes.y1, 5.0);
     if (axes.x1 <= axes.x0) axes.x1 = axes.x0 + 1e-3;
     axes.draw(image, 5.0, "%.0f", 5, 1000.0, "%.1f");
+    // Each doubtful frame shaded over the half-intervals to its neighbours, under the lines.
+    bool any_doubtful = false;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (!samples[i].doubtful) continue;
+      any_doubtful = true;
+      const double t = samples[i].time_s;
+      const double before = i > 0 ? 0.5 * (t + samples[i - 1].time_s) : t;
+      const double after = i + 1 < samples.size() ? 0.5 * (t + samples[i + 1].time_s) : t;
+      const cv::Point top = axes.at(before, axes.y1), bottom = axes.at(after, axes.y0);
+      cv::rectangle(image, cv::Point(top.x - 1, top.y), cv::Point(bottom.x + 1, bottom.y), kDoubtful, cv::FILLED);
+    }
+    if (any_doubtful) plot::text(image, "shaded: doubtful frames (report.json)", {width - 330, 40 + 20 + 40}, plot::kInk);
     for (int series = 0; series < 2; ++series) {
       const auto value = [&](const BendSample& s) { return series == 0 ? s.angle_ab_deg : s.angle_ac_deg; };
       std::size_t best = 0;
@@ -34,8 +50,8 @@ void write_bend_plot(const std::filesystem::path& path, const std::vector<BendSa
       }
       cv::circle(image, axes.at(samples[best].time_s, value(samples[best])), 6, colours[series], 2, cv::LINE_AA);
       char label[96];
-      std::snprintf(label, sizeof label, "%s max %.2f deg (frame %d)", series == 0 ? "A-B" : "A-C", value(samples[best]),
-                    samples[best].frame);
+      std::snprintf(label, sizeof label, "%s max %.2f deg (frame %d%s)", series == 0 ? "A-B" : "A-C",
+                    value(samples[best]), samples[best].frame, samples[best].doubtful ? ", doubtful" : "");
       plot::text(image, label, {width - 330, 40 + 20 + 20 * series}, colours[series]);
     }
   }

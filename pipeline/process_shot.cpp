@@ -520,7 +520,7 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
   for (const json& f : frames)
     if (f.at("ok").get<bool>())
       samples.push_back({f.at("frame").get<int>(), f.at("time_s").get<double>(), f.at("angle_ab_deg").get<double>(),
-                         f.at("angle_ac_deg").get<double>()});
+                         f.at("angle_ac_deg").get<double>(), f.value("quality", "unchecked") == "doubtful"});
   write_bend_plot(out / "bend.png", samples);
   save_report(true);
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -1,1 +1,1 @@
-stickbend_add_test(evaluate_tests SOURCES analysis_evaluate_test.cpp LIBS stickbend_analysis stickbend_synth LABELS cpu)
+stickbend_add_test(evaluate_tests SOURCES analysis_evaluate_test.cpp LIBS stickbend_analysis stickbend_synth opencv_imgcodecs LABELS cpu)

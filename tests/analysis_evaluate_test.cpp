@@ -1,11 +1,13 @@
 #include "analysis/evaluate.h"
 
+#include "analysis/bend_plot.h"
 #include "capture/shot.h"
 #include "geometry/mesh_io.h"
 #include "stick_template/stick_template.h"
 #include "synth/synthesize.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>
 #include <unistd.h>
@@ -125,3 +127,27 @@ TEST(CompareBackends, CountsPerFrameAnglesWithinTheToleranceAndSkipsFailures) {
   EXPECT_NEAR(a.max_angle_ab_deg, 0.09, 1e-12);
   EXPECT_NEAR(a.max_angle_ac_deg, 0.01, 1e-12);
 }
+
+namespace {
+
+// bend.png shades a doubtful frame, and only then (the shade's amber, BGR 170 220 250).
+int amber_pixels(const std::vector<sb::BendSample>& samples) {
+  const fs::path png = fs::temp_directory_path() / ("bend_plot_" + std::to_string(::getpid()) + ".png");
+  sb::write_bend_plot(png, samples);
+  const cv::Mat image = cv::imread(png.string(), cv::IMREAD_COLOR);
+  fs::remove(png);
+  int n = 0;
+  for (int y = 0; y < image.rows; ++y)
+    for (int x = 0; x < image.cols; ++x) n += image.at<cv::Vec3b>(y, x) == cv::Vec3b(170, 220, 250);
+  return n;
+}
+
+TEST(BendPlot, DoubtfulFramesAreShaded) {
+  std::vector<sb::BendSample> samples;
+  for (int k = 0; k < 20; ++k) samples.push_back({k, k / 275.0, 0.5 * k, 0.8 * k, false});
+  EXPECT_EQ(amber_pixels(samples), 0);
+  samples[12].doubtful = true;
+  EXPECT_GT(amber_pixels(samples), 1000) << "a band the height of the plot";
+}
+
+}  // namespace

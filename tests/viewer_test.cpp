@@ -37,6 +37,12 @@ using namespace sb::viewer;
 
 namespace {
 
+// xvfb-run with its search for a free display starting at a number of this process's own: two
+// tests starting xvfb-run -a at once both take :99, and one client then fails to open it.
+std::string xvfb_run() {
+  return "xvfb-run -n " + std::to_string(100 + ::getpid() % 800) + " -a -s '-screen 0 1280x800x24' ";
+}
+
 fs::path temp_dir(const std::string& name) {
   const fs::path d = fs::path(STICKBEND_TEST_TMP) / ("viewer_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
@@ -610,7 +616,7 @@ TEST(ViewerCameraOverlay, ProjectedMeshLandsOnStickPixels) {
   const fs::path png = shot_dir.parent_path() / "view.png";
   const CommandRun view = run_stickbend("view " + shot_dir.string() + " --size 1024x640 --frames 3 --screenshot " +
                                             png.string(),
-                                        "STICKBEND_VALIDATION=1 xvfb-run -a -s '-screen 0 1280x800x24' ");
+                                        "STICKBEND_VALIDATION=1 " + xvfb_run());
   ASSERT_EQ(view.exit_code, 0) << view.output;
   const cv::Mat screen = cv::imread(png.string());
   ASSERT_EQ(screen.size(), cv::Size(1024, 640));
@@ -734,7 +740,7 @@ TEST(ViewerWindow, DrawsUnderXvfbAndSavesAScreenshotThatIsNotBlank) {
   const fs::path png = out / "screenshot.png";
   const CommandRun r = run_stickbend("view " + out.string() + " --frame 2 --size 1024x640 --frames 4 --screenshot " +
                                          png.string(),
-                                     "STICKBEND_VALIDATION=1 xvfb-run -a -s '-screen 0 1280x800x24' ");
+                                     "STICKBEND_VALIDATION=1 " + xvfb_run());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const cv::Mat image = cv::imread(png.string());
   ASSERT_FALSE(image.empty()) << r.output;
@@ -870,7 +876,7 @@ TEST(ViewerLiveWindow, DrawsTheArmedCamerasAndTheProcessedShotUnderXvfb) {
   const fs::path dir = temp_dir("live_window");
   const fs::path self = fs::read_symlink("/proc/self/exe");
   const CommandRun r = sb::testing::run_command(
-      "STICKBEND_VALIDATION=1 STICKBEND_LIVE_WINDOW_CHILD=" + dir.string() + " xvfb-run -a -s '-screen 0 1280x800x24' " +
+      "STICKBEND_VALIDATION=1 STICKBEND_LIVE_WINDOW_CHILD=" + dir.string() + " " + xvfb_run() +
       self.string() + " --gtest_also_run_disabled_tests --gtest_filter=ViewerLiveWindow.DISABLED_Child");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const cv::Mat armed = cv::imread((dir / "armed.png").string());
@@ -929,7 +935,7 @@ TEST(LiveWindowCommand, ReplayedShotIsShownUnderXvfbUntilItsPeak) {
   const sb::testing::CommandRun r =
       sb::testing::run_stickbend("live --replay " + (dir / "shot").string() + " --out " + (dir / "session").string() +
                                      " --replay-lead 0.1 --size 1024x640 --screenshot " + png.string(),
-                                 "timeout 100 env STICKBEND_VALIDATION=1 xvfb-run -a -s '-screen 0 1280x800x24' ");
+                                 "timeout 100 env STICKBEND_VALIDATION=1 " + xvfb_run());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("\"event\":\"done\""), std::string::npos) << r.output;
   const cv::Mat image = cv::imread(png.string());

@@ -127,9 +127,9 @@ void print_process_summary(const ProcessSummary& s, const std::string& out) {
   std::printf("processed %d frames (%d resumed) on %s (%s, stereo %s, bend solver %s) in %.1f s; %d failed\n", s.frames,
               s.resumed_frames, s.backend.c_str(), s.device.c_str(), s.stereo.c_str(), s.bend_solver.c_str(), s.seconds, s.failed_frames);
   for (const std::string& f : s.failures) std::printf("  %s\n", f.c_str());
-  if (s.doubtful_frames > 0) {
+  if (!s.doubts.empty()) {
     // A doubtful frame keeps its shape and angles; it is listed so that none passes as plainly good.
-    std::printf("%d doubtful (in report.json and angles.csv):\n", s.doubtful_frames);
+    std::printf("%zu doubtful (in report.json and angles.csv):\n", s.doubts.size());
     constexpr std::size_t kShown = 8;
     std::size_t shown = 0;
     for (const auto& [frame, why] : s.doubts)

@@ -10,6 +10,16 @@
 
 namespace sb {
 
+std::vector<std::int32_t> camera_facing_shaft(const StickTemplate& stick, const std::vector<Vec3>& shape) {
+  std::vector<std::int32_t> seen;
+  const std::vector<Vec3> normals = vertex_normals({shape, stick.surface.triangles});
+  for (const std::int32_t v : stick.labels.shaft_vertices) {
+    const auto i = static_cast<std::size_t>(v);
+    if (normals[i].dot(shape[i]) < 0) seen.push_back(v);
+  }
+  return seen;
+}
+
 BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>& shape, const std::vector<Vec3>& cloud,
                              const BendSearchOptions& options) {
   const auto start = std::chrono::steady_clock::now();
@@ -27,12 +37,7 @@ BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>
   // Only the side the cameras see can be covered (camera 0 at the origin, camera 1 beside it):
   // with the far side in the fit its vertices pair with the near side's points and pull the
   // shape toward the camera.
-  std::vector<std::int32_t> seen;
-  const std::vector<Vec3> normals = vertex_normals({shape, stick.surface.triangles});
-  for (const std::int32_t v : stick.labels.shaft_vertices) {
-    const auto i = static_cast<std::size_t>(v);
-    if (normals[i].dot(shape[i]) < 0) seen.push_back(v);
-  }
+  const std::vector<std::int32_t> seen = camera_facing_shaft(stick, shape);
   out.seen_vertices = seen.size();
   // The shape as it is keeps ICP's pose (which uses the blade and every point); a candidate
   // that covers more takes the coverage fit's.

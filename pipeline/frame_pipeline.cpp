@@ -13,7 +13,6 @@
 #include "reconstruction/coverage.h"
 #include "reconstruction/device_cloud.h"
 #include "runtime/context.h"
-#include "stick_template/surface.h"
 
 namespace sb {
 
@@ -113,12 +112,10 @@ void FramePipeline::measure_checks(FrameResult& r, const Track& track) const {
   c.blade_drop_mm = blade_drop_mm(stick_, r.positions);
   // Coverage per third of the shaft, of the vertices facing camera 0 (at the origin).
   const CloudCoverage coverage(r.cloud.points);
-  const std::vector<Vec3> normals = vertex_normals({r.positions, stick_.surface.triangles});
   std::array<std::vector<std::int32_t>, 3> thirds;
-  for (const std::int32_t v : stick_.labels.shaft_vertices) {
-    const auto i = static_cast<std::size_t>(v);
-    if (normals[i].dot(r.positions[i]) >= 0) continue;
-    thirds[static_cast<std::size_t>(std::clamp(static_cast<int>(3 * stages_->axial.s[i] / length), 0, 2))].push_back(v);
+  for (const std::int32_t v : camera_facing_shaft(stick_, r.positions)) {
+    const double s = stages_->axial.s[static_cast<std::size_t>(v)];
+    thirds[static_cast<std::size_t>(std::clamp(static_cast<int>(3 * s / length), 0, 2))].push_back(v);
   }
   for (std::size_t t = 0; t < 3; ++t) {
     if (thirds[t].empty()) continue;

@@ -98,7 +98,7 @@ void write_tables(const fs::path& out, const std::vector<json>& frames) {
 void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& report) {
   std::map<std::string, std::vector<double>> ms, gpu_ms;
   summary.frames = static_cast<int>(frames.size());
-  summary.failed_frames = summary.doubtful_frames = 0;
+  summary.failed_frames = 0;
   summary.failures.clear();
   summary.doubts.clear();
   BendPeakWatch maxima;
@@ -110,7 +110,6 @@ void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& r
       continue;
     }
     if (f.value("quality", "unchecked") == "doubtful") {
-      ++summary.doubtful_frames;
       std::string why;
       for (const json& reason : f.at("quality_reasons")) why += (why.empty() ? "" : "; ") + reason.get<std::string>();
       summary.doubts[k] = why;
@@ -132,14 +131,15 @@ void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& r
   report["median_gpu_ms"] = median_gpu_ms;
   report["frames_processed"] = summary.frames;
   report["failed_frames"] = summary.failed_frames;
-  report["doubtful_frames"] = summary.doubtful_frames;
+  report["doubtful_frames"] = summary.doubts.size();
   report["max_angle_ab_deg"] = summary.max_angle_ab_deg;
   report["max_angle_ab_frame"] = summary.max_angle_ab_frame;
   report["max_angle_ac_deg"] = summary.max_angle_ac_deg;
   report["max_angle_ac_frame"] = summary.max_angle_ac_frame;
 }
 
-json frame_json(int frame, double time_s, const FrameResult& r) {
+// `assessment`: a good frame's rating (a failed frame's is failed, its reason its failure).
+json frame_json(int frame, double time_s, const FrameResult& r, const FrameAssessment& assessment) {
   json f = {{"frame", frame},
             {"time_s", time_s},
             {"ok", r.ok},
@@ -164,9 +164,8 @@ json frame_json(int frame, double time_s, const FrameResult& r) {
             {"fem_residual", r.fem_residual},
             {"fem_converged", r.fem_converged},
             {"final_alignment_fitness", r.final_fitness},
-            // A good frame's quality is set with its angles (process_shot).
-            {"quality", "failed"},
-            {"quality_reasons", std::vector<std::string>{r.failure}},
+            {"quality", r.ok ? to_string(assessment.quality) : "failed"},
+            {"quality_reasons", r.ok ? assessment.reasons : std::vector<std::string>{r.failure}},
             {"checks",
              {{"curve_coverage", r.checks.curve_coverage},
               {"curve_length_ratio", r.checks.curve_length_ratio},
@@ -452,7 +451,7 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
       FrameResult skipped;
       skipped.failure = skip;
       done.failure = skip;
-      frames.push_back(frame_json(k, time_of(k), skipped));
+      frames.push_back(frame_json(k, time_of(k), skipped, {}));
       previous_left = cv::Mat();
       track.lost();
     } else {
@@ -469,16 +468,9 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
       } else {
         r = pipeline.run(left, pair.right, neighbour, track);
       }
-      json f = frame_json(k, time_of(k), r);
+      BendAngles angles;
       if (r.ok) {
-        write_triangle_mesh(out / "meshes" / frame_file_name(k, ".ply"), {r.positions, stick.surface.triangles});
-        write_point_cloud(out / "clouds" / frame_file_name(k, ".ply"), r.cloud);
-        std::ostringstream strain;
-        strain.precision(8);
-        strain << "tet,strain\n";
-        for (std::size_t t = 0; t < r.tet_strain.size(); ++t) strain << t << ',' << r.tet_strain[t] << '\n';
-        write_text(out / "strain" / frame_file_name(k, ".csv"), strain.str());
-        const BendAngles angles = bend_angles(stick, r.positions);
+        angles = bend_angles(stick, r.positions);
         if (last_bend) {
           const double dt = time_of(k) - last_bend->time_s;
           const double turn = std::max(std::abs(angles.ab_deg - last_bend->angles.ab_deg),
@@ -487,9 +479,16 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
         }
         last_bend = LastBend{time_of(k), angles};
         done.assessment = assess_frame(r.checks, options.quality);
-        f["quality"] = to_string(done.assessment.quality);
-        f["quality_reasons"] = done.assessment.reasons;
-        f["checks"]["bend_rate_deg_s"] = r.checks.bend_rate_deg_s;
+      }
+      json f = frame_json(k, time_of(k), r, done.assessment);
+      if (r.ok) {
+        write_triangle_mesh(out / "meshes" / frame_file_name(k, ".ply"), {r.positions, stick.surface.triangles});
+        write_point_cloud(out / "clouds" / frame_file_name(k, ".ply"), r.cloud);
+        std::ostringstream strain;
+        strain.precision(8);
+        strain << "tet,strain\n";
+        for (std::size_t t = 0; t < r.tet_strain.size(); ++t) strain << t << ',' << r.tet_strain[t] << '\n';
+        write_text(out / "strain" / frame_file_name(k, ".csv"), strain.str());
         f["angle_ab_deg"] = done.angle_ab_deg = angles.ab_deg;
         f["angle_ac_deg"] = done.angle_ac_deg = angles.ac_deg;
         f["tip_deflection_mm"] = tip_deflection_mm(r.curve, stick.labels.shaft_length);

@@ -57,13 +57,13 @@ class Cancelled : public std::runtime_error {
 struct ProcessSummary {
   std::string backend, device, bend_solver, stereo;
   int frames = 0, failed_frames = 0, resumed_frames = 0;
-  int doubtful_frames = 0;  // good frames whose checks did not all pass (pipeline/frame_quality.h)
   double max_angle_ab_deg = 0, max_angle_ac_deg = 0;
   int max_angle_ab_frame = -1, max_angle_ac_frame = -1;
   std::map<std::string, double> median_ms;  // per stage, over the frames processed in this run
   double seconds = 0;
   std::vector<std::string> failures;        // "frame N: stage: why"
-  std::map<int, std::string> doubts;        // doubtful frame -> "reason; reason"
+  // Good frames whose checks did not all pass (pipeline/frame_quality.h): frame -> "reason; reason".
+  std::map<int, std::string> doubts;
 };
 
 // Throws FileError / std::invalid_argument for a shot, template, marker file or frame range

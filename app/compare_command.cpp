@@ -15,6 +15,7 @@
 #include "geometry/files.h"
 #include "pipeline/frame_pipeline.h"
 #include "pipeline/parity.h"
+#include "pipeline/shaft_offsets.h"
 #include "runtime/context.h"
 
 namespace sb::app {
@@ -93,7 +94,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     const PipelineOptions options;
 
     StageDifference stereo{parity::kStereoDisparity}, stereo_points{parity::kStereoPoints}, mask{parity::kMotionMask},
-        prune{parity::kClosestPoint}, icp_t{parity::kIcpTranslation},
+        prune{parity::kClosestPoint}, medial{parity::kMedialAxis}, icp_t{parity::kIcpTranslation},
         icp_r{parity::kIcpRotation}, curve{parity::kCurveInliers}, angles{parity::kBendAngles}, shape{parity::kShape};
 
     FramePipeline cpu(stick, frames.shot.calibration, Backend::cpu, nullptr, options);
@@ -106,6 +107,10 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     GpuMotionMask gpu_mask(*context, options.motion);
     CpuSurfaceCorrespondence cpu_closest;  // the CPU backend's own stage: same algorithm, double
     GpuSurfaceCorrespondence gpu_closest(*context);
+    const AxialFrame axial = axial_frame(stick);
+    const MedialShape medial_shape{axial.s, stick.labels.shaft_length};
+    CpuMedialAxis cpu_medial(medial_shape, options.prune, options.medial);
+    GpuMedialAxis gpu_medial(*context, medial_shape, options.prune, options.medial);
     CpuIcp cpu_icp(options.icp);
     GpuIcp gpu_icp(*context, options.icp);
     CpuCurveRansac cpu_curve(options.curve);
@@ -158,6 +163,22 @@ void add_compare_command(CLI::App& app, const std::string& device) {
         const auto cut = static_cast<float>(options.prune.max_distance);
         for (std::size_t i = 0; i < pa.distances.size() && i < pb.distances.size(); ++i)
           prune.add(pa.distances[i], std::min(pb.distances[i], cut));
+        // Second pruning and medial axis: the same cloud on the CPU's shape. A slice one side
+        // keeps and the other drops counts as out.
+        const std::vector<Vec3> offsets = deformed_offsets(
+            axial, swing_rotations(stick.volume, a.positions, stick.labels.axis_direction));
+        cpu_medial.set_shape(with_positions(stick.surface, a.positions), offsets);
+        gpu_medial.set_shape(with_positions(stick.surface, a.positions), offsets);
+        const MedialStageResult medial_cpu = cpu_medial.run(a.cloud), medial_gpu = gpu_medial.run(a.cloud);
+        if (medial_cpu.medial.slices.size() != medial_gpu.medial.slices.size())
+          medial.add(0, std::numeric_limits<double>::infinity());
+        for (std::size_t j = 0; j < medial_cpu.medial.slices.size() && j < medial_gpu.medial.slices.size(); ++j) {
+          const MedialSlice &slice_cpu = medial_cpu.medial.slices[j], &slice_gpu = medial_gpu.medial.slices[j];
+          if (slice_cpu.kept != slice_gpu.kept)
+            medial.add(0, std::numeric_limits<double>::infinity());
+          else if (slice_cpu.kept)
+            medial.add(0, 1000 * (slice_cpu.point - slice_gpu.point).norm());
+        }
         // ICP: this frame's kept cloud against the previous CPU shape, from the previous move.
         if (!track_cpu.shape.empty()) {
           cpu_icp.set_surface(with_positions(stick.surface, track_cpu.shape));
@@ -199,7 +220,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     std::printf("%-16s %6s %12s %12s %12s %13s %8s  %s\n", "stage", "unit", "max", "rms", "tolerance", "within", "", "why");
     json rows = json::array();
     bool all_ok = true;
-    for (const StageDifference* d : {&stereo, &stereo_points, &mask, &prune, &icp_t, &icp_r, &curve, &angles, &shape}) {
+    for (const StageDifference* d : {&stereo, &stereo_points, &mask, &prune, &medial, &icp_t, &icp_r, &curve, &angles, &shape}) {
       const std::string within = std::to_string(d->within) + "/" + std::to_string(d->count);
       const parity::Tolerance& t = d->tolerance;
       std::printf("%-16s %6s %12.4g %12.4g %12.4g %13s %8s  %s\n", std::string(t.name).c_str(), std::string(t.unit).c_str(),

@@ -3,7 +3,10 @@
 stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOURCE_DIR}
   SHADERS
     motion_mask.comp
+    motion_mask_bits.comp
     surface_correspondence.comp
+    medial_sample.comp
+    medial_slice.comp
     icp.comp
     icp_update.comp
     curve_ransac.comp

@@ -42,7 +42,7 @@ struct FramePipeline::Stages {
   std::unique_ptr<StereoStage> stereo;
   std::unique_ptr<MotionMaskStage> motion;
   std::unique_ptr<IcpStage> icp;
-  std::unique_ptr<SurfaceCorrespondenceStage> closest;
+  std::unique_ptr<MedialAxisStage> medial;  // the second pruning and the medial axis
   std::unique_ptr<CurveRansacStage> curve;
   std::unique_ptr<fem::BendSolver> bend;
   // The gpu backend's moving cloud on the device, which ICP and the second prunings read; the
@@ -84,16 +84,16 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
     s.motion = std::move(motion);
     s.moving_points = std::make_unique<DeviceCloud>(*context);
     s.icp = std::make_unique<GpuIcp>(*context, options_.icp);
-    s.closest = std::make_unique<GpuSurfaceCorrespondence>(*context);
+    s.medial = std::make_unique<GpuMedialAxis>(*context, MedialShape{s.axial.s, s.axis.length}, options_.prune,
+                                               options_.medial);
     s.curve = std::make_unique<GpuCurveRansac>(*context, options_.curve);
   } else {
     s.motion = std::make_unique<CpuMotionMask>(options_.motion);
     s.icp = std::make_unique<CpuIcp>(options_.icp);
-    // The GPU stage's own algorithm (the nearest vertices, then their one-rings) in double, not Embree's
-    // exact closest point, so that both backends pick the same triangle for a point and their bend
-    // angles agree (README, "How process follows the bend"). Embree stays the independent
-    // reference in the tests.
-    s.closest = std::make_unique<CpuSurfaceCorrespondence>();
+    // The GPU stage's own search (the nearest vertices, then their one-rings) in double, not
+    // Embree's exact closest point, so that both backends pick the same triangle for a point
+    // (README, "How process follows the bend"). Embree stays the independent reference in the tests.
+    s.medial = std::make_unique<CpuMedialAxis>(MedialShape{s.axial.s, s.axis.length}, options_.prune, options_.medial);
     s.curve = std::make_unique<CpuCurveRansac>(options_.curve);
   }
   if (backend == Backend::gpu && options_.gpu_bend_solver)
@@ -263,24 +263,22 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   std::vector<Vec3> before_last_pass;
   for (int pass = 0; pass < std::max(1, options_.passes); ++pass) {
     before_last_pass = predicted;
-    // Second pruning: keep what lies on the predicted shape (drops gloves, arms, puck).
-    s.closest->set_surface(with_positions(stick_.surface, predicted));
-    const SurfacePruneResult near =
-        SurfacePrune(*s.closest, options_.prune).run(moving.cloud, RigidPose{}, s.moving_points.get());
-    r.ms["prune"] += near.wall_ms;
-    gpu_time("prune", near.gpu_ms);
-    r.kept_points = near.cloud.size();
-    if (!near.ok) return fail("second pruning", near.failure);
-
-    // Medial axis: each kept point's plane through the axis, from its surface point's normal
-    // and offset on the predicted shape.
-    const auto medial_start = Clock::now();
+    // Second pruning: keep what lies on the predicted shape (drops gloves, arms, puck). Then the
+    // medial axis: each kept point's plane through the axis, from its surface point's normal and
+    // offset on the predicted shape, and the slices' points of those planes.
+    const auto offsets_start = Clock::now();
     const std::vector<Vec3> offsets =
         deformed_offsets(s.axial, swing_rotations(stick_.volume, predicted, s.axis.direction));
-    const std::vector<MedialSample> samples =
-        medial_samples(near.cloud.points, near.surface, stick_.surface.triangles, predicted, s.axial, offsets);
-    const MedialAxisResult medial = slice_medial_axis(samples, s.axis.length, options_.medial);
-    r.ms["medial_axis"] += ms_since(medial_start);
+    r.ms["medial_axis"] += ms_since(offsets_start);
+    s.medial->set_shape(with_positions(stick_.surface, predicted), offsets);
+    MedialStageResult near = s.medial->run(moving.cloud, s.moving_points.get());
+    r.ms["prune"] += near.prune.wall_ms;
+    gpu_time("prune", near.prune.gpu_ms);
+    r.kept_points = near.prune.cloud.size();
+    if (!near.prune.ok) return fail("second pruning", near.prune.failure);
+    const MedialAxisResult& medial = near.medial;
+    r.ms["medial_axis"] += medial.wall_ms;
+    gpu_time("medial_axis", near.medial_gpu_ms);
     r.medial_slices = medial.points.size();
     if (!medial.ok) return fail("medial axis", medial.failure);
 
@@ -310,7 +308,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
       line_sum += (bent.positions[static_cast<std::size_t>(constraints[i].vertex)] - constraints[i].target).squaredNorm();
     r.checks.line_residual_mm = 1000 * std::sqrt(line_sum / static_cast<double>(std::max<std::size_t>(1, targets.line_vertices.size())));
     predicted = bent.positions;
-    r.cloud = near.cloud;
+    r.cloud = std::move(near.prune.cloud);
   }
   r.positions = predicted;
   for (const std::int32_t v : stick_.labels.shaft_vertices) {

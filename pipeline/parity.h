@@ -42,6 +42,12 @@ inline constexpr Tolerance kClosestPoint{"prune_distance", "m", 1e-12, 0,
 inline constexpr Tolerance kClosestTriangle{"closest_triangle", "points", 0, 1e-3,
                                             "a float search picks another triangle only at a near-tie"};
 
+// The medial axis's slices: the same members' planes, summed in another fixed order (strided
+// over the lanes, then a tree) and solved by Cholesky against Eigen's LDLT: rounding only, 1e-13
+// m of a slice point about 3 m from the camera; the spread, a median of residuals, likewise.
+inline constexpr Tolerance kMedialAxis{"medial_axis", "mm", 1e-6, 0,
+                                       "the same planes in another fixed order: equal up to rounding (measured 5e-11 mm)"};
+
 // ICP's pose: the same correspondences in double, its sums in another fixed order on the device.
 inline constexpr Tolerance kIcpTranslation{"icp_translation", "mm", 1e-6, 0,
                                            "sums in another fixed order: equal up to rounding (measured 1e-12 mm)"};

@@ -57,35 +57,6 @@ std::vector<Vec3> deformed_offsets(const AxialFrame& frame, const std::vector<Ei
   return out;
 }
 
-Vec3 barycentric(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 e0 = b - a, e1 = c - a, r = q - a;
-  const double d00 = e0.dot(e0), d01 = e0.dot(e1), d11 = e1.dot(e1), d20 = r.dot(e0), d21 = r.dot(e1);
-  const double det = d00 * d11 - d01 * d01;
-  if (!(std::abs(det) > 0)) return Vec3(1, 0, 0);
-  const double v = (d11 * d20 - d01 * d21) / det, w = (d00 * d21 - d01 * d20) / det;
-  return Vec3(1 - v - w, v, w);
-}
-
-std::vector<MedialSample> medial_samples(const std::vector<Vec3>& points, const std::vector<SurfacePoint>& surface,
-                                         const std::vector<Triangle>& triangles, const std::vector<Vec3>& positions,
-                                         const AxialFrame& frame, const std::vector<Vec3>& offsets) {
-  std::vector<MedialSample> samples(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const SurfacePoint& q = surface[i];
-    const Triangle& t = triangles[static_cast<std::size_t>(q.triangle)];
-    const auto v = [&](int k) { return static_cast<std::size_t>(t[static_cast<std::size_t>(k)]); };
-    const Vec3 w = barycentric(q.point, positions[v(0)], positions[v(1)], positions[v(2)]);
-    const Vec3 offset = w[0] * offsets[v(0)] + w[1] * offsets[v(1)] + w[2] * offsets[v(2)];
-    MedialSample& m = samples[i];
-    m.s = w[0] * frame.s[v(0)] + w[1] * frame.s[v(1)] + w[2] * frame.s[v(2)];
-    m.point = points[i];
-    m.normal = q.normal;
-    m.depth = q.normal.dot(offset);
-    m.prior = m.point - offset;
-  }
-  return samples;
-}
-
 fem::StickTargets stick_targets(const ShaftCurve& curve, const AxialFrame& frame, const std::vector<Vec3>& offsets,
                                 const std::vector<std::int32_t>& line_vertices,
                                 const std::vector<std::int32_t>& blade_vertices, const std::vector<Vec3>& positions) {

@@ -39,18 +39,6 @@ std::vector<Eigen::Matrix3d> swing_rotations(const TetMesh& rest, const std::vec
 // Per vertex, the offset from the deformed axis: rotation * rest_offset.
 std::vector<Vec3> deformed_offsets(const AxialFrame& frame, const std::vector<Eigen::Matrix3d>& rotations);
 
-// Barycentric coordinates of q (on or near triangle abc) in it.
-Vec3 barycentric(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c);
-
-// The medial axis's input (reconstruction/medial_axis.h) for the kept cloud `points` on the
-// deformed shape `positions`: each point's plane through the axis, from its surface point's
-// normal (`surface`, one per point, on `triangles`) and the axial position and offset
-// interpolated there from the vertices' (`frame`, `offsets` from deformed_offsets). The offsets
-// follow the shape's bend, so a bent shaft's planes meet on its bent axis.
-std::vector<MedialSample> medial_samples(const std::vector<Vec3>& points, const std::vector<SurfacePoint>& surface,
-                                         const std::vector<Triangle>& triangles, const std::vector<Vec3>& positions,
-                                         const AxialFrame& frame, const std::vector<Vec3>& offsets);
-
 // The bend step's targets: each constraint-line vertex onto `curve` at its axial position, plus
 // its offset (`offsets` from deformed_offsets), so the line lands where it sits on the bent
 // shaft; each of `blade_vertices` held where `positions` has it, so the shape cannot roll about

@@ -18,6 +18,7 @@ add_library(stickbend_reconstruction STATIC
   icp_gpu.cpp
   global_alignment.cpp
   medial_axis.cpp
+  medial_axis_gpu.cpp
   curve_ransac.cpp
   curve_ransac_gpu.cpp
   coverage.cpp)

@@ -9,6 +9,7 @@
 
 #include "geometry/types.h"
 #include "reconstruction/icp.h"
+#include "reconstruction/medial_axis.h"
 #include "reconstruction/motion_mask.h"
 
 namespace sb::gpu {
@@ -48,5 +49,15 @@ IcpResult icp_failed(IcpResult result, const RigidPose& initial, const std::stri
 // RMSE, and the failure where the fitness is below the options' minimum.
 IcpResult icp_finished(IcpResult result, const IcpSums& final_sums, const IcpOptions& options,
                        const RigidPose& initial, Clock::time_point start);
+
+// The slices of the medial axis: [s0, s1) of the shaft cut into `count` of options.slice_length
+// (the last one shorter); failure where the shaft is shorter than its margins.
+struct SliceRange {
+  double s0 = 0, s1 = 0, length = 0;
+  std::size_t count = 0;
+  std::string failure;
+  double centre(std::size_t k) const { return s0 + (static_cast<double>(k) + 0.5) * length; }
+};
+SliceRange slice_range(double shaft_length, const MedialAxisOptions& options);
 
 }  // namespace sb::detail

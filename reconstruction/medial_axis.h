@@ -9,13 +9,21 @@
 // wide a spread of plane residuals (a glove, a stray blob) are dropped.
 #pragma once
 
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "geometry/types.h"
 #include "reconstruction/surface_correspondence.h"
+#include "runtime/buffer.h"
+#include "runtime/pipeline.h"
 
 namespace sb {
+
+namespace gpu {
+class Context;
+}
 
 // The shaft axis in the template frame (from TemplateLabels: butt_end, axis_direction,
 // shaft_length).
@@ -69,9 +77,91 @@ struct MedialSample {
 MedialAxisResult slice_medial_axis(const std::vector<MedialSample>& samples, double shaft_length,
                                    const MedialAxisOptions& options = {});
 
+// The slices' verdicts and the result, from each slice's fit (s, point, count, spread): both
+// the CPU slicing and the GPU's end here.
+MedialAxisResult keep_slices(std::vector<MedialSlice> slices, const MedialAxisOptions& options = {});
+
+// Barycentric coordinates of q (on or near triangle abc) in it.
+Vec3 barycentric(const Vec3& q, const Vec3& a, const Vec3& b, const Vec3& c);
+
+// The slicing's input for the kept cloud `points` on the shape `positions` (camera frame):
+// each point's plane through the axis, from its surface point's normal (`surface`, one per
+// point, on `triangles`) and the axial position and offset interpolated there from the
+// vertices' (`axial_s`, the rest axis position; `offsets`, from the deformed axis). Offsets
+// that follow the shape's bend make a bent shaft's planes meet on its bent axis.
+std::vector<MedialSample> medial_samples(const std::vector<Vec3>& points, const std::vector<SurfacePoint>& surface,
+                                         const std::vector<Triangle>& triangles, const std::vector<Vec3>& positions,
+                                         const std::vector<double>& axial_s, const std::vector<Vec3>& offsets);
+
 // points: camera frame; surface: each point's closest template point (template frame, e.g.
 // SurfacePruneResult::surface); pose: template -> camera.
 MedialAxisResult compute_medial_axis(const std::vector<Vec3>& points, const std::vector<SurfacePoint>& surface,
                                      const RigidPose& pose, const ShaftAxis& axis, const MedialAxisOptions& options = {});
+
+// The second pruning and the medial axis as one stage: the cloud's points near a shape (the
+// stick, not the gloves and arms that move with it), then the medial axis of those points.
+//   CpuMedialAxis: SurfacePrune over CpuSurfaceCorrespondence, medial_samples, slice_medial_axis.
+//   GpuMedialAxis: the correspondence and the slicing in one submission
+//     (compute_shaders/medial_axis.h); only which points were kept and the slices come back.
+struct MedialShape {
+  std::vector<double> axial_s;  // per vertex: position along the rest shaft axis (m from the butt)
+  double shaft_length = 0;
+};
+
+struct MedialStageResult {
+  // The second pruning: ok/failure, the kept cloud (pixels where the input has them; normals,
+  // the shape's, on the CPU only), `kept`. `surface` and `distances` on the CPU only: the GPU
+  // keeps them on the device. wall_ms on the GPU: the whole submission.
+  SurfacePruneResult prune;
+  MedialAxisResult medial;  // run only where the pruning kept enough points
+  std::optional<double> medial_gpu_ms;
+};
+
+class MedialAxisStage {
+ public:
+  virtual ~MedialAxisStage() = default;
+  // shape: posed, camera frame, the template's triangles; offsets: per vertex, from the
+  // deformed axis (deformed_offsets).
+  virtual void set_shape(const TriangleMesh& shape, const std::vector<Vec3>& offsets) = 0;
+  // cloud: camera frame; resident: its points on the device, which a GPU stage reads instead
+  // of uploading them.
+  virtual MedialStageResult run(const PointCloud& cloud, DeviceCloud* resident = nullptr) = 0;
+
+ protected:
+  // Throws std::invalid_argument where the shaft is shorter than the slicing's margins.
+  MedialAxisStage(MedialShape shape, SurfacePruneOptions prune, MedialAxisOptions medial);
+  // Throws std::invalid_argument where the shape or its offsets are not one per template vertex.
+  void check_shape(const TriangleMesh& shape, const std::vector<Vec3>& offsets) const;
+  MedialShape shape_;
+  SurfacePruneOptions prune_;
+  MedialAxisOptions medial_;
+};
+
+class CpuMedialAxis final : public MedialAxisStage {
+ public:
+  CpuMedialAxis(MedialShape shape, SurfacePruneOptions prune = {}, MedialAxisOptions medial = {});
+  void set_shape(const TriangleMesh& shape, const std::vector<Vec3>& offsets) override;
+  MedialStageResult run(const PointCloud& cloud, DeviceCloud* resident = nullptr) override;
+
+ private:
+  CpuSurfaceCorrespondence closest_;
+  TriangleMesh surface_;
+  std::vector<Vec3> offsets_;
+};
+
+class GpuMedialAxis final : public MedialAxisStage {
+ public:
+  GpuMedialAxis(gpu::Context& context, MedialShape shape, SurfacePruneOptions prune = {}, MedialAxisOptions medial = {});
+  void set_shape(const TriangleMesh& shape, const std::vector<Vec3>& offsets) override;
+  MedialStageResult run(const PointCloud& cloud, DeviceCloud* resident = nullptr) override;
+
+ private:
+  gpu::Context& context_;
+  GpuSurfaceCorrespondence closest_;
+  gpu::ComputePipeline sample_, slice_;
+  std::vector<double> offsets_;  // dvec4 per vertex: offset, axial s
+  std::optional<gpu::Buffer> points_, offsets_buffer_, parameters_, samples_, slice_of_, counts_, members_,
+      residuals_, slices_, kept_;
+};
 
 }  // namespace sb

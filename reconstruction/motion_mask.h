@@ -65,8 +65,8 @@ class GpuMotionMask final : public MotionMaskStage {
  private:
   MotionMaskOptions options_;
   gpu::Context& context_;
-  gpu::ComputePipeline pipeline_;
-  std::optional<gpu::Buffer> previous_, current_, mask_;
+  gpu::ComputePipeline pipeline_, bits_pipeline_;
+  std::optional<gpu::Buffer> previous_, current_, mask_, bits_;
 };
 
 struct PruneResult {

@@ -357,11 +357,19 @@ CorrespondenceResult EmbreeClosestPoint::run(const std::vector<Vec3>& points, co
 
 // ---- Second pruning ------------------------------------------------------------------------
 
+std::string prune_failure(std::size_t points, std::size_t kept, const SurfacePruneOptions& options) {
+  if (points == 0) return "surface prune: empty cloud (the stick is out of view)";
+  if (kept >= options.min_points) return "";
+  return "surface prune: " + std::to_string(kept) + " points within " + std::to_string(options.max_distance * 1000) +
+         " mm of the template (fewer than " + std::to_string(options.min_points) +
+         "): the stick is out of view or the pose is lost";
+}
+
 SurfacePruneResult SurfacePrune::run(const PointCloud& cloud, const RigidPose& pose, DeviceCloud* resident) {
   const auto start = Clock::now();
   SurfacePruneResult result;
   if (cloud.points.empty()) {
-    result.failure = "surface prune: empty cloud (the stick is out of view)";
+    result.failure = prune_failure(0, 0, options_);
     result.wall_ms = ms_since(start);
     return result;
   }
@@ -378,12 +386,8 @@ SurfacePruneResult SurfacePrune::run(const PointCloud& cloud, const RigidPose& p
     if (cloud.has_pixels()) result.cloud.pixels.push_back(cloud.pixels[i]);
     result.surface.push_back(s);
   }
-  result.ok = result.kept.size() >= options_.min_points;
-  if (!result.ok) {
-    result.failure = "surface prune: " + std::to_string(result.kept.size()) + " points within " +
-                     std::to_string(options_.max_distance * 1000) + " mm of the template (fewer than " +
-                     std::to_string(options_.min_points) + "): the stick is out of view or the pose is lost";
-  }
+  result.failure = prune_failure(cloud.size(), result.kept.size(), options_);
+  result.ok = result.failure.empty();
   result.wall_ms = ms_since(start);
   return result;
 }

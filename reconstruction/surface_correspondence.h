@@ -191,6 +191,16 @@ class GpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
   void set_surface(const TriangleMesh& surface) override { surface_.set(surface); }
   CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose, DeviceCloud* resident = nullptr,
                            double within = std::numeric_limits<double>::infinity()) override;
+  // The search recorded into `batch` (the points and the surface's positions up, if needed):
+  // the buffers of the points and of the answers (2 dvec4 a point,
+  // compute_shaders/surface_correspondence.h), for a stage that goes on from them on the device.
+  struct Recorded {
+    gpu::Buffer& points;   // dvec4 a point, as the search read them
+    gpu::Buffer& closest;
+  };
+  Recorded record(gpu::Batch& batch, const std::vector<Vec3>& points, const RigidPose& pose, DeviceCloud* resident);
+  const GpuSurface& surface() const { return surface_; }
+  GpuSurface& surface() { return surface_; }
 
  private:
   gpu::Context& context_;
@@ -214,6 +224,9 @@ struct SurfacePruneResult {
   double wall_ms = 0.0;
   std::optional<double> gpu_ms;
 };
+
+// Why an empty cloud, or too few kept points of it, fail the frame; empty where `kept` is enough.
+std::string prune_failure(std::size_t points, std::size_t kept, const SurfacePruneOptions& options);
 
 // Second pruning over any correspondence stage: CpuSurfaceCorrespondence (the cpu backend's),
 // the GPU shader, or EmbreeClosestPoint (the tests' exact reference).

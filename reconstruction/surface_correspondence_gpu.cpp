@@ -82,38 +82,41 @@ GpuSurfaceCorrespondence::GpuSurfaceCorrespondence(gpu::Context& context, std::u
       pipeline_(context, {shaders::surface_correspondence(), 7, sizeof(CorrespondencePush), workgroup_size}),
       surface_(context) {}
 
-CorrespondenceResult GpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose,
-                                                   DeviceCloud* resident, double) {
-  const auto start = Clock::now();
+GpuSurfaceCorrespondence::Recorded GpuSurfaceCorrespondence::record(gpu::Batch& batch, const std::vector<Vec3>& points, const RigidPose& pose,
+                                              DeviceCloud* resident) {
   if (surface_.vertex_count() == 0) throw std::logic_error("GpuSurfaceCorrespondence: set_surface first");
-  CorrespondenceResult result;
-  if (points.empty()) return result;
   if (points.size() >= std::numeric_limits<std::int32_t>::max() / 2)
     throw std::invalid_argument("gpu correspondence: too many points");
   if (resident && resident->size() != points.size())
     throw std::logic_error("GpuSurfaceCorrespondence: the resident cloud is another cloud");
   const std::vector<double> pose_data = detail::pose_doubles(pose);
-  std::vector<double> closest(8 * points.size());
   gpu::Buffer& point_buffer =
       resident ? resident->buffer() : gpu::ensure_capacity(context_, points_, 4 * points.size() * sizeof(double));
   gpu::Buffer& pose_buffer = gpu::ensure_capacity(context_, pose_, pose_data.size() * sizeof(double));
-  gpu::Buffer& closest_buffer = gpu::ensure_capacity(context_, closest_, closest.size() * sizeof(double));
+  gpu::Buffer& closest_buffer = gpu::ensure_capacity(context_, closest_, 8 * points.size() * sizeof(double));
   const CorrespondencePush push{static_cast<std::uint32_t>(points.size()),
                                 static_cast<std::uint32_t>(surface_.vertex_count())};
-  gpu::Batch batch(context_);
   surface_.upload_positions(batch);
   if (resident)
     resident->upload(batch);
   else
     batch.upload<double>(point_buffer, detail::to_dvec4s(points));
-  const gpu::BatchTimings timings =
-      batch.upload<double>(pose_buffer, pose_data)
-          .dispatch_1d(pipeline_,
-                       {point_buffer, surface_.vertices(), surface_.triangles(), surface_.ring_offsets(),
-                        surface_.ring_triangles(), pose_buffer, closest_buffer},
-                       push, push.point_count, "surface_correspondence")
-          .download(closest_buffer, closest)
-          .submit();
+  batch.upload<double>(pose_buffer, pose_data)
+      .dispatch_1d(pipeline_,
+                   {point_buffer, surface_.vertices(), surface_.triangles(), surface_.ring_offsets(),
+                    surface_.ring_triangles(), pose_buffer, closest_buffer},
+                   push, push.point_count, "surface_correspondence");
+  return {point_buffer, closest_buffer};
+}
+
+CorrespondenceResult GpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose,
+                                                   DeviceCloud* resident, double) {
+  const auto start = Clock::now();
+  CorrespondenceResult result;
+  if (points.empty()) return result;
+  std::vector<double> closest(8 * points.size());
+  gpu::Batch batch(context_);
+  const gpu::BatchTimings timings = batch.download(record(batch, points, pose, resident).closest, closest).submit();
   result.closest.resize(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     const double* c = &closest[8 * i];

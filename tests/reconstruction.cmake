@@ -25,6 +25,10 @@ stickbend_add_test(surface_correspondence_gpu_test
   SOURCES surface_correspondence_gpu_test.cpp
   LIBS stickbend_reconstruction stickbend_template opencv_imgproc
   LABELS gpu reconstruction)
+stickbend_add_test(medial_axis_gpu_test
+  SOURCES medial_axis_gpu_test.cpp
+  LIBS stickbend_reconstruction stickbend_template opencv_imgproc
+  LABELS gpu reconstruction)
 stickbend_add_test(icp_gpu_test
   SOURCES icp_gpu_test.cpp
   LIBS stickbend_reconstruction stickbend_template opencv_imgproc

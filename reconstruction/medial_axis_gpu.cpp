@@ -1,0 +1,102 @@
+#include <stdexcept>
+
+#include "compute_shaders/medial_axis.h"
+#include "embedded_shaders.h"
+#include "geometry/stats.h"
+#include "reconstruction/internal.h"
+#include "reconstruction/medial_axis.h"
+#include "runtime/batch.h"
+
+namespace sb {
+
+using detail::Clock;
+
+GpuMedialAxis::GpuMedialAxis(gpu::Context& context, MedialShape shape, SurfacePruneOptions prune, MedialAxisOptions medial)
+    : MedialAxisStage(std::move(shape), prune, medial), context_(context), closest_(context),
+      sample_(context, {shaders::medial_sample(), MEDIAL_BINDING_COUNT, sizeof(MedialPush), MEDIAL_WORKGROUP}),
+      slice_(context, {shaders::medial_slice(), MEDIAL_BINDING_COUNT, sizeof(MedialPush), MEDIAL_WORKGROUP}) {}
+
+void GpuMedialAxis::set_shape(const TriangleMesh& shape, const std::vector<Vec3>& offsets) {
+  check_shape(shape, offsets);
+  closest_.set_surface(shape);
+  offsets_ = detail::to_dvec4s(offsets);
+  for (std::size_t v = 0; v < shape_.axial_s.size(); ++v) offsets_[4 * v + 3] = shape_.axial_s[v];
+}
+
+MedialStageResult GpuMedialAxis::run(const PointCloud& cloud, DeviceCloud* resident) {
+  const auto start = Clock::now();
+  MedialStageResult result;
+  SurfacePruneResult& prune = result.prune;
+  const std::size_t n = cloud.points.size();
+  if (n == 0 || offsets_.empty()) {
+    if (offsets_.empty()) throw std::logic_error("GpuMedialAxis: set_shape first");
+    prune.failure = prune_failure(0, 0, prune_);
+    prune.wall_ms = ms_since(start);
+    return result;
+  }
+  const detail::SliceRange range = detail::slice_range(shape_.shaft_length, medial_);
+  const MedialPush push{static_cast<std::uint32_t>(n), static_cast<std::uint32_t>(range.count),
+                        static_cast<std::uint32_t>((n + 31) / 32)};
+  std::vector<double> parameters(MEDIAL_PARAMETER_COUNT);
+  parameters[MEDIAL_MAX_DISTANCE] = prune_.max_distance;
+  parameters[MEDIAL_S0] = range.s0;
+  parameters[MEDIAL_S1] = range.s1;
+  parameters[MEDIAL_SLICE_LENGTH] = range.length;
+  parameters[MEDIAL_PRIOR_WEIGHT] = medial_.prior_weight;
+  const std::vector<std::uint32_t> zero_counts(range.count, 0u);
+  std::vector<std::uint32_t> kept_bits(push.word_count);
+  std::vector<double> slice_data(8 * range.count);
+
+  const auto buffer = [&](std::optional<gpu::Buffer>& b, std::size_t bytes) -> gpu::Buffer& {
+    return gpu::ensure_capacity(context_, b, bytes);
+  };
+  gpu::Batch batch(context_);
+  const GpuSurfaceCorrespondence::Recorded closest = closest_.record(batch, cloud.points, RigidPose{}, resident);
+  GpuSurface& surface = closest_.surface();
+  gpu::Buffer& offsets = buffer(offsets_buffer_, offsets_.size() * sizeof(double));
+  gpu::Buffer& parameter_buffer = buffer(parameters_, parameters.size() * sizeof(double));
+  gpu::Buffer& counts = buffer(counts_, zero_counts.size() * sizeof(std::uint32_t));
+  gpu::Buffer& slices = buffer(slices_, slice_data.size() * sizeof(double));
+  gpu::Buffer& kept = buffer(kept_, kept_bits.size() * sizeof(std::uint32_t));
+  const std::initializer_list<std::reference_wrapper<gpu::Buffer>> bindings = {
+      closest.points, surface.vertices(), surface.triangles(), offsets, closest.closest, parameter_buffer,
+      buffer(samples_, 12 * n * sizeof(double)), buffer(slice_of_, n * sizeof(std::uint32_t)), counts,
+      buffer(members_, n * sizeof(std::uint32_t)), buffer(residuals_, n * sizeof(double)), slices, kept};
+  const gpu::BatchTimings timings =
+      batch.upload<double>(offsets, offsets_)
+          .upload<double>(parameter_buffer, parameters)
+          .upload<std::uint32_t>(counts, zero_counts)
+          .dispatch_1d(sample_, bindings, push, push.point_count, "medial_sample")
+          .dispatch_1d(slice_, bindings, push, (push.slice_count + 1) * MEDIAL_WORKGROUP, "medial_slice")
+          .download(kept, kept_bits)
+          .download(slices, slice_data)
+          .submit();
+  for (const gpu::DispatchTiming& d : timings.gpu_timestamps ? timings.dispatches : std::vector<gpu::DispatchTiming>{}) {
+    std::optional<double>& total = d.label == "surface_correspondence" ? prune.gpu_ms : result.medial_gpu_ms;
+    total = total.value_or(0) + d.gpu_ms();
+  }
+
+  for (std::size_t i = 0; i < n; ++i) {
+    if (((kept_bits[i / 32] >> (i % 32)) & 1u) == 0) continue;
+    prune.kept.push_back(static_cast<std::uint32_t>(i));
+    prune.cloud.points.push_back(cloud.points[i]);
+    if (cloud.has_pixels()) prune.cloud.pixels.push_back(cloud.pixels[i]);
+  }
+  prune.failure = prune_failure(n, prune.kept.size(), prune_);
+  prune.ok = prune.failure.empty();
+  if (prune.ok) {
+    std::vector<MedialSlice> fitted(range.count);
+    for (std::size_t k = 0; k < range.count; ++k) {
+      const double* d = &slice_data[8 * k];
+      fitted[k].s = range.centre(k);
+      fitted[k].point = {d[0], d[1], d[2]};
+      fitted[k].count = static_cast<std::size_t>(d[3]);
+      fitted[k].spread = d[4];
+    }
+    result.medial = keep_slices(std::move(fitted), medial_);
+  }
+  prune.wall_ms = ms_since(start);
+  return result;
+}
+
+}  // namespace sb

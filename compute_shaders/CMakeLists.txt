@@ -7,9 +7,11 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
     surface_correspondence.comp
     medial_sample.comp
     medial_slice.comp
+    medial_curve_input.comp
     icp.comp
     icp_update.comp
     curve_ransac.comp
+    curve_ransac_draw.comp
     curve_ransac_select.comp
     fem_rotations.comp
     fem_preconditioner.comp

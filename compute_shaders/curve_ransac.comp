@@ -5,6 +5,7 @@
 #include "curve_ransac.h"
 
 layout(std430, binding = CURVE_BINDING_POINTS) readonly buffer Points { vec4 points[]; };
+layout(std430, binding = CURVE_BINDING_COUNT) readonly buffer Count { uint point_count; };
 layout(std430, binding = CURVE_BINDING_SAMPLES) readonly buffer Samples { uint samples[]; };
 layout(std430, binding = CURVE_BINDING_SCORES) writeonly buffer Scores { uint scores[]; };
 layout(std430, binding = CURVE_BINDING_PARTIALS) writeonly buffer Partials { uvec2 partials[]; };
@@ -15,6 +16,7 @@ layout(std430, binding = CURVE_BINDING_PARTIALS) writeonly buffer Partials { uve
 shared uint group_best;
 
 uint score(uint h) {
+  if (point_count < CURVE_SAMPLE_SIZE) return 0u;
   precise float s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0;
   precise vec3 t0 = vec3(0.0), t1 = vec3(0.0), t2 = vec3(0.0);
   for (uint k = 0u; k < CURVE_SAMPLE_SIZE; ++k) {
@@ -43,7 +45,7 @@ uint score(uint h) {
   precise const vec3 cc = t0 * a02 + t1 * a12 + t2 * a22;
   precise const float limit = pc.tolerance_squared * (det * det);
   uint inliers = 0u;
-  for (uint j = 0u; j < pc.point_count; ++j) {
+  for (uint j = 0u; j < point_count; ++j) {
     const vec4 p = points[j];
     precise const float u = p.x;
     precise const vec3 e = p.yzw * det - (ca + cb * u + cc * (u * u));

@@ -1,8 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // See curve_ransac.h: one workgroup keeps the best of curve_ransac.comp's per-workgroup bests
-// (each lane a strided share, then a tree over the lanes), then writes it with its sample (the
-// uploaded one).
+// (each lane a strided share, then a tree over the lanes), then writes it with its sample (as
+// curve_ransac_draw.comp drew it).
 #include "grid.glsl"
 #include "curve_ransac.h"
 

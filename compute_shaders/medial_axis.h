@@ -8,8 +8,12 @@
 //     least-squares point of their planes, the residuals' median, the trimmed fit and its
 //     spread; every sum strided over the lanes, then a tree: a fixed order, no float atomics.
 //     The workgroup after the last slice packs the kept flags into bits for the host.
-// What comes back: the bits (a point's index says which host point it is) and two dvec4s a
-// slice; the closest points and the samples stay on the device.
+//   medial_curve_input.comp, where the curve's RANSAC follows in the same submission: the
+//     kept slices' points as sb::make_curve_problem centres them (one invocation, the sums in
+//     slice order, `precise`: no contraction, so the host's doubles come out the same), and
+//     their count, for curve_ransac_draw.comp and the rest (curve_ransac.h).
+// What comes back: the bits (a point's index says which host point it is), two dvec4s a
+// slice and the curve's winner; the closest points and the samples stay on the device.
 #ifndef SB_MEDIAL_AXIS_H
 #define SB_MEDIAL_AXIS_H
 #include "interface.h"
@@ -29,7 +33,9 @@ SB_CONSTANT(MEDIAL_BINDING_MEMBERS, 9)     // uint per sliced point: slice by sl
 SB_CONSTANT(MEDIAL_BINDING_RESIDUALS, 10)  // double per sliced point, as the members
 SB_CONSTANT(MEDIAL_BINDING_SLICES, 11)     // 2 dvec4 per slice: (point, count), (spread, 0, 0, 0)
 SB_CONSTANT(MEDIAL_BINDING_KEPT, 12)       // uint words: bit i % 32 of word i / 32 set where point i is kept
-SB_CONSTANT(MEDIAL_BINDING_COUNT, 13)
+SB_CONSTANT(MEDIAL_BINDING_CURVE_POINTS, 13)  // vec4 (u, x, y, z) per kept slice: the curve's input
+SB_CONSTANT(MEDIAL_BINDING_CURVE_COUNT, 14)   // uint: how many
+SB_CONSTANT(MEDIAL_BINDING_COUNT, 15)
 
 SB_CONSTANT(MEDIAL_UNSLICED, 0xfffffffeu)  // kept, outside the sliced range (or not finite)
 SB_CONSTANT(MEDIAL_DROPPED, 0xffffffffu)   // not kept
@@ -40,7 +46,10 @@ SB_CONSTANT(MEDIAL_S0, 1)             // first sliced s: start_margin
 SB_CONSTANT(MEDIAL_S1, 2)             // end of the sliced range: shaft length - end_margin
 SB_CONSTANT(MEDIAL_SLICE_LENGTH, 3)
 SB_CONSTANT(MEDIAL_PRIOR_WEIGHT, 4)
-SB_CONSTANT(MEDIAL_PARAMETER_COUNT, 5)
+SB_CONSTANT(MEDIAL_MIN_SLICE_POINTS, 5)   // a slice is kept with at least this many points ...
+SB_CONSTANT(MEDIAL_MAX_SLICE_SPREAD, 6)   // ... and a spread at most this (sb::keep_slices)
+SB_CONSTANT(MEDIAL_CURVE_HALF_LENGTH_MIN, 7)  // make_curve_problem's least half length
+SB_CONSTANT(MEDIAL_PARAMETER_COUNT, 8)
 
 SB_PUSH_CONSTANTS_BEGIN(MedialPush)
   uint point_count;

@@ -84,9 +84,11 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
     s.motion = std::move(motion);
     s.moving_points = std::make_unique<DeviceCloud>(*context);
     s.icp = std::make_unique<GpuIcp>(*context, options_.icp);
+    // The curve's RANSAC scored in the same submission as the medial axis; s.curve then refits.
+    auto curve = std::make_unique<GpuCurveRansac>(*context, options_.curve);
     s.medial = std::make_unique<GpuMedialAxis>(*context, MedialShape{s.axial.s, s.axis.length}, options_.prune,
-                                               options_.medial);
-    s.curve = std::make_unique<GpuCurveRansac>(*context, options_.curve);
+                                               options_.medial, curve.get());
+    s.curve = std::move(curve);
   } else {
     s.motion = std::make_unique<CpuMotionMask>(options_.motion);
     s.icp = std::make_unique<CpuIcp>(options_.icp);
@@ -282,7 +284,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.medial_slices = medial.points.size();
     if (!medial.ok) return fail("medial axis", medial.failure);
 
-    const CurveRansacResult curve = s.curve->run(medial.s, medial.points);
+    const CurveRansacResult curve = s.curve->run(medial.s, medial.points, near.curve);
     r.ms["curve"] += curve.wall_ms;
     gpu_time("curve", curve.gpu_ms);
     r.ransac_inliers = curve.best_inliers;

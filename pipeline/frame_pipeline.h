@@ -3,12 +3,12 @@
 // and a bend search, second pruning against that shape, medial axis, RANSAC curve, the FEM
 // bend step and a final rigid alignment. The same sequence runs on either backend: `cpu` uses
 // the CPU references, `gpu` the compute-shader stages (motion mask, ICP with all its iterations
-// and the final alignment, the second pruning with the medial axis's slicing, curve scoring;
-// the bend solve where PipelineOptions::gpu_bend_solver asks; stereo where
+// and the final alignment, the second pruning with the medial axis's slicing and the curve's
+// RANSAC; the bend solve where PipelineOptions::gpu_bend_solver asks; stereo where
 // PipelineOptions::stereo_method gives SGM, gated there by the motion mask), each one
 // submission, with the moving cloud kept on the device for ICP and the second prunings
-// (DeviceCloud); the global alignment (Open3D), the bend search and the medial offsets
-// (deformed_offsets) are CPU on both.
+// (DeviceCloud); the global alignment (Open3D), the bend search, the medial offsets
+// (deformed_offsets), the curve's refit and the FEM's reference are CPU on both.
 #pragma once
 
 #include <opencv2/core/mat.hpp>

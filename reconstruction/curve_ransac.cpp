@@ -5,24 +5,40 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
-#include <random>
 
 #include "compute_shaders/curve_ransac.h"
+#include "geometry/philox.h"
 #include "geometry/stats.h"
 #include "reconstruction/internal.h"
 
 namespace sb {
 
-std::size_t CurveProblem::hypotheses() const { return samples.size() / CURVE_SAMPLE_SIZE; }
+float curve_tolerance_squared(const CurveRansacOptions& options) {
+  return static_cast<float>(options.inlier_distance * options.inlier_distance);
+}
+
+void draw_curve_sample(std::uint64_t seed, std::uint32_t hypothesis, std::uint32_t point_count, std::uint32_t* out) {
+  const PhiloxKey key{static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed >> 32)};
+  const auto fresh = [&](std::size_t k, std::uint32_t v) { return std::find(out, out + k, v) == out + k; };
+  std::size_t k = 0;
+  PhiloxCounter block{};
+  for (std::uint32_t draw = 0; draw < CURVE_MAX_DRAWS && k < CURVE_SAMPLE_SIZE; ++draw) {
+    if (draw % 4 == 0) block = philox4x32_10({hypothesis, draw / 4, 0, 0}, key);
+    const auto v = static_cast<std::uint32_t>((std::uint64_t{block[draw % 4]} * point_count) >> 32);
+    if (fresh(k, v)) out[k++] = v;
+  }
+  for (std::uint32_t v = 0; k < CURVE_SAMPLE_SIZE; ++v)
+    if (fresh(k, v)) out[k++] = v;
+}
 
 CurveProblem make_curve_problem(const std::vector<double>& s, const std::vector<Vec3>& points,
-                                const CurveRansacOptions& options) {
+                                const CurveRansacOptions& options, bool draw_samples) {
   CurveProblem p;
   const std::size_t n = points.size();
   if (n == 0) return p;
   const auto [lo, hi] = std::minmax_element(s.begin(), s.end());
   p.centre = 0.5 * (*lo + *hi);
-  p.half_length = std::max(0.5 * (*hi - *lo), 1e-6);
+  p.half_length = std::max(0.5 * (*hi - *lo), kCurveMinHalfLength);
   for (const Vec3& x : points) p.origin += x;
   p.origin /= static_cast<double>(n);
   p.data.resize(4 * n);
@@ -31,22 +47,14 @@ CurveProblem make_curve_problem(const std::vector<double>& s, const std::vector<
     p.data[4 * i] = static_cast<float>((s[i] - p.centre) / p.half_length);
     for (int k = 0; k < 3; ++k) p.data[4 * i + 1 + static_cast<std::size_t>(k)] = static_cast<float>(x[k]);
   }
-  p.tolerance_squared = static_cast<float>(options.inlier_distance * options.inlier_distance);
-  p.min_determinant = 1e-6f;
-  // Samples: 6 distinct indices per hypothesis, by rejection, from one seeded generator.
-  if (n >= CURVE_SAMPLE_SIZE) {
-    std::mt19937_64 rng(options.seed);
-    std::uniform_int_distribution<std::uint32_t> pick(0, static_cast<std::uint32_t>(n - 1));
-    p.samples.resize(static_cast<std::size_t>(options.hypotheses) * CURVE_SAMPLE_SIZE);
-    for (std::size_t h = 0; h < static_cast<std::size_t>(options.hypotheses); ++h) {
-      std::uint32_t* out = &p.samples[h * CURVE_SAMPLE_SIZE];
-      for (std::size_t k = 0; k < CURVE_SAMPLE_SIZE; ++k) {
-        std::uint32_t v = 0;
-        do v = pick(rng);
-        while (std::find(out, out + k, v) != out + k);
-        out[k] = v;
-      }
-    }
+  p.tolerance_squared = curve_tolerance_squared(options);
+  p.min_determinant = kCurveMinDeterminant;
+  p.seed = options.seed;
+  if (n >= CURVE_SAMPLE_SIZE) p.hypothesis_count = static_cast<std::size_t>(std::max(0, options.hypotheses));
+  if (draw_samples) {
+    p.samples.resize(p.hypothesis_count * CURVE_SAMPLE_SIZE);
+    for (std::size_t h = 0; h < p.hypothesis_count; ++h)
+      draw_curve_sample(p.seed, static_cast<std::uint32_t>(h), static_cast<std::uint32_t>(n), &p.samples[h * CURVE_SAMPLE_SIZE]);
   }
   return p;
 }
@@ -143,7 +151,8 @@ double curve_distance(const CurveProblem& p, const QuadraticCurve& c, std::size_
 
 }  // namespace
 
-CurveRansacResult CurveRansacStage::run(const std::vector<double>& s, const std::vector<Vec3>& points) {
+CurveRansacResult CurveRansacStage::run(const std::vector<double>& s, const std::vector<Vec3>& points,
+                                        const std::optional<CurveChoice>& chosen) {
   const auto start = detail::Clock::now();
   CurveRansacResult result;
   const auto done = [&](std::string failure) {
@@ -158,8 +167,15 @@ CurveRansacResult CurveRansacStage::run(const std::vector<double>& s, const std:
   for (std::size_t i = 0; i < points.size(); ++i)
     if (!points[i].allFinite() || !std::isfinite(s[i])) return done("curve: non-finite medial point");
   // No hypotheses: no winner and 0 inliers, so the frame fails below.
-  const CurveProblem problem = make_curve_problem(s, points, options_);
-  if (problem.hypotheses() > 0) choose(problem, result);
+  const CurveProblem problem = make_curve_problem(s, points, options_, !chosen && !draws_samples());
+  if (chosen) {
+    result.best_hypothesis = chosen->hypothesis;
+    result.best_inliers = chosen->inliers;
+    result.best_sample = chosen->sample;
+    result.gpu_ms = chosen->gpu_ms;
+  } else if (problem.hypotheses() > 0) {
+    choose(problem, result);
+  }
   if (result.best_inliers < options_.min_inliers)
     return done("curve: best hypothesis has " + std::to_string(result.best_inliers) + " inliers");
   // Refit on the winner's inliers (double), then once more on the refitted curve's inliers.

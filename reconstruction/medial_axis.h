@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "geometry/types.h"
+#include "reconstruction/curve_ransac.h"
 #include "reconstruction/surface_correspondence.h"
 #include "runtime/buffer.h"
 #include "runtime/pipeline.h"
@@ -115,6 +116,9 @@ struct MedialStageResult {
   SurfacePruneResult prune;
   MedialAxisResult medial;  // run only where the pruning kept enough points
   std::optional<double> medial_gpu_ms;
+  // The curve RANSAC's winner on the medial points, where the stage scored it too (GpuMedialAxis
+  // with a GpuCurveRansac): CurveRansacStage::run then only refits.
+  std::optional<CurveChoice> curve;
 };
 
 class MedialAxisStage {
@@ -149,19 +153,23 @@ class CpuMedialAxis final : public MedialAxisStage {
   std::vector<Vec3> offsets_;
 };
 
+// With `curve` (which must outlive it), the curve RANSAC's draw, scores and choice follow in
+// the same submission, on the kept slices as the device has them; `curve`'s run() then refits.
 class GpuMedialAxis final : public MedialAxisStage {
  public:
-  GpuMedialAxis(gpu::Context& context, MedialShape shape, SurfacePruneOptions prune = {}, MedialAxisOptions medial = {});
+  GpuMedialAxis(gpu::Context& context, MedialShape shape, SurfacePruneOptions prune = {}, MedialAxisOptions medial = {},
+                GpuCurveRansac* curve = nullptr);
   void set_shape(const TriangleMesh& shape, const std::vector<Vec3>& offsets) override;
   MedialStageResult run(const PointCloud& cloud, DeviceCloud* resident = nullptr) override;
 
  private:
   gpu::Context& context_;
   GpuSurfaceCorrespondence closest_;
-  gpu::ComputePipeline sample_, slice_;
+  gpu::ComputePipeline sample_, slice_, curve_input_;
+  GpuCurveRansac* curve_;
   std::vector<double> offsets_;  // dvec4 per vertex: offset, axial s
   std::optional<gpu::Buffer> points_, offsets_buffer_, parameters_, samples_, slice_of_, counts_, members_,
-      residuals_, slices_, kept_;
+      residuals_, slices_, kept_, curve_points_, curve_count_;
 };
 
 }  // namespace sb

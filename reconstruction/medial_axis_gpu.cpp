@@ -1,5 +1,6 @@
 #include <stdexcept>
 
+#include "compute_shaders/curve_ransac.h"
 #include "compute_shaders/medial_axis.h"
 #include "embedded_shaders.h"
 #include "geometry/stats.h"
@@ -11,10 +12,13 @@ namespace sb {
 
 using detail::Clock;
 
-GpuMedialAxis::GpuMedialAxis(gpu::Context& context, MedialShape shape, SurfacePruneOptions prune, MedialAxisOptions medial)
+GpuMedialAxis::GpuMedialAxis(gpu::Context& context, MedialShape shape, SurfacePruneOptions prune, MedialAxisOptions medial,
+                             GpuCurveRansac* curve)
     : MedialAxisStage(std::move(shape), prune, medial), context_(context), closest_(context),
       sample_(context, {shaders::medial_sample(), MEDIAL_BINDING_COUNT, sizeof(MedialPush), MEDIAL_WORKGROUP}),
-      slice_(context, {shaders::medial_slice(), MEDIAL_BINDING_COUNT, sizeof(MedialPush), MEDIAL_WORKGROUP}) {}
+      slice_(context, {shaders::medial_slice(), MEDIAL_BINDING_COUNT, sizeof(MedialPush), MEDIAL_WORKGROUP}),
+      curve_input_(context, {shaders::medial_curve_input(), MEDIAL_BINDING_COUNT, sizeof(MedialPush), MEDIAL_WORKGROUP}),
+      curve_(curve) {}
 
 void GpuMedialAxis::set_shape(const TriangleMesh& shape, const std::vector<Vec3>& offsets) {
   check_shape(shape, offsets);
@@ -43,6 +47,9 @@ MedialStageResult GpuMedialAxis::run(const PointCloud& cloud, DeviceCloud* resid
   parameters[MEDIAL_S1] = range.s1;
   parameters[MEDIAL_SLICE_LENGTH] = range.length;
   parameters[MEDIAL_PRIOR_WEIGHT] = medial_.prior_weight;
+  parameters[MEDIAL_MIN_SLICE_POINTS] = static_cast<double>(medial_.min_slice_points);
+  parameters[MEDIAL_MAX_SLICE_SPREAD] = medial_.max_slice_spread;
+  parameters[MEDIAL_CURVE_HALF_LENGTH_MIN] = kCurveMinHalfLength;
   const std::vector<std::uint32_t> zero_counts(range.count, 0u);
   std::vector<std::uint32_t> kept_bits(push.word_count);
   std::vector<double> slice_data(8 * range.count);
@@ -58,21 +65,31 @@ MedialStageResult GpuMedialAxis::run(const PointCloud& cloud, DeviceCloud* resid
   gpu::Buffer& counts = buffer(counts_, zero_counts.size() * sizeof(std::uint32_t));
   gpu::Buffer& slices = buffer(slices_, slice_data.size() * sizeof(double));
   gpu::Buffer& kept = buffer(kept_, kept_bits.size() * sizeof(std::uint32_t));
+  gpu::Buffer& curve_points = buffer(curve_points_, range.count * 4 * sizeof(float));
+  gpu::Buffer& curve_count = buffer(curve_count_, sizeof(std::uint32_t));
   const std::initializer_list<std::reference_wrapper<gpu::Buffer>> bindings = {
       closest.points, surface.vertices(), surface.triangles(), offsets, closest.closest, parameter_buffer,
       buffer(samples_, 12 * n * sizeof(double)), buffer(slice_of_, n * sizeof(std::uint32_t)), counts,
-      buffer(members_, n * sizeof(std::uint32_t)), buffer(residuals_, n * sizeof(double)), slices, kept};
-  const gpu::BatchTimings timings =
-      batch.upload<double>(offsets, offsets_)
-          .upload<double>(parameter_buffer, parameters)
-          .upload<std::uint32_t>(counts, zero_counts)
-          .dispatch_1d(sample_, bindings, push, push.point_count, "medial_sample")
-          .dispatch_1d(slice_, bindings, push, (push.slice_count + 1) * MEDIAL_WORKGROUP, "medial_slice")
-          .download(kept, kept_bits)
-          .download(slices, slice_data)
-          .submit();
+      buffer(members_, n * sizeof(std::uint32_t)), buffer(residuals_, n * sizeof(double)), slices, kept,
+      curve_points, curve_count};
+  batch.upload<double>(offsets, offsets_)
+      .upload<double>(parameter_buffer, parameters)
+      .upload<std::uint32_t>(counts, zero_counts)
+      .dispatch_1d(sample_, bindings, push, push.point_count, "medial_sample")
+      .dispatch_1d(slice_, bindings, push, (push.slice_count + 1) * MEDIAL_WORKGROUP, "medial_slice")
+      .download(kept, kept_bits)
+      .download(slices, slice_data);
+  std::vector<std::uint32_t> curve_words(CURVE_RESULT_WORDS);
+  if (curve_) {
+    batch.dispatch_1d(curve_input_, bindings, push, 1, "medial_curve_input");
+    batch.download(curve_->record(batch, curve_points, curve_count, range.count), curve_words);
+  }
+  const gpu::BatchTimings timings = batch.submit();
+  std::optional<double> curve_gpu_ms;
   for (const gpu::DispatchTiming& d : timings.gpu_timestamps ? timings.dispatches : std::vector<gpu::DispatchTiming>{}) {
-    std::optional<double>& total = d.label == "surface_correspondence" ? prune.gpu_ms : result.medial_gpu_ms;
+    std::optional<double>& total = d.label == "surface_correspondence" ? prune.gpu_ms
+                                   : d.label.rfind("curve_", 0) == 0   ? curve_gpu_ms
+                                                                        : result.medial_gpu_ms;
     total = total.value_or(0) + d.gpu_ms();
   }
 
@@ -94,6 +111,10 @@ MedialStageResult GpuMedialAxis::run(const PointCloud& cloud, DeviceCloud* resid
       fitted[k].spread = d[4];
     }
     result.medial = keep_slices(std::move(fitted), medial_);
+    if (curve_) {
+      result.curve = GpuCurveRansac::choice(curve_words);
+      result.curve->gpu_ms = curve_gpu_ms;
+    }
   }
   prune.wall_ms = ms_since(start);
   return result;

@@ -98,9 +98,9 @@ TEST_F(CurveRansacGpu, TiesGoToTheLowestHypothesis) {
   EXPECT_GT(std::count(g.scores.begin(), g.scores.end(), g.best_inliers), 1);  // a real tie
 }
 
-// One call is one submission: up go the points (16 bytes each) and the samples (24 bytes a
-// hypothesis); back come the winner's index, count and sample (32 bytes), not the 30,000
-// scores. The winner is the one the read-back run reports.
+// One call is one submission: up go the points (16 bytes each) and their count, the samples
+// are drawn on the device; back come the winner's index, count and sample (32 bytes), not the 30,000 scores.
+// The winner is the one the read-back run reports.
 TEST_F(CurveRansacGpu, ReadsBackOnlyTheWinner) {
   std::vector<double> s;
   std::vector<Vec3> points;
@@ -114,7 +114,7 @@ TEST_F(CurveRansacGpu, ReadsBackOnlyTheWinner) {
   EXPECT_TRUE(g.scores.empty());
   EXPECT_EQ(call.submissions, 1u);
   EXPECT_EQ(call.waits, 1u);
-  EXPECT_LE(call.bytes_up, 16 * points.size() + 24 * static_cast<std::size_t>(CurveRansacOptions{}.hypotheses));
+  EXPECT_LE(call.bytes_up, 16 * points.size() + 4);
   EXPECT_LE(call.bytes_down, 64u);
   std::cout << "one call: " << call.submissions << " submission, " << call.dispatches << " dispatches, "
             << call.bytes_up << " bytes up, " << call.bytes_down << " bytes down\n";

@@ -2,8 +2,10 @@
 // of it with outliers among them.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <iostream>
 #include <random>
+#include <set>
 
 #include "reconstruction/curve_ransac.h"
 
@@ -93,6 +95,33 @@ TEST(CurveRansac, SeedMakesItRepeatable) {
 // Input it cannot fit fails with the reason: fewer than 6 points, s and points of different
 // lengths, a non-finite point, and points with no curve among them (a scatter over a metre,
 // where no hypothesis reaches min_inliers 20).
+// A hypothesis' sample: 6 distinct indices below the point count, a function of the seed and
+// the hypothesis alone (the device draws the same, curve_ransac_gpu_test), every index drawn
+// about as often; on exactly 6 points, the 6 of them.
+TEST(CurveRansac, SamplesAreDistinctAndDependOnSeedAndHypothesisAlone) {
+  std::vector<std::size_t> hits(50, 0);
+  for (std::uint32_t h = 0; h < 2000; ++h) {
+    std::array<std::uint32_t, 6> a{}, b{};
+    draw_curve_sample(7, h, 50, a.data());
+    draw_curve_sample(7, h, 50, b.data());
+    EXPECT_EQ(a, b);
+    std::set<std::uint32_t> distinct(a.begin(), a.end());
+    EXPECT_EQ(distinct.size(), 6u);
+    for (const std::uint32_t v : a) {
+      ASSERT_LT(v, 50u);
+      ++hits[v];
+    }
+  }
+  for (const std::size_t n : hits) EXPECT_NEAR(static_cast<double>(n), 2000.0 * 6 / 50, 80) << "an index drawn too rarely or too often";
+  std::array<std::uint32_t, 6> other{}, first{};
+  draw_curve_sample(7, 0, 50, first.data());
+  draw_curve_sample(8, 0, 50, other.data());
+  EXPECT_NE(first, other);
+  std::array<std::uint32_t, 6> six{};
+  draw_curve_sample(7, 3, 6, six.data());
+  EXPECT_EQ(std::set<std::uint32_t>(six.begin(), six.end()), (std::set<std::uint32_t>{0, 1, 2, 3, 4, 5}));
+}
+
 TEST(CurveRansac, UnusableInputFailsWithAReason) {
   const Samples d = noisy_curve_with_outliers();
   CpuCurveRansac stage;

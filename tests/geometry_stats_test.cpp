@@ -1,4 +1,5 @@
-// geometry/stats.h's median, the one every stage and command reports with.
+// geometry/stats.h's median, the one every stage and command reports with, and geometry/philox.h.
+#include "geometry/philox.h"
 #include "geometry/stats.h"
 
 #include <gtest/gtest.h>
@@ -21,3 +22,13 @@ TEST(Median, MeanOfTheTwoMiddleValuesOfAnEvenCount) {
 TEST(Median, NaNForNoValues) { EXPECT_TRUE(std::isnan(sb::median({}))); }
 
 }  // namespace
+
+// Random123's published known answers for Philox4x32-10 (its kat_vectors): the rounds the host
+// and the shaders (compute_shaders/philox.glsl, checked through the RANSAC parity tests) share.
+TEST(Philox, KnownAnswers) {
+  EXPECT_EQ(sb::philox4x32_10({0, 0, 0, 0}, {0, 0}), (sb::PhiloxCounter{0x6627e8d5, 0xe169c58d, 0xbc57ac4c, 0x9b00dbd8}));
+  EXPECT_EQ(sb::philox4x32_10({0xffffffff, 0xffffffff, 0xffffffff, 0xffffffff}, {0xffffffff, 0xffffffff}),
+            (sb::PhiloxCounter{0x408f276d, 0x41c83b0e, 0xa20bc7c6, 0x6d5451fd}));
+  EXPECT_EQ(sb::philox4x32_10({0x243f6a88, 0x85a308d3, 0x13198a2e, 0x03707344}, {0xa4093822, 0x299f31d0}),
+            (sb::PhiloxCounter{0xd16cfe09, 0x94fdcceb, 0x5001e420, 0x24126ea1}));
+}

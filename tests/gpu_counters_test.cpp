@@ -86,7 +86,9 @@ TEST_F(GpuCounters, EveryFrameCountsWhatReachesTheQueue) {
     // and ICP's and RANSAC's few numbers: under the 100 KB that issue 15 allows (the closest
     // points came back before, 64 bytes a moving point and pass: megabytes). Stereo here is
     // SGBM on the host (lavapipe), so no cloud comes back.
-    if (!r.global_alignment) EXPECT_LE(r.gpu_counters.at("bytes_down"), 100.0 * 1024) << "frame " << k;
+    if (!r.global_alignment) {
+      EXPECT_LE(r.gpu_counters.at("bytes_down"), 100.0 * 1024) << "frame " << k;
+    }
     std::cout << "frame " << k << (r.global_alignment ? " (global alignment)" : "") << ": "
               << after.submissions - before.submissions << " submissions, " << after.waits - before.waits
               << " waits, " << after.dispatches - before.dispatches << " dispatches, "

@@ -59,7 +59,8 @@ TEST_F(MedialAxisGpu, MatchesCpu) {
     const PosedStick posed = posed_stick(stick, pose);
     const PointCloud cloud = shaft_cloud(stick, pose, seed);
     CpuMedialAxis cpu(posed.shape);
-    GpuMedialAxis gpu_axis(context(), posed.shape);
+    GpuCurveRansac gpu_curve(context());
+    GpuMedialAxis gpu_axis(context(), posed.shape, {}, {}, &gpu_curve);
     cpu.set_shape(posed.surface, posed.offsets);
     gpu_axis.set_shape(posed.surface, posed.offsets);
     const MedialStageResult c = cpu.run(cloud), g = gpu_axis.run(cloud);
@@ -97,6 +98,18 @@ TEST_F(MedialAxisGpu, MatchesCpu) {
     EXPECT_TRUE(parity::kMedialAxis.within(0, worst_point)) << worst_point << " mm: " << parity::kMedialAxis.why;
     EXPECT_TRUE(parity::kMedialAxis.within(0, worst_spread)) << worst_spread << " mm";
     EXPECT_GE(c.medial.points.size(), 30u);
+
+    // The curve's RANSAC, scored in the same submission on the device's kept slices: the
+    // CPU's winner on the CPU's slices (parity::kCurveInliers; the input the device centres
+    // rounds as the host's: doubles without contraction, then float).
+    ASSERT_TRUE(g.curve.has_value());
+    const CurveRansacResult cc = CpuCurveRansac().run(c.medial.s, c.medial.points);
+    const CurveRansacResult gc = gpu_curve.run(g.medial.s, g.medial.points, g.curve);
+    ASSERT_TRUE(cc.ok && gc.ok) << cc.failure << gc.failure;
+    EXPECT_EQ(cc.best_hypothesis, gc.best_hypothesis);
+    EXPECT_EQ(cc.best_inliers, gc.best_inliers);
+    EXPECT_EQ(cc.best_sample, gc.best_sample);
+    EXPECT_EQ(cc.inliers, gc.inliers);
     std::cout << "medial axis, seed " << seed << ": " << cloud.size() << " points, kept " << c.prune.kept.size() << " / "
               << g.prune.kept.size() << ", " << c.medial.points.size() << " slices kept of " << c.medial.slices.size()
               << "; largest difference: point " << worst_point << " mm, spread " << worst_spread << " mm; cpu "

@@ -51,6 +51,7 @@ void add_process_command(CLI::App& app, const std::string& device) {
     std::string shot, template_dir, out, backend = "cpu", frames, markers, stereo = "auto";
     bool procedural = false, resume = false, no_final_alignment = false, gpu_fem = false;
     fem::StickConstraintWeights weights = PipelineOptions{}.weights;
+    std::uint64_t curve_seed = PipelineOptions{}.curve.seed;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("process", "Reconstruct the bending stick in every frame of a shot");
@@ -92,6 +93,10 @@ void add_process_command(CLI::App& app, const std::string& device) {
       ->check(kFinitePositive)
       ->capture_default_str();
   cmd->add_flag("--no-final-alignment", args->no_final_alignment, "skip the last rigid fit of the bent shape");
+  cmd->add_option("--curve-seed", args->curve_seed,
+                  "seed of the shaft curve's RANSAC draws (report.json records it; another seed shows how much a "
+                  "result owes to the draw)")
+      ->capture_default_str();
   cmd->callback([args, &device] {
     if (args->template_dir.empty() && !args->procedural) {
       const std::optional<std::filesystem::path> named = named_template(open_shot(args->shot));
@@ -109,6 +114,7 @@ void add_process_command(CLI::App& app, const std::string& device) {
     options.pipeline.gpu_bend_solver = args->gpu_fem;
     options.pipeline.stereo_method = stereo_method_from_string(args->stereo);
     options.pipeline.weights = args->weights;
+    options.pipeline.curve.seed = args->curve_seed;
     const StickTemplate stick =
         args->procedural ? build_template(make_procedural_stick(StickParams{})).stick : load_template(args->template_dir);
     ProgressLine progress("process");

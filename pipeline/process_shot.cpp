@@ -367,6 +367,10 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
   int resume_from = first;
   if (old) {
     check_same_run(*old, report_path, out, shot_dir, first, end, stick);
+    if (const json seed = old->value("curve_seed", json()); seed.is_number_unsigned() &&
+                                                           seed.get<std::uint64_t>() != options.pipeline.curve.seed)
+      throw FileError(report_path, "cannot resume: it was run with --curve-seed " + std::to_string(seed.get<std::uint64_t>()) +
+                                       " (give the same, or another --out)");
     for (const json& f : old->at("frames")) {
       const int k = f.at("frame").get<int>();
       if (k < first || k >= end) throw FileError(report_path, "cannot resume: it lists frame " + std::to_string(k) +
@@ -396,6 +400,7 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
                  {"device", summary.device},
                  {"bend_solver", summary.bend_solver},
                  {"stereo", summary.stereo},
+                 {"curve_seed", options.pipeline.curve.seed},
                  {"template_vertices", stick.surface.vertices.size()},
                  {"template_tets", stick.volume.tets.size()},
                  {"frame_range", {first, end}},

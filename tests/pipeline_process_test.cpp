@@ -368,7 +368,7 @@ std::string error_of(const std::function<void()>& f) {
 }
 
 // Issue 14.3: --resume continues exactly the run it finds, or refuses with the reason.
-TEST(Process, ResumeRefusesAnotherRangeShotOrTemplate) {
+TEST(Process, ResumeRefusesAnotherRangeShotTemplateOrSeed) {
   const TestShot& shot = tiny_shot();
   const fs::path out = scratch() / "tiny_out";
   ProcessOptions run;
@@ -396,6 +396,10 @@ TEST(Process, ResumeRefusesAnotherRangeShotOrTemplate) {
   moved.surface.vertices[0].x() += 0.001;
   moved.volume.vertices[0].x() += 0.001;
   EXPECT_NE(error_of([&] { process_shot(shot.dir, moved, out, resume); }).find("another template"), std::string::npos);
+
+  ProcessOptions other_seed = resume;  // another RANSAC draw would mix two runs' frames
+  other_seed.pipeline.curve.seed = 5;
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, out, other_seed); }).find("--curve-seed 1"), std::string::npos);
 
   std::ifstream in(out / "report.json");
   EXPECT_EQ(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), report)

@@ -110,11 +110,13 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     const AxialFrame axial = axial_frame(stick);
     const MedialShape medial_shape{axial.s, stick.labels.shaft_length};
     CpuMedialAxis cpu_medial(medial_shape, options.prune, options.medial);
-    GpuMedialAxis gpu_medial(*context, medial_shape, options.prune, options.medial);
     CpuIcp cpu_icp(options.icp);
     GpuIcp gpu_icp(*context, options.icp);
     CpuCurveRansac cpu_curve(options.curve);
     GpuCurveRansac gpu_curve(*context, options.curve, /*read_back_scores=*/true);  // every score compared
+    // The gpu backend's way: the curve's RANSAC in the medial axis's submission.
+    GpuCurveRansac chained_curve(*context, options.curve);
+    GpuMedialAxis gpu_medial(*context, medial_shape, options.prune, options.medial, &chained_curve);
 
     Track track_cpu, track_gpu;
     std::vector<std::string> failures;
@@ -178,6 +180,18 @@ void add_compare_command(CLI::App& app, const std::string& device) {
             medial.add(0, std::numeric_limits<double>::infinity());
           else if (slice_cpu.kept)
             medial.add(0, 1000 * (slice_cpu.point - slice_gpu.point).norm());
+        }
+        if (medial_cpu.medial.ok && medial_gpu.medial.ok) {
+          // The RANSAC scored on the device's slices against the CPU's on its own (inliers in
+          // index order on both): a different winner fails the row.
+          const CurveRansacResult on_cpu = cpu_curve.run(medial_cpu.medial.s, medial_cpu.medial.points);
+          const CurveRansacResult on_gpu =
+              chained_curve.run(medial_gpu.medial.s, medial_gpu.medial.points, medial_gpu.curve);
+          std::vector<std::uint32_t> differ;
+          std::set_symmetric_difference(on_cpu.inliers.begin(), on_cpu.inliers.end(), on_gpu.inliers.begin(),
+                                        on_gpu.inliers.end(), std::back_inserter(differ));
+          curve.add(0, on_cpu.best_hypothesis == on_gpu.best_hypothesis ? static_cast<double>(differ.size())
+                                                                        : std::numeric_limits<double>::infinity());
         }
         // ICP: this frame's kept cloud against the previous CPU shape, from the previous move.
         if (!track_cpu.shape.empty()) {

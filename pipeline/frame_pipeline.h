@@ -102,7 +102,7 @@ struct FrameResult {
   bool ok = false;
   std::string failure;       // "<stage>: <why>" when the frame failed
   std::vector<Vec3> positions;  // every template vertex, deformed and posed, camera-0 frame
-  PointCloud cloud;          // the points the shape was fitted to (after both prunings)
+  PointCloud cloud;          // the points the shape was fitted to (after both prunings); normals on the cpu backend only
   ShaftCurve curve;          // the fitted shaft axis
   std::vector<double> tet_strain;  // equivalent strain per tet
 

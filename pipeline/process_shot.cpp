@@ -230,7 +230,7 @@ void check_result_directory(const fs::path& out, const fs::path& shot_dir) {
 
 // A result may only be resumed by the run that made it: the same shot, frame range and template.
 void check_same_run(const json& old, const fs::path& report_path, const fs::path& out, const fs::path& shot_dir,
-                    int first, int end, const StickTemplate& stick) {
+                    int first, int end, const StickTemplate& stick, std::uint64_t curve_seed) {
   const auto refuse = [&](const std::string& why) {
     throw FileError(report_path, "cannot resume: " + why + "; process into another --out to start afresh");
   };
@@ -248,6 +248,9 @@ void check_same_run(const json& old, const fs::path& report_path, const fs::path
            " (give the same --frames to resume it)");
   if (old.value("template_vertices", std::size_t{0}) != stick.surface.vertices.size())
     refuse("the run was made with another template");
+  // Another RANSAC draw would mix two runs' frames (a run before the seed was recorded has none).
+  if (const json seed = old.value("curve_seed", json()); seed.is_number_unsigned() && seed.get<std::uint64_t>() != curve_seed)
+    refuse("the run was made with --curve-seed " + std::to_string(seed.get<std::uint64_t>()) + " (give the same to resume it)");
   if (fs::exists(out / "template")) {
     const StickTemplate used = load_template(out / "template");
     bool same = used.surface.triangles == stick.surface.triangles;
@@ -366,11 +369,7 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
   std::optional<LastBend> last_bend;
   int resume_from = first;
   if (old) {
-    check_same_run(*old, report_path, out, shot_dir, first, end, stick);
-    if (const json seed = old->value("curve_seed", json()); seed.is_number_unsigned() &&
-                                                           seed.get<std::uint64_t>() != options.pipeline.curve.seed)
-      throw FileError(report_path, "cannot resume: it was run with --curve-seed " + std::to_string(seed.get<std::uint64_t>()) +
-                                       " (give the same, or another --out)");
+    check_same_run(*old, report_path, out, shot_dir, first, end, stick, options.pipeline.curve.seed);
     for (const json& f : old->at("frames")) {
       const int k = f.at("frame").get<int>();
       if (k < first || k >= end) throw FileError(report_path, "cannot resume: it lists frame " + std::to_string(k) +

@@ -13,6 +13,13 @@
 
 namespace sb {
 
+void CurveRansacResult::take(const CurveChoice& chosen) {
+  best_hypothesis = chosen.hypothesis;
+  best_inliers = chosen.inliers;
+  best_sample = chosen.sample;
+  gpu_ms = chosen.gpu_ms;
+}
+
 float curve_tolerance_squared(const CurveRansacOptions& options) {
   return static_cast<float>(options.inlier_distance * options.inlier_distance);
 }
@@ -168,14 +175,10 @@ CurveRansacResult CurveRansacStage::run(const std::vector<double>& s, const std:
     if (!points[i].allFinite() || !std::isfinite(s[i])) return done("curve: non-finite medial point");
   // No hypotheses: no winner and 0 inliers, so the frame fails below.
   const CurveProblem problem = make_curve_problem(s, points, options_, !chosen && !draws_samples());
-  if (chosen) {
-    result.best_hypothesis = chosen->hypothesis;
-    result.best_inliers = chosen->inliers;
-    result.best_sample = chosen->sample;
-    result.gpu_ms = chosen->gpu_ms;
-  } else if (problem.hypotheses() > 0) {
+  if (chosen)
+    result.take(*chosen);
+  else if (problem.hypotheses() > 0)
     choose(problem, result);
-  }
   if (result.best_inliers < options_.min_inliers)
     return done("curve: best hypothesis has " + std::to_string(result.best_inliers) + " inliers");
   // Refit on the winner's inliers (double), then once more on the refitted curve's inliers.

@@ -40,6 +40,15 @@ struct QuadraticCurve {
   }
 };
 
+// The winner of a RANSAC scored elsewhere: on the device, in another stage's submission
+// (GpuMedialAxis), from the same points.
+struct CurveChoice {
+  int hypothesis = -1;
+  std::uint32_t inliers = 0;
+  std::vector<std::uint32_t> sample;  // its 6 point indices, in draw order
+  std::optional<double> gpu_ms;
+};
+
 struct CurveRansacResult {
   bool ok = false;
   std::string failure;
@@ -53,15 +62,8 @@ struct CurveRansacResult {
   std::vector<std::uint32_t> scores;
   double wall_ms = 0;
   std::optional<double> gpu_ms;
-};
-
-// The winner of a RANSAC scored elsewhere: on the device, in another stage's submission
-// (GpuMedialAxis), from the same points.
-struct CurveChoice {
-  int hypothesis = -1;
-  std::uint32_t inliers = 0;
-  std::vector<std::uint32_t> sample;  // its 6 point indices, in draw order
-  std::optional<double> gpu_ms;
+  // best_hypothesis, best_inliers, best_sample and gpu_ms from a winner picked on the device.
+  void take(const CurveChoice& chosen);
 };
 
 // What a curve RANSAC of these options scores with (CurveProblem's, and the device's push constants).

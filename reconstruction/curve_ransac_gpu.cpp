@@ -57,11 +57,9 @@ void GpuCurveRansac::choose(const CurveProblem& problem, CurveRansacResult& resu
     batch.download(*scores_, result.scores);
   }
   const gpu::BatchTimings timings = batch.submit();
-  if (timings.gpu_timestamps) result.gpu_ms = timings.total_gpu_ms();
-  const CurveChoice c = choice(words);
-  result.best_hypothesis = c.hypothesis;
-  result.best_inliers = c.inliers;
-  result.best_sample = c.sample;
+  CurveChoice chosen = choice(words);
+  if (timings.gpu_timestamps) chosen.gpu_ms = timings.total_gpu_ms();
+  result.take(chosen);
 }
 
 }  // namespace sb

@@ -185,7 +185,6 @@ CpuMedialAxis::CpuMedialAxis(MedialShape shape, SurfacePruneOptions prune, Media
 void CpuMedialAxis::set_shape(const TriangleMesh& shape, const std::vector<Vec3>& offsets) {
   check_shape(shape, offsets);
   closest_.set_surface(shape);
-  surface_ = shape;
   offsets_ = offsets;
 }
 
@@ -194,8 +193,9 @@ MedialStageResult CpuMedialAxis::run(const PointCloud& cloud, DeviceCloud*) {
   result.prune = SurfacePrune(closest_, prune_).run(cloud, RigidPose{});
   if (!result.prune.ok) return result;
   const auto start = detail::Clock::now();
+  const SurfaceModel& shape = closest_.model();
   const std::vector<MedialSample> samples = medial_samples(result.prune.cloud.points, result.prune.surface,
-                                                           surface_.triangles, surface_.vertices, shape_.axial_s, offsets_);
+                                                           shape.triangles, shape.vertices, shape_.axial_s, offsets_);
   result.medial = slice_medial_axis(samples, shape_.shaft_length, medial_);
   result.medial.wall_ms = ms_since(start);  // the samples' time too
   return result;

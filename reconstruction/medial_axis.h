@@ -148,8 +148,7 @@ class CpuMedialAxis final : public MedialAxisStage {
   MedialStageResult run(const PointCloud& cloud, DeviceCloud* resident = nullptr) override;
 
  private:
-  CpuSurfaceCorrespondence closest_;
-  TriangleMesh surface_;
+  CpuSurfaceCorrespondence closest_;  // its model() is the shape
   std::vector<Vec3> offsets_;
 };
 

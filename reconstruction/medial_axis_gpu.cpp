@@ -86,12 +86,13 @@ MedialStageResult GpuMedialAxis::run(const PointCloud& cloud, DeviceCloud* resid
   }
   const gpu::BatchTimings timings = batch.submit();
   std::optional<double> curve_gpu_ms;
-  for (const gpu::DispatchTiming& d : timings.gpu_timestamps ? timings.dispatches : std::vector<gpu::DispatchTiming>{}) {
-    std::optional<double>& total = d.label == "surface_correspondence" ? prune.gpu_ms
-                                   : d.label.rfind("curve_", 0) == 0   ? curve_gpu_ms
-                                                                        : result.medial_gpu_ms;
-    total = total.value_or(0) + d.gpu_ms();
-  }
+  if (timings.gpu_timestamps)
+    for (const gpu::DispatchTiming& d : timings.dispatches) {
+      std::optional<double>& total = d.label == "surface_correspondence" ? prune.gpu_ms
+                                     : d.label.rfind("curve_", 0) == 0   ? curve_gpu_ms
+                                                                          : result.medial_gpu_ms;
+      total = total.value_or(0) + d.gpu_ms();
+    }
 
   for (std::size_t i = 0; i < n; ++i) {
     if (((kept_bits[i / 32] >> (i % 32)) & 1u) == 0) continue;

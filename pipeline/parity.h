@@ -49,11 +49,16 @@ inline constexpr Tolerance kMedialAxis{"medial_axis", "mm", 1e-6, 0,
                                        "the same planes in another fixed order: equal up to rounding (measured 5e-11 mm)"};
 
 // ICP's pose: the same correspondences in double, its sums in another fixed order on the device.
-inline constexpr Tolerance kIcpTranslation{"icp_translation", "mm", 1e-6, 0,
-                                           "sums in another fixed order: equal up to rounding (measured 1e-12 mm)"};
-// 1e-7 deg turns the blade end, about 1 m from the butt, by under 2e-6 mm: the translation's bound.
-inline constexpr Tolerance kIcpRotation{"icp_rotation", "deg", 1e-7, 0,
-                                        "sums in another fixed order: equal up to rounding, as the translation"};
+// That rounding (1e-11 mm after one iteration) does not stay there: where the cloud holds a
+// direction weakly (the shaft's roll, its slide), the iterations overshoot back and forth along
+// it and the two sides' difference grows about 2x an iteration (measured on compare's shot:
+// 1e-11 mm at 1, 1e-6 mm at 20, 2.4e-3 mm at the cap of 30). So the pose agrees to what ICP
+// itself resolves: its stopping step, IcpOptions' translation_tolerance (1e-5 m) and
+// rotation_tolerance (1e-5 rad).
+inline constexpr Tolerance kIcpTranslation{"icp_translation", "mm", 1e-2, 0,
+                                           "rounding grown by the iterations: within ICP's stopping step, 1e-5 m"};
+inline constexpr Tolerance kIcpRotation{"icp_rotation", "deg", 5.7e-4, 0,
+                                        "likewise, within its rotation step, 1e-5 rad"};
 
 // RANSAC's scores: correctly rounded +, -, * with contraction off on both sides.
 inline constexpr Tolerance kCurveInliers{"curve_inliers", "points", 0, 0,

@@ -28,6 +28,12 @@ cv::Mat to_mono(const cv::Mat& image) {
 }
 
 cv::Mat compute_disparity(const cv::Mat& left_rectified, const cv::Mat& right_rectified, const SgbmOptions& o) {
+  // SGBM matches columns [max(0, min + num), cols + min(0, min)); with fewer than half a block
+  // of them, OpenCV 4.6 reads and writes outside its buffers (it crashed on a wide baseline's
+  // first frame): nothing can be matched there, so nothing is.
+  const int matchable = left_rectified.cols + std::min(0, o.min_disparity) - std::max(0, o.min_disparity + o.num_disparities);
+  if (matchable <= o.block_size / 2)
+    return cv::Mat(left_rectified.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
   const int area = o.block_size * o.block_size;
   cv::Ptr<cv::StereoSGBM> sgbm =
       cv::StereoSGBM::create(o.min_disparity, o.num_disparities, o.block_size, o.p1_factor * area, o.p2_factor * area,
@@ -224,22 +230,31 @@ StereoResult compute_stereo_cloud(const StereoRectification& r, const StereoCali
   const int m = o.region_margin_px;
   const int left_reach = std::max(0, sgbm.min_disparity + sgbm.num_disparities);
   const int right_reach = std::max(0, -sgbm.min_disparity);
-  const cv::Rect crop = cv::Rect(cv::Point(rect.x - left_reach - m, rect.y - m),
-                                 cv::Point(rect.br().x + right_reach + m, rect.br().y + m)) &
-                        image;
+  const cv::Rect reach(cv::Point(rect.x - left_reach - m, rect.y - m),
+                       cv::Point(rect.br().x + right_reach + m, rect.br().y + m));
+  const cv::Rect crop = reach & image;
   // Remapping through the maps' crop rectifies the crop alone: each entry names its own pixel's source.
   cv::Mat left_rect, right_rect;
   cv::remap(to_mono(left), left_rect, r.map0x(crop), r.map0y(crop), cv::INTER_LINEAR);
   cv::remap(to_mono(right), right_rect, r.map1x(crop), r.map1y(crop), cv::INTER_LINEAR);
+  // Where the reach runs past the image's side (a wide window: a long baseline, a near depth
+  // bound), both crops are widened with their edge columns repeated, so that the pixels next to
+  // the side are matched too instead of falling in SGBM's unmatched border; a match into the
+  // repeated columns is flat there and fails the left-right check.
+  const int pad_left = crop.x - reach.x, pad_right = reach.br().x - crop.br().x;
+  if (pad_left > 0 || pad_right > 0) {
+    cv::copyMakeBorder(left_rect, left_rect, 0, 0, pad_left, pad_right, cv::BORDER_REPLICATE);
+    cv::copyMakeBorder(right_rect, right_rect, 0, 0, pad_left, pad_right, cv::BORDER_REPLICATE);
+  }
   const double rectify_ms = ms_since(start);
   const auto sgbm_start = Clock::now();
   const cv::Mat matched = compute_disparity(left_rect, right_rect, sgbm);
   cv::Mat disparity;
-  if (rect == image) {
+  if (rect == image && pad_left == 0 && pad_right == 0) {
     disparity = matched;
   } else {
     disparity = cv::Mat(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
-    matched(rect - crop.tl()).copyTo(disparity(rect));
+    matched(rect - crop.tl() + cv::Point(pad_left, 0)).copyTo(disparity(rect));
   }
   const double match_ms = ms_since(sgbm_start);
   StereoResult result = reproject_disparity(r, c, disparity, o);

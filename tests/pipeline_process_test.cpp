@@ -33,12 +33,14 @@ namespace fs = std::filesystem;
 
 fs::path scratch() { return fs::path(STICKBEND_TEST_TMP) / ("pipeline_" + std::to_string(::getpid())); }
 
-// A slap shot of seed 7 at one sample a pixel (the bend starts at frame 0 and peaks at 16).
+// A slap shot of seed 7 at one sample a pixel (the bend starts at frame 0 and peaks at 16), on
+// the synthetic preset's rig unless another is given.
 struct TestShot {
   fs::path dir;
   StickTemplate stick;
 };
-TestShot make_shot(const std::string& name, int frames, std::optional<int> peak_frame) {
+TestShot make_shot(const std::string& name, int frames, std::optional<int> peak_frame, std::uint64_t seed = 7,
+                   const synth::RigParams& rig = {}) {
   static const auto stale = fs::remove_all(scratch());  // what an earlier process of this pid left
   (void)stale;
   TestShot s;
@@ -46,7 +48,8 @@ TestShot make_shot(const std::string& name, int frames, std::optional<int> peak_
   synth::SynthOptions o;
   o.frames = frames;
   o.peak_frame = peak_frame;
-  o.seed = 7;
+  o.seed = seed;
+  o.rig = rig;
   o.samples_per_pixel = 1;
   synth::synthesize_shot(o, s.dir);
   s.stick = load_template(s.dir / "truth" / "template");
@@ -136,6 +139,32 @@ TEST(Process, CpuBackendMatchesTheTruth) {
   // No frame rated ok is far off (1.53 degrees at most here; the spring-back frames 3 degrees
   // off are doubtful: their butt end is off the cloud).
   EXPECT_LE(e.worst_ok_angle_error_deg, 2.0);
+}
+
+// Issue 19 item 4: a rig unlike the preset's, its cameras 1.3 m apart (0.7), toed in more, 2.6 m
+// above the ice (0.9) and 3.2 m off (2.7). The first frames' disparity window, over the working
+// depth of 1.8 to 4.5 m, is 448 px wide, and the stick lies within that many columns of the
+// image's left side: until the crops were widened past the image, SGBM left it unmatched there
+// (every frame of this shot failed) and crashed inside OpenCV on a crop narrower than the
+// window. 12 frames of the rise, seed 8 (the README's table uses seeds no test uses).
+TEST(Process, AWideRigFromAboveMatchesTheTruth) {
+  synth::RigParams rig;
+  rig.baseline_m = 1.3;
+  rig.height_m = 2.6;
+  rig.distance_m = 3.2;
+  rig.azimuth_deg = 60;
+  const TestShot shot = make_shot("above", 12, 20, 8, rig);
+  const fs::path result = shot.dir.string() + "_cpu";
+  const ProcessSummary s = process_shot(shot.dir, shot.stick, result, {});
+  const ShotEvaluation e = evaluate_reconstruction(result, shot.dir);
+  std::cout << "max bend A-B error " << e.max_angle_ab_error_deg << ", A-C " << e.max_angle_ac_error_deg
+            << " deg; mean shaft RMS " << e.mean_shaft_rms_mm << " mm; failed " << e.failed_frames << ", doubtful "
+            << e.doubtful_frames << "\n";
+  EXPECT_EQ(s.failed_frames, 0);
+  EXPECT_EQ(e.failed_frames, 0);
+  EXPECT_LE(std::abs(e.max_angle_ab_error_deg), 1.0);  // -0.32 measured
+  EXPECT_LE(std::abs(e.max_angle_ac_error_deg), 1.0);  // -0.11
+  EXPECT_LE(e.mean_shaft_rms_mm, 6.0);                 // 4.85
 }
 
 class ProcessGpu : public gpu::testing::GpuTest {};

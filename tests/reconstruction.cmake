@@ -43,7 +43,7 @@ stickbend_add_test(sgm_gpu_test
   LABELS gpu reconstruction)
 stickbend_add_test(stereo_test
   SOURCES stereo_test.cpp
-  LIBS stickbend_reconstruction opencv_imgcodecs
+  LIBS stickbend_reconstruction opencv_imgcodecs opencv_imgproc
   LABELS cpu reconstruction)
 stickbend_add_test(sgm_test
   SOURCES sgm_test.cpp

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <limits>
@@ -104,6 +106,44 @@ TEST(Stereo, NanDisparitiesAreDroppedOrFailTheFrame) {
   const StereoResult empty = compute_stereo_cloud(r, c, cv::Mat(), cv::Mat(), o);
   EXPECT_FALSE(empty.ok);
   EXPECT_FALSE(empty.failure.empty());
+}
+
+// A window as wide as most of the image (a long baseline, a near depth bound): SGBM leaves the
+// first (min + num) columns of what it is given unmatched, so the pair is widened past the
+// image's side before matching, and a pixel there whose match lies in the other image is
+// matched. The toy rig's window over 1.8 to 4.5 m is 11 to 43 px on a 64 px image; a textured
+// plane at 2.5 m (20 px). Before the widening no pixel left of column 43 had a disparity.
+TEST(Stereo, PixelsNearTheImageSideAreMatchedUnderAWideWindow) {
+  const StereoCalibration c = toy_calibration();
+  const StereoRectification r = make_rectification(c);
+  cv::Mat left(48, 64, CV_8U), right(48, 64, CV_8U);
+  cv::RNG rng(5);
+  rng.fill(left, cv::RNG::UNIFORM, 0, 256);
+  rng.fill(right, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(left, left, cv::Size(3, 3), 0);
+  left.colRange(20, 64).copyTo(right.colRange(0, 44));  // left x is right x - 20
+  const StereoOptions o;
+  int min_disparity = 0, num_disparities = 0;
+  disparity_window(r, o, min_disparity, num_disparities);
+  ASSERT_GT(min_disparity + num_disparities, 40);  // the unmatched border would reach column 40
+  const StereoResult result = compute_stereo_cloud(r, c, left, right, o);
+  ASSERT_TRUE(result.ok) << result.failure;
+  int near_side = 0, right_there = 0;
+  for (int v = 8; v < 40; ++v)
+    for (int u = 24; u < 40; ++u) {
+      ++near_side;
+      const float d = result.disparity.at<float>(v, u);
+      right_there += std::isfinite(d) && std::abs(d - 20.0f) < 1.0f;
+    }
+  std::cout << right_there << " of " << near_side << " pixels in columns 24 to 39 at the plane's disparity\n";
+  EXPECT_GT(right_there, near_side * 8 / 10);
+
+  // Given a pair narrower than the window, SGBM itself has nothing to match: no disparity (on
+  // such a crop OpenCV 4.6 wrote outside its buffers and crashed).
+  SgbmOptions wide;
+  wide.num_disparities = 64;
+  const cv::Mat none = compute_disparity(left.colRange(0, 40), right.colRange(0, 40), wide);
+  EXPECT_EQ(cv::countNonZero(none == none), 0);  // NaN != NaN: no finite entry
 }
 
 // The region covers the mask's blob and the shape's projection, each dilated, not a lone noisy

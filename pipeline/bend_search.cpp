@@ -10,10 +10,11 @@
 
 namespace sb {
 
-std::vector<std::int32_t> camera_facing_shaft(const StickTemplate& stick, const std::vector<Vec3>& shape) {
+std::vector<std::int32_t> camera_facing(const StickTemplate& stick, const std::vector<Vec3>& shape,
+                                        const std::vector<std::int32_t>& vertices) {
   std::vector<std::int32_t> seen;
   const std::vector<Vec3> normals = vertex_normals({shape, stick.surface.triangles});
-  for (const std::int32_t v : stick.labels.shaft_vertices) {
+  for (const std::int32_t v : vertices) {
     const auto i = static_cast<std::size_t>(v);
     if (normals[i].dot(shape[i]) < 0) seen.push_back(v);
   }
@@ -37,7 +38,7 @@ BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>
   // Only the side the cameras see can be covered (camera 0 at the origin, camera 1 beside it):
   // with the far side in the fit its vertices pair with the near side's points and pull the
   // shape toward the camera.
-  const std::vector<std::int32_t> seen = camera_facing_shaft(stick, shape);
+  const std::vector<std::int32_t> seen = camera_facing(stick, shape, stick.labels.shaft_vertices);
   out.seen_vertices = seen.size();
   // The shape as it is keeps ICP's pose (which uses the blade and every point); a candidate
   // that covers more takes the coverage fit's.

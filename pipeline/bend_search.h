@@ -36,9 +36,10 @@ struct BendSearchResult {
   double wall_ms = 0;
 };
 
-// The shaft vertices of `shape` (camera 0's frame, the camera at the origin) whose normals face
+// Those of `vertices` of `shape` (camera 0's frame, the camera at the origin) whose normals face
 // the cameras: only that side can be covered by a cloud.
-std::vector<std::int32_t> camera_facing_shaft(const StickTemplate& stick, const std::vector<Vec3>& shape);
+std::vector<std::int32_t> camera_facing(const StickTemplate& stick, const std::vector<Vec3>& shape,
+                                        const std::vector<std::int32_t>& vertices);
 
 // `shape`: the track's shape as ICP posed it on this frame; `cloud`: the frame's moving points;
 // both in camera 0's frame (the camera at the origin).

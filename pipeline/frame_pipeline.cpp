@@ -112,10 +112,10 @@ void FramePipeline::measure_checks(FrameResult& r, const Track& track) const {
   c.curve_coverage = (r.curve.s_max - r.curve.s_min) / length;
   c.curve_length_ratio = curve_length_ratio(r.curve, length);
   c.blade_drop_mm = blade_drop_mm(stick_, r.positions);
-  // Coverage per third of the shaft, of the vertices facing camera 0 (at the origin).
+  // Coverage per third of the shaft and of the blade, of the vertices facing camera 0 (at the origin).
   const CloudCoverage coverage(r.cloud.points);
   std::array<std::vector<std::int32_t>, 3> thirds;
-  for (const std::int32_t v : camera_facing_shaft(stick_, r.positions)) {
+  for (const std::int32_t v : camera_facing(stick_, r.positions, stick_.labels.shaft_vertices)) {
     const double s = stages_->axial.s[static_cast<std::size_t>(v)];
     thirds[static_cast<std::size_t>(std::clamp(static_cast<int>(3 * s / length), 0, 2))].push_back(v);
   }
@@ -124,6 +124,9 @@ void FramePipeline::measure_checks(FrameResult& r, const Track& track) const {
     const std::size_t covered = coverage.covered(r.positions, thirds[t], 0.005);
     c.shaft_thirds_covered[t] = static_cast<double>(covered) / static_cast<double>(thirds[t].size());
   }
+  if (const std::vector<std::int32_t> blade = camera_facing(stick_, r.positions, stick_.labels.blade_vertices);
+      !blade.empty())
+    c.blade_covered = static_cast<double>(coverage.covered(r.positions, blade, 0.005)) / static_cast<double>(blade.size());
   double jump_sum = 0;
   for (const std::int32_t v : stick_.labels.shaft_vertices) {
     const auto i = static_cast<std::size_t>(v);

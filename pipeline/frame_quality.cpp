@@ -52,6 +52,9 @@ FrameAssessment assess_frame(const FrameChecks& c, const FrameQualityOptions& o)
       r.push_back(reason((std::string("shaft's ") + kThirds[t] + " third off the cloud: covered").c_str(),
                          c.shaft_thirds_covered[t], " of its vertices facing the camera", "at least",
                          o.min_shaft_third_covered));
+  if (c.blade_covered < o.min_blade_covered)
+    r.push_back(reason("blade off the cloud: covered", c.blade_covered, " of its vertices facing the camera", "at least",
+                       o.min_blade_covered));
   a.quality = r.empty() ? FrameQuality::ok : FrameQuality::doubtful;
   return a;
 }

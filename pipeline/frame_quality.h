@@ -29,6 +29,9 @@ struct FrameChecks {
   // Per third of the shaft (butt, middle, hosel): of its vertices facing the camera, the share
   // with a kept cloud point within 5 mm of the final shape.
   std::array<double, 3> shaft_thirds_covered{};
+  // Of the blade's vertices facing the camera, the share with a kept cloud point within 5 mm
+  // (1 where none faces it: nothing to judge).
+  double blade_covered = 1;
   double bend_rate_deg_s = 0;      // the larger of |change of A-B| and |of A-C| since the last good frame, per second
 };
 
@@ -50,6 +53,11 @@ struct FrameQualityOptions {
   // the stick springs back the shape's butt end is left off the cloud (a wrong frame's third
   // 0.09 to 0.23 covered, right ones 0.38 and more).
   double min_shaft_third_covered = 0.3;
+  // A shaft posed on something else straight (the player's arm, on a rig from above: the
+  // thirds 0.62 to 0.65 covered there) leaves its blade in the air: none of it covered on
+  // those frames; on right ones 0.18 and more on the six shots, 0.058 at the fastest frame of
+  // the rig from above (README, "Frame quality").
+  double min_blade_covered = 0.02;
 };
 
 struct FrameAssessment {

@@ -174,6 +174,7 @@ json frame_json(int frame, double time_s, const FrameResult& r, const FrameAsses
               {"blade_drop_mm", r.checks.blade_drop_mm},
               {"pose_jump_mm", r.checks.pose_jump_mm},
               {"shaft_thirds_covered", r.checks.shaft_thirds_covered},
+              {"blade_covered", r.checks.blade_covered},
               {"bend_rate_deg_s", r.checks.bend_rate_deg_s}}},
             {"ms", r.ms},
             {"gpu_ms", r.gpu_ms},

@@ -36,6 +36,7 @@ FrameChecks clean() {
   c.blade_drop_mm = 1040;
   c.pose_jump_mm = 3;
   c.shaft_thirds_covered = {0.55, 0.5, 0.85};
+  c.blade_covered = 0.5;
   return c;
 }
 
@@ -62,6 +63,7 @@ TEST(FrameQuality, CleanChecksAreOkAndEachFailingCheckSaysWhy) {
   doubtful_by([&](FrameChecks& c) { c.bend_rate_deg_s = o.max_bend_rate_deg_s + 1; }, "bend turned since");
   doubtful_by([&](FrameChecks& c) { c.shaft_thirds_covered[0] = o.min_shaft_third_covered - 0.01; }, "butt third");
   doubtful_by([&](FrameChecks& c) { c.shaft_thirds_covered[2] = 0; }, "hosel third");
+  doubtful_by([&](FrameChecks& c) { c.blade_covered = 0; }, "blade off the cloud");
   EXPECT_STREQ(to_string(FrameQuality::doubtful), "doubtful");
 }
 

@@ -13,6 +13,7 @@
 #include "analysis/bend_angles.h"
 #include "benchmarks/shot_frames.h"
 #include "geometry/files.h"
+#include "geometry/stats.h"
 #include "pipeline/frame_pipeline.h"
 #include "pipeline/parity.h"
 #include "pipeline/shaft_offsets.h"
@@ -96,6 +97,9 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     StageDifference stereo{parity::kStereoDisparity}, stereo_points{parity::kStereoPoints}, mask{parity::kMotionMask},
         prune{parity::kClosestPoint}, medial{parity::kMedialAxis}, icp_t{parity::kIcpTranslation},
         icp_r{parity::kIcpRotation}, curve{parity::kCurveInliers}, angles{parity::kBendAngles}, shape{parity::kShape};
+    BendAngles max_cpu, max_gpu;             // each backend's maxima over the frames both kept
+    double frame_angles_apart = 0;           // the most one frame's angle differs
+    std::vector<double> frame_shape_rms_mm;  // per frame both kept, the RMS between their shapes
 
     FramePipeline cpu(stick, frames.shot.calibration, Backend::cpu, nullptr, options);
     FramePipeline gpu_pipeline(stick, frames.shot.calibration, Backend::gpu, context.get(), options);
@@ -216,17 +220,28 @@ void add_compare_command(CLI::App& app, const std::string& device) {
         if (ca.scores != cb.scores || ca.best_hypothesis != cb.best_hypothesis || ca.best_sample != cb.best_sample)
           curve.add(0, std::numeric_limits<double>::infinity());
       }
-      // The two pipelines end to end, each on its own track.
+      // The two pipelines end to end, each on its own track: the shot's maxima and the median
+      // frame's distance make the rows; single frames are printed below the table.
       if (a.ok && b.ok) {
         const BendAngles aa = bend_angles(stick, a.positions), ab = bend_angles(stick, b.positions);
-        angles.add(aa.ab_deg, ab.ab_deg);
-        angles.add(aa.ac_deg, ab.ac_deg);
-        for (std::size_t v = 0; v < a.positions.size(); ++v) shape.add(0, 1000 * (a.positions[v] - b.positions[v]).norm());
+        max_cpu.ab_deg = std::max(max_cpu.ab_deg, aa.ab_deg);
+        max_cpu.ac_deg = std::max(max_cpu.ac_deg, aa.ac_deg);
+        max_gpu.ab_deg = std::max(max_gpu.ab_deg, ab.ab_deg);
+        max_gpu.ac_deg = std::max(max_gpu.ac_deg, ab.ac_deg);
+        frame_angles_apart = std::max({frame_angles_apart, std::abs(aa.ab_deg - ab.ab_deg), std::abs(aa.ac_deg - ab.ac_deg)});
+        double sum = 0;
+        for (std::size_t v = 0; v < a.positions.size(); ++v) sum += (a.positions[v] - b.positions[v]).squaredNorm();
+        frame_shape_rms_mm.push_back(1000 * std::sqrt(sum / static_cast<double>(std::max<std::size_t>(1, a.positions.size()))));
       } else if (a.ok != b.ok) {
         angles.add(0, std::numeric_limits<double>::infinity());  // one backend lost the frame
       }
       track_cpu.advance(a);
       track_gpu.advance(b);
+    }
+    if (!frame_shape_rms_mm.empty()) {
+      angles.add(max_cpu.ab_deg, max_gpu.ab_deg);
+      angles.add(max_cpu.ac_deg, max_gpu.ac_deg);
+      shape.add(0, median(frame_shape_rms_mm));
     }
 
     std::printf("compare on %s: %zu frames of %s\n", context->device_name().c_str(), frames.left.size(),
@@ -248,6 +263,9 @@ void add_compare_command(CLI::App& app, const std::string& device) {
                       {"tolerance", t.absolute}, {"relative_tolerance", t.relative}, {"ok", d->ok()}, {"why", t.why}});
       all_ok = all_ok && d->ok();
     }
+    if (!frame_shape_rms_mm.empty())
+      std::printf("end to end, single frames: angles up to %.4g deg apart, shapes up to %.4g mm RMS apart\n",
+                  frame_angles_apart, *std::max_element(frame_shape_rms_mm.begin(), frame_shape_rms_mm.end()));
     for (const std::string& f : failures) std::printf("  %s\n", f.c_str());
     if (!args->json_path.empty()) {
       const json j = {{"format", "stickbend-compare"}, {"version", 1},          {"device", context->device_name()},

@@ -249,13 +249,9 @@ StereoResult compute_stereo_cloud(const StereoRectification& r, const StereoCali
   const double rectify_ms = ms_since(start);
   const auto sgbm_start = Clock::now();
   const cv::Mat matched = compute_disparity(left_rect, right_rect, sgbm);
-  cv::Mat disparity;
-  if (rect == image && pad_left == 0 && pad_right == 0) {
-    disparity = matched;
-  } else {
-    disparity = cv::Mat(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
-    matched(rect - crop.tl() + cv::Point(pad_left, 0)).copyTo(disparity(rect));
-  }
+  // The matched pair starts at the reach's column and the crop's row; the region's part goes back.
+  cv::Mat disparity(image.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  matched(rect - cv::Point(reach.x, crop.y)).copyTo(disparity(rect));
   const double match_ms = ms_since(sgbm_start);
   StereoResult result = reproject_disparity(r, c, disparity, o);
   result.rect = rect;

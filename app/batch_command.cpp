@@ -62,9 +62,9 @@ std::map<int, ProgramRun> read_job_log(const fs::path& path) {
 void add_batch_command(CLI::App& app, const std::string& device) {
   struct Args {
     std::vector<std::string> shots;
-    std::string out, template_dir, backend = "cpu", group_by = "preset", stereo = "auto";
+    std::string out, template_dir, backend = "cpu", group_by = "preset", stereo = "auto", bend_solver = "auto";
     int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-    bool procedural = false, resume = false, gpu_fem = false, no_final_alignment = false;
+    bool procedural = false, resume = false, no_final_alignment = false;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("batch", "Process many shots on this machine through GNU parallel, then summarize");
@@ -87,7 +87,9 @@ void add_batch_command(CLI::App& app, const std::string& device) {
   cmd->add_option("--backend", args->backend, "cpu or gpu, as for process")
       ->check(CLI::IsMember({"cpu", "gpu"}))
       ->capture_default_str();
-  cmd->add_flag("--gpu-fem", args->gpu_fem, "as for process");
+  cmd->add_option("--bend-solver", args->bend_solver, "as for process")
+      ->check(CLI::IsMember({"auto", "cpu", "gpu"}))
+      ->capture_default_str();
   cmd->add_option("--stereo", args->stereo, "as for process")
       ->check(CLI::IsMember({"auto", "sgbm", "sgm"}))
       ->capture_default_str();
@@ -154,8 +156,7 @@ void add_batch_command(CLI::App& app, const std::string& device) {
       if (args->procedural) command.push_back("--procedural");
       if (!args->template_dir.empty()) command.insert(command.end(), {"--template", fs::absolute(args->template_dir).string()});
       if (args->resume) command.push_back("--resume");
-      if (args->gpu_fem) command.push_back("--gpu-fem");
-      command.insert(command.end(), {"--stereo", args->stereo});
+      command.insert(command.end(), {"--stereo", args->stereo, "--bend-solver", args->bend_solver});
       if (args->no_final_alignment) command.push_back("--no-final-alignment");
       command.insert(command.end(), {"::::", list_path.string()});
       // The jobs share the cores: each process's loops (geometry/parallel.h) get its part of them.

@@ -129,7 +129,7 @@ void print_peers(const json& peers) {
 
 void add_bench_command(CLI::App& app, const std::string& device) {
   struct Args {
-    std::string shot, backend = "both", json_path, stereo = "auto";
+    std::string shot, backend = "both", json_path, stereo = "auto", bend_solver = "auto";
     int frames = 8, warmup = 2, repeats = 3, gpu_fem_iterations = 200;
     bool no_peers = false, sweep = false;
   };
@@ -148,6 +148,9 @@ void add_bench_command(CLI::App& app, const std::string& device) {
       ->capture_default_str();
   cmd->add_option("--stereo", args->stereo, "the backends' stereo: auto, sgbm or sgm (as for process)")
       ->check(CLI::IsMember({"auto", "sgbm", "sgm"}))
+      ->capture_default_str();
+  cmd->add_option("--bend-solver", args->bend_solver, "the gpu backend's bend step: auto, cpu or gpu (as for process)")
+      ->check(CLI::IsMember({"auto", "cpu", "gpu"}))
       ->capture_default_str();
   cmd->add_flag("--no-peers", args->no_peers, "skip Open3D ICP, OpenCV DIS and the FEM peers");
   cmd->add_flag("--sweep", args->sweep,
@@ -182,6 +185,7 @@ void add_bench_command(CLI::App& app, const std::string& device) {
     std::vector<BackendRun> runs;
     PipelineOptions pipeline_options;
     pipeline_options.stereo_method = stereo_method_from_string(args->stereo);
+    pipeline_options.bend_solver = bend_solver_from_string(args->bend_solver);
     if (args->backend != "gpu")
       runs.push_back(run_backend(frames, stick, Backend::cpu, nullptr, args->warmup, pipeline_options));
     if (context) runs.push_back(run_backend(frames, stick, Backend::gpu, context.get(), args->warmup, pipeline_options));

@@ -48,8 +48,8 @@ const CLI::Validator kFinitePositive(
 
 void add_process_command(CLI::App& app, const std::string& device) {
   struct Args {
-    std::string shot, template_dir, out, backend = "cpu", frames, markers, stereo = "auto";
-    bool procedural = false, resume = false, no_final_alignment = false, gpu_fem = false;
+    std::string shot, template_dir, out, backend = "cpu", frames, markers, stereo = "auto", bend_solver = "auto";
+    bool procedural = false, resume = false, no_final_alignment = false;
     fem::StickConstraintWeights weights = PipelineOptions{}.weights;
     std::uint64_t curve_seed = PipelineOptions{}.curve.seed;
   };
@@ -83,8 +83,11 @@ void add_process_command(CLI::App& app, const std::string& device) {
                   "sgbm otherwise")
       ->check(CLI::IsMember({"auto", "sgbm", "sgm"}))
       ->capture_default_str();
-  cmd->add_flag("--gpu-fem", args->gpu_fem,
-                "gpu backend: bend step on the GPU solver too (on lavapipe about twice the CPU bend step's time)");
+  cmd->add_option("--bend-solver", args->bend_solver,
+                  "gpu backend's bend step: gpu (the GPU solver), cpu (the CPU reference), or auto: gpu unless the "
+                  "device is a CPU (lavapipe, where the GPU solver takes several times the CPU reference's time)")
+      ->check(CLI::IsMember({"auto", "cpu", "gpu"}))
+      ->capture_default_str();
   cmd->add_option("--line-weight", args->weights.line,
                   "bend step: stiffness pulling each constraint-strip vertex onto the fitted curve (N/m)")
       ->check(kFinitePositive)
@@ -111,7 +114,7 @@ void add_process_command(CLI::App& app, const std::string& device) {
     if (!args->markers.empty()) options.markers = args->markers;
     options.resume = args->resume;
     options.pipeline.final_alignment = !args->no_final_alignment;
-    options.pipeline.gpu_bend_solver = args->gpu_fem;
+    options.pipeline.bend_solver = bend_solver_from_string(args->bend_solver);
     options.pipeline.stereo_method = stereo_method_from_string(args->stereo);
     options.pipeline.weights = args->weights;
     options.pipeline.curve.seed = args->curve_seed;

@@ -2,8 +2,8 @@
 // synthetic slap shot (the synth beam model, frames at the capture rate through the rise of the
 // bend), each warm-started from its own previous frame. Prints, per solver, the median time per
 // warm frame, iterations and the final residual, and for the GPU the largest difference from the
-// CPU's shape; --json FILE writes the same. --ladder measures instead, per GPU method, how close
-// to the CPU it gets on one frame after 16, 32, 64, ... iterations (up to --max-iterations).
+// CPU's shape; --json FILE writes the same. --ladder measures instead how close the GPU solver
+// gets to the CPU on one frame after 16, 32, 64, ... iterations (up to --max-iterations).
 #include "fem_gpu/corotational_gpu.h"
 #include "fem_gpu/synthetic_frames.h"
 #include "geometry/files.h"
@@ -156,7 +156,6 @@ int main(int argc, char** argv) {
   int frames_count = 20, vertices = 2200;
   GpuSolveOptions gpu_options;
   double fps = 275.0;
-  bool pcg_only = false;
   std::string template_dir, json_path, device;
   bool run_ladder = false;
   StickConstraintWeights weights;
@@ -177,10 +176,15 @@ int main(int argc, char** argv) {
                  "PCG stops after --stall-iterations steps that move no vertex more than this (m; 0: off)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--stall-iterations", gpu_options.stall_iterations, "see --step-tolerance")->check(CLI::PositiveNumber);
-  app.add_flag("--pcg-only", pcg_only, "skip the Chebyshev solver");
+  app.add_option("--coarse-refactor-deg", gpu_options.coarse_refactor_deg,
+                 "factor the coarse level again once two aggregates turned against each other by more (0: every frame)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--iterations-per-submit", gpu_options.iterations_per_submit,
+                 "PCG iterations recorded in one submission")
+      ->check(CLI::PositiveNumber);
   app.add_option("--json", json_path, "also write the results as JSON to this file");
   app.add_flag("--ladder", run_ladder,
-               "instead of the GPU sequences, the distance to the CPU on one frame after 250, 500, ... iterations");
+               "instead of the GPU sequence, the distance to the CPU on one frame after 16, 32, ... iterations");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -226,24 +230,16 @@ int main(int argc, char** argv) {
     if (context) {
       out["device"] = context->device_name();
       std::printf("device: %s\n", context->device_name().c_str());
-      std::vector<GpuMethod> methods = {GpuMethod::pcg};
-      if (!pcg_only) methods.push_back(GpuMethod::chebyshev);
-      for (GpuMethod method : methods) {
-        if (run_ladder) break;
-        GpuSolveOptions options = gpu_options;
-        options.method = method;
-        GpuCorotationalSolver solver(*context, stick.volume, Material{}, options);
-        out["solvers"].push_back(summarize(solver.name(), run_sequence(solver, frames, &cpu_shapes, nullptr), true));
-      }
       if (run_ladder) {
         const std::size_t k = frames.size() / 2;
         std::printf("iteration ladder on frame %zu (%.1f deg), warm-started from the CPU's frame %zu:\n", k,
                     frames[k].bend_deg, k - 1);
-        for (GpuMethod method : methods) {
-          GpuSolveOptions options = gpu_options;
-          options.method = method;
-          out["ladder"].push_back(iteration_ladder(*context, stick, options, frames, cpu_shapes, k));
-        }
+        out["ladder"].push_back(iteration_ladder(*context, stick, gpu_options, frames, cpu_shapes, k));
+      } else {
+        GpuCorotationalSolver solver(*context, stick.volume, Material{}, gpu_options);
+        out["solvers"].push_back(summarize(solver.name(), run_sequence(solver, frames, &cpu_shapes, nullptr), true));
+        out["solvers"].back()["coarse_factorizations"] = solver.coarse_factorizations();
+        std::printf("  coarse level factored %d times over %d frames\n", solver.coarse_factorizations(), frames_count);
       }
     }
     if (!json_path.empty()) {

@@ -15,7 +15,10 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
     curve_ransac_select.comp
     fem_rotations.comp
     fem_preconditioner.comp
-    fem_iterate.comp
+    fem_tet_forces.comp
+    fem_vertex.comp
+    fem_coarse.comp
+    fem_reduce.comp
     sgm_image.comp
     sgm_aggregate.comp
     sgm_disparity.comp

@@ -1,6 +1,6 @@
-// Buffers and per-tet algebra shared by the fem_*.comp kernels (layout in fem.h).
-// `coherent`: fem_iterate.comp is one persistent workgroup whose invocations read each other's
-// buffer writes after memoryBarrierBuffer() + barrier().
+// Buffers, the solve's state and the per-tet algebra shared by the fem_*.comp kernels (layout in
+// fem.h). Each kernel is one step of a PCG iteration over many workgroups; the batch's barrier
+// between dispatches is what makes one step's writes visible to the next.
 #ifndef SB_FEM_COMMON_GLSL
 #define SB_FEM_COMMON_GLSL
 #include "fem.h"
@@ -16,22 +16,55 @@ struct VertexConstraint {
 
 layout(std430, binding = FEM_BINDING_TET_VERTICES) readonly buffer TetVertices { ivec4 tet_vertices[]; };
 layout(std430, binding = FEM_BINDING_TET_REST) readonly buffer TetRest { vec4 tet_rest[]; };
-layout(std430, binding = FEM_BINDING_TET_ROTATION) coherent buffer TetRotations { TetRotation tet_rotation[]; };
-layout(std430, binding = FEM_BINDING_CORNER_FORCE) coherent buffer CornerForces { vec4 corner_force[]; };
+layout(std430, binding = FEM_BINDING_TET_ROTATION) buffer TetRotations { TetRotation tet_rotation[]; };
+layout(std430, binding = FEM_BINDING_CORNER_FORCE) buffer CornerForces { vec4 corner_force[]; };
 layout(std430, binding = FEM_BINDING_VERTEX_OFFSETS) readonly buffer VertexOffsets { uint vertex_offsets[]; };
 layout(std430, binding = FEM_BINDING_VERTEX_CORNERS) readonly buffer VertexCorners { uint vertex_corners[]; };
 layout(std430, binding = FEM_BINDING_CONSTRAINT) readonly buffer Constraints { VertexConstraint constraint[]; };
-layout(std430, binding = FEM_BINDING_PRECONDITIONER) coherent buffer Preconditioner { vec4 preconditioner[]; };
+layout(std430, binding = FEM_BINDING_PRECONDITIONER) buffer Preconditioner { vec4 preconditioner[]; };
 layout(std430, binding = FEM_BINDING_X_REF) readonly buffer Reference { vec4 x_ref[]; };
-layout(std430, binding = FEM_BINDING_U) coherent buffer Correction { vec4 u[]; };
-layout(std430, binding = FEM_BINDING_R) coherent buffer Residual { vec4 r[]; };
-layout(std430, binding = FEM_BINDING_P) coherent buffer Direction { vec4 p[]; };
-layout(std430, binding = FEM_BINDING_STATS) coherent buffer Stats { float stats[]; };
-layout(std430, binding = FEM_BINDING_Z) coherent buffer Preconditioned { vec4 z[]; };
+layout(std430, binding = FEM_BINDING_U) buffer Correction { vec4 u[]; };
+layout(std430, binding = FEM_BINDING_R) buffer Residual { vec4 r[]; };
+layout(std430, binding = FEM_BINDING_P) buffer Direction { vec4 p[]; };
+layout(std430, binding = FEM_BINDING_STATE) buffer State { uint state[]; };
+layout(std430, binding = FEM_BINDING_Z) buffer Preconditioned { vec4 z[]; };
 layout(std430, binding = FEM_BINDING_COARSE_MAP) readonly buffer CoarseMap { uint coarse_map[]; };
 layout(std430, binding = FEM_BINDING_COARSE_BASIS) readonly buffer CoarseBasis { vec4 coarse_basis[]; };
 layout(std430, binding = FEM_BINDING_COARSE_INVERSE) readonly buffer CoarseInverse { vec4 coarse_inverse[]; };
-layout(std430, binding = FEM_BINDING_COARSE_VECTOR) coherent buffer CoarseVector { vec4 coarse_vector[]; };
+layout(std430, binding = FEM_BINDING_COARSE_VECTOR) buffer CoarseVector { vec4 coarse_vector[]; };
+layout(std430, binding = FEM_BINDING_PARTIALS) buffer Partials { vec4 partials[]; };
+layout(std430, binding = FEM_BINDING_COARSE_ROTATION) readonly buffer CoarseRotation { vec4 coarse_rotation[]; };
+
+mat3 aggregate_rotation(uint a) {
+  return mat3(coarse_rotation[3 * a].xyz, coarse_rotation[3 * a + 1].xyz, coarse_rotation[3 * a + 2].xyz);
+}
+
+bool solve_done() { return state[FEM_STATE_DONE] != FEM_DONE_NOT; }
+float state_float(uint word) { return uintBitsToFloat(state[word]); }
+
+// Fixed-order tree reduction over the workgroup (halving strides): xyz summed, w maximised; the
+// result is in shared_sums[0] for every invocation. Bitwise reproducible for a workgroup size.
+shared vec4 shared_sums[gl_WorkGroupSize.x];
+vec4 workgroup_reduce(vec4 value) {
+  const uint i = gl_LocalInvocationID.x;
+  shared_sums[i] = value;
+  barrier();
+  for (uint stride = gl_WorkGroupSize.x / 2; stride > 0; stride /= 2) {
+    if (i < stride) {
+      shared_sums[i] = vec4(shared_sums[i].xyz + shared_sums[i + stride].xyz, max(shared_sums[i].w, shared_sums[i + stride].w));
+    }
+    barrier();
+  }
+  return shared_sums[0];
+}
+
+// The corner forces of a tet (4 vec4 at 4 t) and each vertex's sum of its corners, in the CSR
+// list's fixed order (no atomics).
+vec3 gathered(uint v) {
+  vec3 sum = vec3(0.0);
+  for (uint k = vertex_offsets[v]; k < vertex_offsets[v + 1]; ++k) sum += corner_force[vertex_corners[k]].xyz;
+  return sum;
+}
 
 mat3 tet_gradients(uint t) {  // columns g1, g2, g3
   return mat3(tet_rest[3 * t].xyz, tet_rest[3 * t + 1].xyz, tet_rest[3 * t + 2].xyz);
@@ -98,6 +131,15 @@ mat3 refresh_rotation(uint t, mat3 f, bool from_identity) {
   tet_rotation[t].quaternion = quat;
   for (int c = 0; c < 3; ++c) tet_rotation[t].columns[c] = vec4(rot[c], 0.0);
   return rot;
+}
+
+// The coarse correction at vertex v: translation + rotation x (position - centre) of its
+// aggregate, from coarse_vector's second half (fem_coarse, stage FEM_STAGE_COARSE_SOLVE), turned
+// from the frame C was factored in into the aggregate's present one.
+vec3 coarse_correction(uint v) {
+  const uint m = pc.coarse_aggregates, a = coarse_map[m + 1 + pc.vertex_count + v];
+  const mat3 q = aggregate_rotation(a);
+  return q * coarse_vector[2 * m + 2 * a].xyz + cross(q * coarse_vector[2 * m + 2 * a + 1].xyz, coarse_basis[v].xyz);
 }
 
 #endif

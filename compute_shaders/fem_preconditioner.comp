@@ -2,13 +2,14 @@
 #extension GL_GOOGLE_include_directive : require
 // One invocation per vertex: the inverse of its 3x3 diagonal block of K = sum R K_e R^T + W,
 // W_v + sum over its tet corners a of V (mu |g_a|^2 I + (mu + lambda) r_a r_a^T), r_a = R g_a,
-// summed in the fixed corner order. Run after every rotation refresh.
+// summed in the fixed corner order. Run at the start of a solve and every
+// GpuSolveOptions::preconditioner_every iterations, from the rotations of the moment.
 #include "grid.glsl"
 #include "fem_common.glsl"
 
 void main() {
   const uint v = sb_global_index();
-  if (v >= pc.vertex_count) return;
+  if (v >= pc.vertex_count || solve_done()) return;
   mat3 block = constraint_matrix(v);
   for (uint k = vertex_offsets[v]; k < vertex_offsets[v + 1]; ++k) {
     const uint t = vertex_corners[k] / 4, a = vertex_corners[k] % 4;

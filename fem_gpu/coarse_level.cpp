@@ -69,26 +69,46 @@ std::vector<std::uint32_t> CoarseLevel::gpu_map() const {
   return map;
 }
 
-CoarseLevel::Factored CoarseLevel::factor(const TetMesh& rest, std::span<const Vec3> positions,
-                                          std::span<const Eigen::Matrix3d> constraint_matrix,
-                                          const LameParameters& lame) const {
-  const std::size_t m = aggregate_count(), n = rest.vertices.size();
-  std::vector<Vec3> centre(m, Vec3::Zero());
-  for (std::size_t a = 0; a < m; ++a) {
-    for (std::uint32_t k = offsets_[a]; k < offsets_[a + 1]; ++k) {
-      centre[a] += positions[members_[k]];
-    }
+std::vector<Vec3> CoarseLevel::centres(std::span<const Vec3> positions) const {
+  std::vector<Vec3> centre(aggregate_count(), Vec3::Zero());
+  for (std::size_t a = 0; a < centre.size(); ++a) {
+    for (std::uint32_t k = offsets_[a]; k < offsets_[a + 1]; ++k) centre[a] += positions[members_[k]];
     centre[a] /= static_cast<double>(offsets_[a + 1] - offsets_[a]);
   }
-  // Z's rows at vertex v: [I, -[d]x] (translation t and rotation w move v by t + w x d).
-  Factored out;
-  out.basis.resize(n);
-  std::vector<Eigen::Matrix<double, 3, 6>> z(n);
-  for (std::size_t v = 0; v < n; ++v) {
+  return centre;
+}
+
+std::vector<std::array<float, 4>> CoarseLevel::basis(std::span<const Vec3> positions) const {
+  const std::vector<Vec3> centre = centres(positions);
+  std::vector<std::array<float, 4>> out(positions.size());
+  for (std::size_t v = 0; v < positions.size(); ++v) {
     const Vec3 d = positions[v] - centre[aggregate_of_[v]];
-    out.basis[v] = {static_cast<float>(d.x()), static_cast<float>(d.y()), static_cast<float>(d.z()), 0.0f};
-    z[v] << Eigen::Matrix3d::Identity(), -cross_matrix(d);
+    out[v] = {static_cast<float>(d.x()), static_cast<float>(d.y()), static_cast<float>(d.z()), 0.0f};
   }
+  return out;
+}
+
+std::vector<Eigen::Matrix3d> CoarseLevel::rotations(std::span<const Vec3> from, std::span<const Vec3> to) const {
+  const std::vector<Vec3> from_centre = centres(from), to_centre = centres(to);
+  std::vector<Eigen::Matrix3d> out(aggregate_count());
+  for (std::size_t a = 0; a < out.size(); ++a) {
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    for (std::uint32_t k = offsets_[a]; k < offsets_[a + 1]; ++k) {
+      covariance += (to[members_[k]] - to_centre[a]) * (from[members_[k]] - from_centre[a]).transpose();
+    }
+    out[a] = polar_rotation(covariance);
+  }
+  return out;
+}
+
+std::vector<std::array<float, 4>> CoarseLevel::factor(const TetMesh& rest, std::span<const Vec3> positions,
+                                                      std::span<const Eigen::Matrix3d> constraint_matrix,
+                                                      const LameParameters& lame) const {
+  const std::size_t m = aggregate_count(), n = rest.vertices.size();
+  const std::vector<Vec3> centre = centres(positions);
+  // Z's rows at vertex v: [I, -[d]x] (translation t and rotation w move v by t + w x d).
+  std::vector<Eigen::Matrix<double, 3, 6>> z(n);
+  for (std::size_t v = 0; v < n; ++v) z[v] << Eigen::Matrix3d::Identity(), -cross_matrix(positions[v] - centre[aggregate_of_[v]]);
   const auto dim = static_cast<Eigen::Index>(6 * m);
   Eigen::MatrixXd coarse = Eigen::MatrixXd::Zero(dim, dim);
   for (const Tet& tet : rest.tets) {
@@ -116,20 +136,21 @@ CoarseLevel::Factored CoarseLevel::factor(const TetMesh& rest, std::span<const V
   for (std::size_t v = 0; v < n; ++v) {
     coarse.block<6, 6>(6 * aggregate_of_[v], 6 * aggregate_of_[v]) += z[v].transpose() * constraint_matrix[v] * z[v];
   }
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(coarse);
-  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(ldlt.vectorD().minCoeff() > 0.0)) {
-    throw FemError("fem gpu: the coarse matrix Z^T K Z is not positive definite (pivots " +
-                   std::to_string(ldlt.vectorD().minCoeff()) + " to " + std::to_string(ldlt.vectorD().maxCoeff()) +
-                   "; an aggregate of collinear vertices?); use fewer coarse_aggregates or 0");
+  // Cholesky (blocked in Eigen, where LDLT is not): C is symmetric positive definite unless an
+  // aggregate's modes are degenerate.
+  const Eigen::LLT<Eigen::MatrixXd> llt(coarse);
+  if (llt.info() != Eigen::Success) {
+    throw FemError("fem gpu: the coarse matrix Z^T K Z is not positive definite (an aggregate of collinear "
+                   "vertices?); use fewer coarse_aggregates or 0");
   }
-  const Eigen::MatrixXd inverse = ldlt.solve(Eigen::MatrixXd::Identity(dim, dim));
+  const Eigen::MatrixXd inverse = llt.solve(Eigen::MatrixXd::Identity(dim, dim));
   const std::size_t blocks = 2 * m;
-  out.inverse.assign(4 * blocks * blocks, {0, 0, 0, 0});
+  std::vector<std::array<float, 4>> out(4 * blocks * blocks, {0, 0, 0, 0});
   for (std::size_t row = 0; row < blocks; ++row) {
     for (std::size_t col = 0; col < blocks; ++col) {
       for (std::size_t c = 0; c < 3; ++c) {
         for (std::size_t r = 0; r < 3; ++r) {
-          out.inverse[4 * (row * blocks + col) + c][r] = static_cast<float>(
+          out[4 * (row * blocks + col) + c][r] = static_cast<float>(
               inverse(static_cast<Eigen::Index>(3 * row + r), static_cast<Eigen::Index>(3 * col + c)));
         }
       }

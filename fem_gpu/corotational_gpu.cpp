@@ -5,31 +5,31 @@
 #include "runtime/batch.h"
 #include "runtime/context.h"
 
-#include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <numbers>
 
 namespace sb::fem {
 
-struct GpuCorotationalSolver::Round {
-  std::uint32_t method = FEM_METHOD_PCG;
-  std::uint32_t iterations = 0;
-  std::uint32_t index = 0;           // within its submit: where its stats go
-  std::uint32_t history_offset = 0;  // 0: no Lanczos history
-  bool reset_rotations = false;
-  bool continue_direction = false;
-  std::uint32_t rotation_refresh_every = 0;  // in fem_iterate; 0: never
-  float stop_residual_sq = 0.0f;
-  bool coarse = false;  // PCG with the coarse level (never for the spectrum estimate)
+struct GpuCorotationalSolver::Kernels {
+  gpu::ComputePipeline rotations, preconditioner, tet_forces, vertex, coarse, reduce;
+  Kernels(gpu::Context& context, std::uint32_t workgroup)
+      : rotations(context, desc(shaders::fem_rotations(), workgroup)),
+        preconditioner(context, desc(shaders::fem_preconditioner(), workgroup)),
+        tet_forces(context, desc(shaders::fem_tet_forces(), workgroup)),
+        vertex(context, desc(shaders::fem_vertex(), workgroup)),
+        coarse(context, desc(shaders::fem_coarse(), workgroup)),
+        reduce(context, desc(shaders::fem_reduce(), workgroup)) {}
+  static gpu::PipelineDesc desc(std::span<const std::uint32_t> spirv, std::uint32_t workgroup) {
+    return {spirv, FEM_BUFFER_COUNT, sizeof(FemPush), workgroup};
+  }
 };
 
 namespace {
-
-constexpr std::uint32_t kPerItemWorkgroup = 64;  // per-tet and per-vertex kernels
 
 using Vec4f = std::array<float, 4>;
 
@@ -37,19 +37,10 @@ Vec4f vec4(const Vec3& v, double w = 0.0) {
   return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z()), static_cast<float>(w)};
 }
 
-// Stats floats: the carried state, FEM_STATS_PER_ROUND per round of a submit, the Lanczos history.
-std::uint32_t history_offset(const GpuSolveOptions& o) {
-  return FEM_STATS_PER_ROUND * static_cast<std::uint32_t>(o.rounds_per_submit + 1);
-}
-std::size_t stats_floats(const GpuSolveOptions& o) {
-  return history_offset(o) + 2 * static_cast<std::size_t>(std::max(o.spectrum_iterations, 1));
-}
-
 void check(const GpuSolveOptions& o) {
-  if (o.rotation_refresh_every < 0 || o.max_iterations < 0 || o.coarse_aggregates < 0 || o.rounds_per_submit < 1 ||
-      o.rotation_iterations < 0 || o.start_rotation_iterations < 0 || o.spectrum_iterations < 2 ||
-      !(o.tolerance >= 0.0) || !(o.lambda_max_margin >= 1.0) || !(o.lambda_min_fraction > 0.0) || !(o.max_step_m >= 0.0) ||
-      !(o.step_tolerance_m >= 0.0) || o.stall_iterations < 1) {
+  if (o.max_iterations < 0 || o.coarse_aggregates < 0 || !(o.coarse_refactor_deg >= 0.0) || o.iterations_per_submit < 1 || o.preconditioner_every < 1 ||
+      o.rotation_iterations < 0 || o.start_rotation_iterations < 0 || !(o.tolerance >= 0.0) ||
+      !(o.max_step_m >= 0.0) || !(o.step_tolerance_m >= 0.0) || o.stall_iterations < 1) {
     throw std::invalid_argument("fem gpu: invalid GpuSolveOptions");
   }
   if (!std::has_single_bit(o.workgroup_size)) {
@@ -57,35 +48,8 @@ void check(const GpuSolveOptions& o) {
   }
 }
 
-// lavapipe stops every loop of an invocation after 65,535 loop iterations counted over all the
-// shader's loops. Invocation i of fem_iterate runs, per iteration, two tet passes over its own
-// tets (plus the Mueller steps when refreshing), two gathers over its vertices' corners, four
-// vertex loops (five with the coarse level, which adds its aggregates' members and its rows of
-// the dense product), two tree reductions and the loop itself. lavapipe counts more than this
-// estimate (fem_gpu/README.md, "Method"), so only 60% of the budget is used.
-int round_iteration_limit(const TetMesh& mesh, const GpuSolveOptions& options,
-                          std::span<const std::uint32_t> aggregate_offsets) {
-  constexpr double kLoopBudget = 65535 * 0.6;
-  const std::uint32_t wg = options.workgroup_size;
-  const std::int64_t per_tet = 2 + options.rotation_iterations;
-  // Chebyshev rounds restart its recurrence: they must not be shortened for a level they skip.
-  const std::size_t aggregates =
-      aggregate_offsets.empty() || options.method != GpuMethod::pcg ? 0 : aggregate_offsets.size() - 1;
-  std::vector<std::int64_t> per_invocation(wg, 0);
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    per_invocation[t % wg] += per_tet;
-    for (std::int32_t v : mesh.tets[t]) per_invocation[static_cast<std::size_t>(v) % wg] += 2;
-  }
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) per_invocation[v % wg] += aggregates != 0 ? 5 : 4;
-  for (std::size_t a = 0; a < aggregates; ++a) {
-    per_invocation[a % wg] += aggregate_offsets[a + 1] - aggregate_offsets[a];
-  }
-  for (std::size_t row = 0; row < 2 * aggregates; ++row) {
-    per_invocation[row % wg] += static_cast<std::int64_t>(2 * aggregates);
-  }
-  const double per_iteration = static_cast<double>(*std::max_element(per_invocation.begin(), per_invocation.end())) +
-                               2.0 * std::bit_width(wg) + 1.0;
-  return std::max(1, static_cast<int>(kLoopBudget / per_iteration) - 1);
+float state_float(const std::array<std::uint32_t, FEM_STATE_WORDS>& state, std::uint32_t word) {
+  return std::bit_cast<float>(state[word]);
 }
 
 }  // namespace
@@ -93,9 +57,7 @@ int round_iteration_limit(const TetMesh& mesh, const GpuSolveOptions& options,
 GpuCorotationalSolver::GpuCorotationalSolver(gpu::Context& context, TetMesh rest_mesh, Material material,
                                              GpuSolveOptions options)
     : context_(context),
-      mesh_(std::move(rest_mesh)),
-      rotations_(context, {shaders::fem_rotations(), FEM_BUFFER_COUNT, sizeof(FemPush), kPerItemWorkgroup}),
-      preconditioner_(context, {shaders::fem_preconditioner(), FEM_BUFFER_COUNT, sizeof(FemPush), kPerItemWorkgroup}) {
+      mesh_(std::move(rest_mesh)) {
   if (const auto problems = validate(mesh_); !problems.empty()) {
     throw FemError("fem: invalid tet mesh: " + join_problems(problems));
   }
@@ -125,15 +87,14 @@ GpuCorotationalSolver::GpuCorotationalSolver(gpu::Context& context, TetMesh rest
                                                     Vec4f{0, 0, 1, 0}});
 
   const std::size_t vec = sizeof(Vec4f);
-  // The coarse buffers (14 to 17) get their sizes in set_options.
+  // The coarse buffers (14 to 17, 19) and the partials (18) get their sizes in set_options.
   const std::size_t sizes[FEM_BUFFER_COUNT] = {
-      vec * tets,  3 * vec * tets, 4 * vec * tets, 4 * vec * tets, 4 * (n + 1), 4 * 4 * tets,
-      4 * vec * n, 3 * vec * n,    vec * n,        vec * n,        vec * n,     vec * n,     4,
-      vec * n,     vec,            vec,            vec,            vec};
+      vec * tets, 3 * vec * tets, 4 * vec * tets, 4 * vec * tets, 4 * (n + 1), 4 * 4 * tets, 4 * vec * n,
+      3 * vec * n, vec * n,       vec * n,        vec * n,        vec * n,     4 * FEM_STATE_WORDS, vec * n,
+      vec,         vec,           vec,            vec,            vec,         vec};
   for (std::size_t size : sizes) buffers_.emplace_back(context_, size);
-  // Device memory starts undefined and PCG's first direction is z + 0 * p: NaN garbage in p
-  // would survive that product.
-  for (int binding : {FEM_BINDING_CORNER_FORCE, FEM_BINDING_R, FEM_BINDING_P, FEM_BINDING_Z}) {
+  // Device memory starts undefined; the first residual's r_old.z reads r.
+  for (int binding : {FEM_BINDING_CORNER_FORCE, FEM_BINDING_R}) {
     const std::vector<std::byte> zeros(sizes[binding], std::byte{0});
     buffers_[binding].upload(std::span<const std::byte>(zeros));
   }
@@ -147,15 +108,12 @@ GpuCorotationalSolver::GpuCorotationalSolver(gpu::Context& context, TetMesh rest
 
 GpuCorotationalSolver::~GpuCorotationalSolver() = default;
 
-std::string GpuCorotationalSolver::name() const {
-  return options_.method == GpuMethod::pcg ? "gpu-pcg" : "gpu-chebyshev";
-}
+std::string GpuCorotationalSolver::name() const { return "gpu-pcg"; }
 
 void GpuCorotationalSolver::set_options(const GpuSolveOptions& options) {
   check(options);
-  if (!iterate_ || iterate_->workgroup_size() != options.workgroup_size) {
-    iterate_.emplace(context_, gpu::PipelineDesc{shaders::fem_iterate(), FEM_BUFFER_COUNT, sizeof(FemPush),
-                                                 options.workgroup_size});
+  if (!kernels_ || kernels_->vertex.workgroup_size() != options.workgroup_size) {
+    kernels_ = std::make_unique<Kernels>(context_, options.workgroup_size);
   }
   const std::size_t n = mesh_.vertices.size();
   const std::size_t aggregates = std::min<std::size_t>(static_cast<std::size_t>(options.coarse_aggregates), n / 16);
@@ -167,14 +125,11 @@ void GpuCorotationalSolver::set_options(const GpuSolveOptions& options) {
     buffers_[FEM_BINDING_COARSE_BASIS] = gpu::Buffer(context_, n * sizeof(Vec4f));
     buffers_[FEM_BINDING_COARSE_INVERSE] = gpu::Buffer(context_, 4 * aggregates * aggregates * 4 * sizeof(Vec4f));
     buffers_[FEM_BINDING_COARSE_VECTOR] = gpu::Buffer(context_, 4 * aggregates * sizeof(Vec4f));
+    buffers_[FEM_BINDING_COARSE_ROTATION] = gpu::Buffer(context_, 3 * aggregates * sizeof(Vec4f));
   }
-  max_round_iterations_ = round_iteration_limit(mesh_, options, coarse_.offsets());
-  const std::size_t stats_bytes = stats_floats(options) * sizeof(float);
-  if (buffers_[FEM_BINDING_STATS].size_bytes() < stats_bytes) {
-    buffers_[FEM_BINDING_STATS] = gpu::Buffer(context_, stats_bytes);
-    const std::vector<float> zeros(stats_floats(options), 0.0f);
-    buffers_[FEM_BINDING_STATS].upload(std::span<const float>(zeros));
-  }
+  coarse_positions_.clear();  // factored again at the next solve
+  const std::size_t partials = (n + options.workgroup_size - 1) / options.workgroup_size;
+  buffers_[FEM_BINDING_PARTIALS] = gpu::Buffer(context_, partials * sizeof(Vec4f));
   options_ = options;
 }
 
@@ -197,7 +152,7 @@ void GpuCorotationalSolver::set_loads(std::span<const PositionConstraint> constr
   load_norm_ = norm_sq > 0.0 ? std::sqrt(norm_sq) : 1.0;  // no loads: an absolute residual (N)
 }
 
-void GpuCorotationalSolver::set_reference(std::span<const Vec3> positions) {
+void GpuCorotationalSolver::upload_start(gpu::Batch& batch, std::span<const Vec3> positions) {
   const std::size_t n = mesh_.vertices.size();
   std::vector<Vec4f> reference(n), correction(n);
   std::vector<std::array<Vec4f, 4>> packed(n);
@@ -209,90 +164,103 @@ void GpuCorotationalSolver::set_reference(std::span<const Vec3> positions) {
     const Eigen::Matrix3d& w = constraint_matrix_[v];
     packed[v] = {vec4(w.col(0)), vec4(w.col(1)), vec4(w.col(2)), vec4(load_[v] - w * reference_[v])};
   }
-  buffers_[FEM_BINDING_X_REF].upload(std::span<const Vec4f>(reference));
-  buffers_[FEM_BINDING_U].upload(std::span<const Vec4f>(correction));
-  buffers_[FEM_BINDING_CONSTRAINT].upload(std::span<const std::array<Vec4f, 4>>(packed));
+  batch.upload(buffers_[FEM_BINDING_X_REF], std::span<const Vec4f>(reference));
+  batch.upload(buffers_[FEM_BINDING_U], std::span<const Vec4f>(correction));
+  batch.upload(buffers_[FEM_BINDING_CONSTRAINT], std::span<const std::array<Vec4f, 4>>(packed));
+  const std::array<std::uint32_t, FEM_STATE_WORDS> state{};
+  batch.upload(buffers_[FEM_BINDING_STATE], std::span<const std::uint32_t>(state));
 }
 
-std::vector<Vec3> GpuCorotationalSolver::positions() const {
-  const auto correction = buffers_[FEM_BINDING_U].download<Vec4f>(reference_.size());
-  std::vector<Vec3> x(reference_.size());
-  for (std::size_t v = 0; v < x.size(); ++v) {
-    x[v] = reference_[v] + Vec3(correction[v][0], correction[v][1], correction[v][2]);
+void GpuCorotationalSolver::upload_coarse(gpu::Batch& batch, std::span<const Vec3> positions) {
+  if (coarse_.empty()) return;
+  std::vector<Eigen::Matrix3d> turned;
+  bool refactor = coarse_positions_.empty() || options_.coarse_refactor_deg <= 0.0 || coarse_constraints_ != constraint_matrix_;
+  if (!refactor) {
+    turned = coarse_.rotations(coarse_positions_, positions);
+    // tr(Q_a^T Q_b) = 1 + 2 cos(angle between them), the sum of their elementwise products.
+    const double limit = 1.0 + 2.0 * std::cos(options_.coarse_refactor_deg * std::numbers::pi / 180.0);
+    for (std::size_t a = 0; a < turned.size() && !refactor; ++a) {
+      for (std::size_t b = a + 1; b < turned.size() && !refactor; ++b) refactor = turned[a].cwiseProduct(turned[b]).sum() < limit;
+    }
   }
+  if (refactor) {
+    const std::vector<Vec4f> inverse = coarse_.factor(mesh_, positions, constraint_matrix_, LameParameters{lambda_, mu_});
+    batch.upload(buffers_[FEM_BINDING_COARSE_INVERSE], std::span<const Vec4f>(inverse));
+    coarse_positions_.assign(positions.begin(), positions.end());
+    coarse_constraints_ = constraint_matrix_;
+    turned.assign(coarse_.aggregate_count(), Eigen::Matrix3d::Identity());
+    ++coarse_factorizations_;
+  }
+  std::vector<Vec4f> columns;
+  for (const Eigen::Matrix3d& q : turned) {
+    for (int c = 0; c < 3; ++c) columns.push_back(vec4(q.col(c)));
+  }
+  batch.upload(buffers_[FEM_BINDING_COARSE_ROTATION], std::span<const Vec4f>(columns));
+  batch.upload(buffers_[FEM_BINDING_COARSE_BASIS], std::span<const Vec4f>(coarse_.basis(positions)));
+}
+
+std::vector<Vec3> GpuCorotationalSolver::positions_of(std::span<const std::array<float, 4>> correction) const {
+  std::vector<Vec3> x(reference_.size());
+  for (std::size_t v = 0; v < x.size(); ++v) x[v] = reference_[v] + Vec3(correction[v][0], correction[v][1], correction[v][2]);
   return x;
 }
 
-void GpuCorotationalSolver::set_coarse(std::span<const Vec3> positions) {
-  const CoarseLevel::Factored factored =
-      coarse_.factor(mesh_, positions, constraint_matrix_, LameParameters{lambda_, mu_});
-  buffers_[FEM_BINDING_COARSE_BASIS].upload(std::span<const Vec4f>(factored.basis));
-  buffers_[FEM_BINDING_COARSE_INVERSE].upload(std::span<const Vec4f>(factored.inverse));
-}
-
-void GpuCorotationalSolver::record_round(gpu::Batch& batch, const Round& round) {
+void GpuCorotationalSolver::record_iterations(gpu::Batch& batch, bool start, int first_iteration, int iterations) {
   FemPush push{};
   push.tet_count = static_cast<std::uint32_t>(mesh_.tets.size());
   push.vertex_count = static_cast<std::uint32_t>(mesh_.vertices.size());
-  push.method = round.method;
-  push.max_iterations = round.iterations;
-  push.round = round.index;
-  push.history_offset = round.history_offset;
-  push.rotation_iterations = static_cast<std::uint32_t>(round.reset_rotations ? options_.start_rotation_iterations
-                                                                               : options_.rotation_iterations);
-  push.reset_rotations = round.reset_rotations ? 1u : 0u;
-  push.continue_direction = round.continue_direction ? 1u : 0u;
-  push.rotation_refresh_every = round.rotation_refresh_every;
+  push.max_iterations = static_cast<std::uint32_t>(options_.max_iterations);
+  push.coarse_aggregates = static_cast<std::uint32_t>(coarse_.aggregate_count());
+  push.partial_count = static_cast<std::uint32_t>(buffers_[FEM_BINDING_PARTIALS].size_bytes() / sizeof(Vec4f));
   push.mu = mu_;
   push.lambda = lambda_;
-  push.stop_residual_sq = round.stop_residual_sq;
-  // Only with the coarse level, which needs it: block-Jacobi PCG's steps move single vertices
-  // and need no limit, and the spectrum estimate's Lanczos coefficients need the plain CG steps.
-  push.max_step = round.coarse ? static_cast<float>(options_.max_step_m) : 0.0f;
-  push.coarse_aggregates = round.coarse ? static_cast<std::uint32_t>(coarse_.aggregate_count()) : 0u;
-  // Not for the spectrum estimate (no history offset): its Lanczos run must not stop early.
-  push.stop_step = round.history_offset == 0 ? static_cast<float>(options_.step_tolerance_m) : 0.0f;
+  const double stop = options_.tolerance * load_norm_;
+  push.stop_residual_sq = static_cast<float>(stop * stop);
+  // Only with the coarse level, which needs it: block-Jacobi PCG's steps move single vertices.
+  push.max_step = coarse_.empty() ? 0.0f : static_cast<float>(options_.max_step_m);
+  push.stop_step = static_cast<float>(options_.step_tolerance_m);
   push.stall_iterations = static_cast<std::uint32_t>(options_.stall_iterations);
-  if (spectrum_) {
-    push.chebyshev_center = static_cast<float>(0.5 * (spectrum_->lambda_max + spectrum_->lambda_min));
-    push.chebyshev_half_width = static_cast<float>(0.5 * (spectrum_->lambda_max - spectrum_->lambda_min));
-  } else {
-    push.chebyshev_center = push.chebyshev_half_width = 1.0f;  // unused by PCG
-  }
   auto& b = buffers_;
   const std::initializer_list<std::reference_wrapper<gpu::Buffer>> all = {
-      b[0],  b[1],  b[2],  b[3],  b[4],  b[5],  b[6],  b[7],  b[8],
-      b[9],  b[10], b[11], b[12], b[13], b[14], b[15], b[16], b[17]};
-  const std::string label = " round " + std::to_string(round.index);
-  batch.dispatch_1d(rotations_, all, push, push.tet_count, "fem_rotations" + label);
-  batch.dispatch_1d(preconditioner_, all, push, push.vertex_count, "fem_preconditioner" + label);
-  batch.dispatch_1d(*iterate_, all, push, iterate_->workgroup_size(), "fem_iterate" + label);
-}
-
-int GpuCorotationalSolver::estimate_spectrum(bool reset_rotations, double& gpu_ms, double& residual_sq) {
-  gpu::Batch batch(context_);
-  const auto iterations = static_cast<std::uint32_t>(std::min(options_.spectrum_iterations, max_round_iterations_));
-  record_round(batch, {FEM_METHOD_PCG, iterations, 0, history_offset(options_), reset_rotations, false, 0, 0.0f});
-  const gpu::BatchTimings timings = batch.submit();
-  gpu_ms += timings.total_gpu_ms();
-  const auto stats = buffers_[FEM_BINDING_STATS].download<float>(stats_floats(options_));
-  const int done = static_cast<int>(stats[FEM_STATS_PER_ROUND + FEM_STAT_ITERATIONS]);
-  residual_sq = stats[FEM_STATS_PER_ROUND + FEM_STAT_FINAL_RESIDUAL_SQ];
-  if (done < 2) throw FemError("fem gpu: the spectrum estimate ran fewer than 2 PCG iterations");
-  // Lanczos tridiagonal of D^-1 K from the CG coefficients (Saad, Iterative Methods, 6.7.3):
-  // T_jj = 1/alpha_j + beta_{j-1}/alpha_{j-1}, T_j,j+1 = sqrt(beta_j)/alpha_j. Its Ritz values lie
-  // inside the spectrum: the largest converges fast (a margin covers the rest), the smallest
-  // slowly, from above.
-  const float* history = stats.data() + history_offset(options_);
-  Eigen::MatrixXd t = Eigen::MatrixXd::Zero(done, done);
-  for (int j = 0; j < done; ++j) {
-    const double alpha = history[2 * j], beta = history[2 * j + 1];
-    t(j, j) = 1.0 / alpha + (j > 0 ? history[2 * j - 1] / static_cast<double>(history[2 * j - 2]) : 0.0);
-    if (j + 1 < done) t(j, j + 1) = t(j + 1, j) = std::sqrt(beta) / alpha;
+      b[0],  b[1],  b[2],  b[3],  b[4],  b[5],  b[6],  b[7],  b[8],  b[9],
+      b[10], b[11], b[12], b[13], b[14], b[15], b[16], b[17], b[18], b[19]};
+  const Kernels& k = *kernels_;
+  const auto dispatch = [&](const gpu::ComputePipeline& kernel, std::uint32_t stage, std::uint32_t items,
+                            const char* label) {
+    push.stage = stage;
+    batch.dispatch_1d(kernel, all, push, items, label);
+  };
+  // r = b - K(R) x, z = M^-1 r, and the device's stop tests and beta.
+  const auto residual = [&](bool refresh) {
+    push.refresh_rotations = refresh ? 1u : 0u;
+    push.rotation_iterations = static_cast<std::uint32_t>(options_.rotation_iterations);
+    dispatch(k.tet_forces, FEM_STAGE_RESIDUAL, push.tet_count, "fem_tet_forces");
+    dispatch(k.vertex, FEM_STAGE_RESIDUAL, push.vertex_count, "fem_residual");
+    if (!coarse_.empty()) {
+      dispatch(k.coarse, FEM_STAGE_COARSE_RESTRICT, push.coarse_aggregates, "fem_coarse_restrict");
+      dispatch(k.coarse, FEM_STAGE_COARSE_SOLVE, 2 * push.coarse_aggregates, "fem_coarse_solve");
+    }
+    dispatch(k.vertex, FEM_STAGE_PRECONDITION, push.vertex_count, "fem_precondition");
+    dispatch(k.reduce, FEM_STAGE_PRECONDITION, options_.workgroup_size, "fem_reduce_residual");
+  };
+  if (start) {
+    // Rotations from the identity every solve, so that a solve depends only on its inputs.
+    push.reset_rotations = 1;
+    push.rotation_iterations = static_cast<std::uint32_t>(options_.start_rotation_iterations);
+    dispatch(k.rotations, 0, push.tet_count, "fem_rotations");
+    push.reset_rotations = 0;
+    dispatch(k.preconditioner, 0, push.vertex_count, "fem_preconditioner");
+    residual(false);
   }
-  const Eigen::VectorXd ritz = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(t, Eigen::EigenvaluesOnly).eigenvalues();
-  spectrum_ = Spectrum{options_.lambda_min_fraction * ritz(0), options_.lambda_max_margin * ritz(done - 1)};
-  return done;
+  for (int i = first_iteration; i < first_iteration + iterations; ++i) {
+    if (i > 0 && i % options_.preconditioner_every == 0) dispatch(k.preconditioner, 0, push.vertex_count, "fem_preconditioner");
+    dispatch(k.vertex, FEM_STAGE_DIRECTION, push.vertex_count, "fem_direction");
+    dispatch(k.tet_forces, FEM_STAGE_DIRECTION, push.tet_count, "fem_tet_forces");
+    dispatch(k.vertex, FEM_STAGE_CURVATURE, push.vertex_count, "fem_curvature");
+    dispatch(k.reduce, FEM_STAGE_CURVATURE, options_.workgroup_size, "fem_reduce_step");
+    dispatch(k.vertex, FEM_STAGE_UPDATE, push.vertex_count, "fem_update");
+    residual(true);
+  }
 }
 
 SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> constraints,
@@ -307,79 +275,57 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
                    std::to_string(n) + " vertices");
   }
   set_loads(constraints, forces);
-  set_reference(warm_start.empty() ? std::span<const Vec3>(mesh_.vertices) : warm_start);
 
   SolveResult result;
   result.energy = result.elastic_energy = result.last_update_m = std::numeric_limits<double>::quiet_NaN();
-  result.message = "reached the iteration limit";
   double gpu_ms = 0.0;
-  // Rotations start from the identity every solve (not from the last solve's), so that a solve
-  // depends only on its inputs: the same call gives the same bits.
-  bool reset = true;
-  const bool chebyshev = options_.method == GpuMethod::chebyshev;
-  const bool coarse = !chebyshev && !coarse_.empty();
-  if (coarse) set_coarse(warm_start.empty() ? std::span<const Vec3>(mesh_.vertices) : warm_start);
-  if (chebyshev && !spectrum_ && options_.max_iterations > 0) {
-    double residual_sq = 0.0;
-    result.linear_iterations += estimate_spectrum(reset, gpu_ms, residual_sq);
-    result.relative_residual = std::sqrt(residual_sq) / load_norm_;
-    ++result.outer_iterations;
-    reset = false;
-  }
-  const double stop = options_.tolerance * load_norm_;
-  const auto stop_sq = static_cast<float>(stop * stop);
-  const auto rounds = static_cast<std::uint32_t>(options_.rounds_per_submit);
-  bool first_round = true;  // PCG starts from p = z, later rounds keep the direction
-  while (!result.converged && result.linear_iterations < options_.max_iterations &&
-         std::isfinite(result.relative_residual)) {
+  std::array<std::uint32_t, FEM_STATE_WORDS> state{};
+  std::vector<Vec4f> correction(n);
+  int plan = last_iterations_ > 0 ? last_iterations_ + last_iterations_ / 4 + 8 : 64;
+  for (int planned = 0; state[FEM_STATE_DONE] == FEM_DONE_NOT; plan = std::min(2 * plan, options_.iterations_per_submit)) {
     gpu::Batch batch(context_);
-    int planned = result.linear_iterations;
-    std::uint32_t recorded = 0;
-    for (; recorded < rounds && planned < options_.max_iterations; ++recorded) {
-      const int iterations = std::min(max_round_iterations_, options_.max_iterations - planned);
-      record_round(batch, {chebyshev ? FEM_METHOD_CHEBYSHEV : FEM_METHOD_PCG, static_cast<std::uint32_t>(iterations),
-                           recorded, 0, reset && recorded == 0, !first_round,
-                           static_cast<std::uint32_t>(options_.rotation_refresh_every), stop_sq, coarse});
-      planned += iterations;
-      first_round = false;
+    const bool first = result.outer_iterations == 0;
+    // The coarse level follows the shape between submissions: a solve that moves far (tens of
+    // millimetres, hundreds of iterations) is slowed down by one left at its warm start.
+    if (first) {
+      const std::span<const Vec3> warm = warm_start.empty() ? std::span<const Vec3>(mesh_.vertices) : warm_start;
+      upload_start(batch, warm);
+      upload_coarse(batch, warm);
+    } else {
+      upload_coarse(batch, positions_of(correction));
     }
-    reset = false;
+    // At the cap the device stops by itself (FEM_DONE_LIMIT).
+    const int iterations = std::min({plan, options_.iterations_per_submit, options_.max_iterations - planned});
+    record_iterations(batch, first, planned, iterations);
+    planned += iterations;
+    batch.download(buffers_[FEM_BINDING_STATE], std::as_writable_bytes(std::span(state)));
+    batch.download(buffers_[FEM_BINDING_U], correction);
     gpu_ms += batch.submit().total_gpu_ms();
-    const std::vector<Vec3> x = positions();
-    set_reference(x);  // keeps u small; the shape itself does not change
-    const auto stats = buffers_[FEM_BINDING_STATS].download<float>(FEM_STATS_PER_ROUND * (recorded + 1));
-    for (std::uint32_t j = 0; j < recorded; ++j) {
-      const float* s = stats.data() + FEM_STATS_PER_ROUND * (j + 1);
-      const int done = static_cast<int>(s[FEM_STAT_ITERATIONS]);
-      ++result.outer_iterations;
-      result.linear_iterations += done;
-      result.relative_residual = std::sqrt(double{s[FEM_STAT_FINAL_RESIDUAL_SQ]}) / load_norm_;
-      if (!std::isfinite(result.relative_residual)) {
-        result.message = "diverged (non-finite residual)";
-        break;
-      }
-      // The final residual is the co-rotational one only right after a rotation refresh.
-      const std::uint32_t every = static_cast<std::uint32_t>(options_.rotation_refresh_every);
-      const bool refreshed = done == 0 || (every != 0 && static_cast<std::uint32_t>(done) % every == 0);
-      if (refreshed && s[FEM_STAT_FINAL_RESIDUAL_SQ] < stop_sq) {
-        result.converged = true;
-        result.message = "converged";
-        break;
-      }
-      if (s[FEM_STAT_STALLED] != 0.0f) {
-        result.converged = true;
-        result.message = "converged (" + std::to_string(options_.stall_iterations) + " steps under " +
-                         std::to_string(options_.step_tolerance_m * 1e3) + " mm)";
-        break;
-      }
-    }
-    // The coarse level follows the rotations.
-    if (coarse && !result.converged && std::isfinite(result.relative_residual) &&
-        result.linear_iterations < options_.max_iterations) {
-      set_coarse(x);
+    ++result.outer_iterations;
+    if (state[FEM_STATE_DONE] == FEM_DONE_NOT && planned >= options_.max_iterations) {
+      throw std::logic_error("fem gpu: the device did not stop at the iteration cap");
     }
   }
-  result.positions = positions();
+  result.linear_iterations = static_cast<int>(state[FEM_STATE_ITERATIONS]);
+  last_iterations_ = result.linear_iterations;
+  result.relative_residual = std::sqrt(double{state_float(state, FEM_STATE_RR)}) / load_norm_;
+  switch (state[FEM_STATE_DONE]) {
+    case FEM_DONE_RESIDUAL:
+      result.converged = true;
+      result.message = "converged";
+      break;
+    case FEM_DONE_STALLED:
+      result.converged = true;
+      result.message = "converged (" + std::to_string(options_.stall_iterations) + " steps under " +
+                       std::to_string(options_.step_tolerance_m * 1e3) + " mm)";
+      break;
+    case FEM_DONE_LIMIT:
+      result.message = "reached the iteration limit";
+      break;
+    default:
+      result.message = "diverged (non-finite or non-positive residual)";
+  }
+  result.positions = positions_of(correction);
   if (context_.device().timestamps) result.gpu_milliseconds = gpu_ms;
   result.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return result;

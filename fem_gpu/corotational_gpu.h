@@ -1,17 +1,13 @@
 // The bend step on the GPU: the CPU reference's co-rotational FEM (same energy, same fixed
 // point) solved iteratively in float32 compute shaders. See fem_gpu/README.md ("GPU solver").
 //
-// A solve is a sequence of rounds. Each round refreshes the per-tet rotations from the current
-// positions (Mueller et al. 2016 iteration, warm-started from the last rotations; from the
-// identity at the start of a solve), rebuilds the block-Jacobi preconditioner (inverse 3x3
-// vertex blocks), computes the true residual b - K(R) x, and runs as many linear iterations
-// (PCG, preconditioned by block Jacobi plus a coarse level of aggregate rigid modes whose
-// matrix the host factors per submit; or Chebyshev-accelerated block Jacobi) as lavapipe's loop
-// limit allows, refreshing the rotations every `rotation_refresh_every`, in ONE persistent
-// workgroup. Several rounds go in one submit; between submits the host reads the per-round
-// residuals, stops once one right after a refresh is below the tolerance, and moves the
-// correction u into the reference positions (x = x_ref + u, compute_shaders/fem.h) so that
-// float keeps resolving x.
+// Nonlinear PCG on the corotated energy, preconditioned by block Jacobi plus a coarse level of
+// aggregate rigid modes (its matrix factored on the host at the solve's warm start). Every step
+// of an iteration is a dispatch over many workgroups (the tet forces, the per-vertex gathers and
+// updates, the coarse level, and a one-workgroup reduction that also does the iteration's scalar
+// work and the stop tests on the device), so a solve is one submission of up to
+// `iterations_per_submit` iterations (the steps after convergence return at once) and the host
+// reads back only the state and the result.
 #pragma once
 
 #include "fem_gpu/bend_solver.h"
@@ -19,8 +15,9 @@
 #include "runtime/buffer.h"
 #include "runtime/pipeline.h"
 
+#include <array>
 #include <cstdint>
-#include <optional>
+#include <memory>
 
 namespace sb::gpu {
 class Batch;
@@ -29,52 +26,42 @@ class Context;
 
 namespace sb::fem {
 
-enum class GpuMethod {
-  // Nonlinear conjugate gradient, preconditioned by block Jacobi plus the coarse level
-  // (GpuSolveOptions::coarse_aggregates). The default: tens of iterations to 0.1 mm of the CPU
-  // where Chebyshev needs thousands, and it does not diverge from the rest shape.
-  pcg,
-  // Chebyshev-accelerated block Jacobi: no dot products, half the work per iteration, spectrum
-  // estimated once; needs about twice PCG's iterations and diverges from the rest shape.
-  chebyshev,
-};
-
 struct GpuSolveOptions {
-  GpuMethod method = GpuMethod::pcg;
-  // Iterations between rotation refreshes inside a round (1: every iteration, the exact
-  // gradient; 0: only at the start of each round).
-  int rotation_refresh_every = 1;
-  int max_iterations = 10000;  // linear iterations in all
-  // On |b - K(R(x)) x| / |W (t - X) + f| (b includes the rotated rest forces R K X), measured
-  // right after a rotation refresh. The residual is dominated by stiff local modes and says
-  // little about the soft ones, so this is set from the distance to the CPU reference it
+  int max_iterations = 10000;  // PCG iterations in all
+  // On |b - K(R(x)) x| / |W (t - X) + f| (b includes the rotated rest forces R K X), right after
+  // the rotation refresh each iteration makes. The residual is dominated by stiff local modes and
+  // says little about the soft ones, so this is set from the distance to the CPU reference it
   // leaves (fem_gpu/README.md, "GPU solver").
   double tolerance = 2e-4;
-  int rounds_per_submit = 4;       // the host checks convergence once per submit
+  // Most iterations recorded in one submission; the host submits again only while the device has
+  // not stopped. The first submission plans for the last solve's count and a quarter more (64
+  // for a solver's first solve), each further one twice the one before: the steps after the
+  // stop return at once, but each still costs a dispatch.
+  int iterations_per_submit = 256;
+  // The block-Jacobi blocks are rebuilt from the rotations of the moment every this many
+  // iterations (the rotations are refreshed every iteration).
+  int preconditioner_every = 32;
   int rotation_iterations = 10;    // most Mueller steps per refresh (warm: usually 1 to 3)
   // Mueller steps from the identity at the start of each solve; the iteration gains about 3x a
   // step, so this converges rotations of any size a bend step sees.
   int start_rotation_iterations = 40;
-  std::uint32_t workgroup_size = 256;  // the persistent workgroup; a power of two
-  // Chebyshev: eigenvalue bounds of D^-1 K from the Lanczos tridiagonal of one PCG round of
-  // this many iterations (the first Chebyshev solve runs it; the bounds are kept after).
-  int spectrum_iterations = 100;
-  double lambda_max_margin = 1.1;    // lambda_max = this * the largest Ritz value
-  // lambda_min = this * the smallest Ritz value, which after a short Lanczos run lies far
-  // above the true smallest eigenvalue, so the bound must be generous (fem_gpu/README.md,
-  // "GPU solver", has the fractions measured).
-  double lambda_min_fraction = 0.1;
-  // PCG's coarse level: the rigid motions of this many vertex aggregates (recursive bisection of
+  std::uint32_t workgroup_size = 64;  // every kernel's; a power of two
+  // The coarse level: the rigid motions of this many vertex aggregates (recursive bisection of
   // the rest shape; at most one per 16 vertices), added to block Jacobi as M^-1 = D^-1 +
   // Z (Z^T K Z)^-1 Z^T with K at the warm start's rotations, so the soft modes block Jacobi
   // barely reaches (the blade swinging about the hosel) converge. 0: block Jacobi alone.
-  // Chebyshev does not use it.
   int coarse_aggregates = 64;
-  // PCG with the coarse level: the most a vertex may move in one iteration (m; 0: no limit). The Newton step along a
-  // direction with K(R) fixed ignores that a linearised rotation stretches, and the coarse
-  // level's directions rotate whole aggregates: unlimited, a solve from rest diverges.
+  // The coarse level is factored again (16 to 27 ms of host time) only when two aggregates have
+  // turned against each other by more than this (degrees) since its last factorization, or the
+  // constraints' weights changed; until then C^-1 is used in each aggregate's frame of that
+  // factorization (turned by the aggregate's rotation since, the Kabsch fit of its members), which
+  // is exact for a rigid motion of the whole mesh. 0: factored every solve.
+  double coarse_refactor_deg = 5.0;
+  // With the coarse level: the most a vertex may move in one iteration (m; 0: no limit). The
+  // Newton step along a direction with K(R) fixed ignores that a linearised rotation stretches,
+  // and the coarse level's directions rotate whole aggregates: unlimited, a solve from rest diverges.
   double max_step_m = 0.01;
-  // PCG: also converged once this many consecutive iterations each moved no vertex more than
+  // Also converged once this many consecutive iterations each moved no vertex more than
   // step_tolerance_m (0: off). The residual test alone never fires on small bends: the float
   // residual's floor is absolute, so relative to a small load it stays above the tolerance
   // while the shape no longer moves (fem_gpu/README.md, "Stopping").
@@ -90,39 +77,31 @@ class GpuCorotationalSolver final : public BendSolver {
   ~GpuCorotationalSolver() override;
 
   // As CorotationalSolver::solve (same checks and errors), but `energy`, `elastic_energy` and
-  // `last_update_m` are not computed (NaN). `outer_iterations` counts rounds (rotation refreshes),
-  // `linear_iterations` the PCG or Chebyshev iterations.
+  // `last_update_m` are not computed (NaN). `outer_iterations` counts submissions,
+  // `linear_iterations` the PCG iterations.
   SolveResult solve(std::span<const PositionConstraint> constraints, std::span<const Vec3> warm_start = {},
                     std::span<const NodalForce> forces = {}) override;
   std::string name() const override;
 
   const GpuSolveOptions& options() const { return options_; }
   void set_options(const GpuSolveOptions& options);
-
-  // Eigenvalue bounds of D^-1 K the Chebyshev rounds use (empty until estimated).
-  struct Spectrum {
-    double lambda_min = 0.0;
-    double lambda_max = 0.0;
-  };
-  const std::optional<Spectrum>& spectrum() const { return spectrum_; }
-  // Longest round the persistent kernel can run (lavapipe's loop limit, see the .cpp).
-  int max_round_iterations() const { return max_round_iterations_; }
+  // How often the coarse level was factored (once a solve at most).
+  int coarse_factorizations() const { return coarse_factorizations_; }
 
  private:
-  struct Round;
-  // W and W t + f per vertex (double, kept for set_reference) and the residual scale.
+  // W and W t + f per vertex (double) and the residual scale.
   void set_loads(std::span<const PositionConstraint> constraints, std::span<const NodalForce> forces);
-  // x_ref = float(positions), u = the rest (see compute_shaders/fem.h), and the constraint
-  // right-hand side W (t - x_ref) + f, computed in double.
-  void set_reference(std::span<const Vec3> positions);
-  std::vector<Vec3> positions() const;  // x_ref + u, in double
-  // The coarse level's basis and C^-1 at `positions` (their rotations and aggregate centres) and
-  // the current constraints, uploaded for the solve.
-  void set_coarse(std::span<const Vec3> positions);
-  void record_round(gpu::Batch& batch, const Round& round);
-  // One PCG round that also records its Lanczos coefficients; sets spectrum_. Returns the
-  // iterations done and adds the GPU time to gpu_ms.
-  int estimate_spectrum(bool reset_rotations, double& gpu_ms, double& residual_sq);
+  // Into the solve's first submission: x_ref = float(positions), u = what float cut off, the
+  // constraint right-hand side W (t - x_ref) + f (in double) and the zeroed state.
+  void upload_start(gpu::Batch& batch, std::span<const Vec3> positions);
+  // Into every submission, with the coarse level: its basis at `positions` (the warm start, then
+  // the shape the last submission reached), the aggregates' rotations since its factorization
+  // and, when it is factored again, C^-1 at `positions`.
+  void upload_coarse(gpu::Batch& batch, std::span<const Vec3> positions);
+  // x_ref + u, in double.
+  std::vector<Vec3> positions_of(std::span<const std::array<float, 4>> correction) const;
+  // `iterations` PCG iterations (after the warm start's residual when `start`).
+  void record_iterations(gpu::Batch& batch, bool start, int first_iteration, int iterations);
 
   gpu::Context& context_;
   TetMesh mesh_;
@@ -133,12 +112,15 @@ class GpuCorotationalSolver final : public BendSolver {
   std::vector<Eigen::Matrix3d> constraint_matrix_;  // W per vertex, current solve
   std::vector<Vec3> load_;                          // W t + f per vertex
   std::vector<Vec3> reference_;                     // x_ref as uploaded (float values)
-  int max_round_iterations_ = 1;  // lavapipe's loop limit (see round_iteration_limit)
-  std::optional<Spectrum> spectrum_;
-  CoarseLevel coarse_;  // empty: block Jacobi alone (or Chebyshev)
-  gpu::ComputePipeline rotations_;
-  gpu::ComputePipeline preconditioner_;
-  std::optional<gpu::ComputePipeline> iterate_;  // rebuilt when the workgroup size changes
+  int last_iterations_ = 0;                         // the last solve's, to plan the next
+  CoarseLevel coarse_;  // empty: block Jacobi alone
+  std::vector<Vec3> coarse_positions_;              // the shape of its last factorization
+  std::vector<Eigen::Matrix3d> coarse_constraints_;  // W then
+  int coarse_factorizations_ = 0;
+  // Rebuilt when the workgroup size changes: fem_rotations, fem_preconditioner, fem_tet_forces,
+  // fem_vertex, fem_coarse, fem_reduce.
+  struct Kernels;
+  std::unique_ptr<Kernels> kernels_;
   // In FEM_BINDING_* order (compute_shaders/fem.h).
   std::vector<gpu::Buffer> buffers_;
 };

@@ -98,7 +98,10 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
     s.medial = std::make_unique<CpuMedialAxis>(MedialShape{s.axial.s, s.axis.length}, options_.prune, options_.medial);
     s.curve = std::make_unique<CpuCurveRansac>(options_.curve);
   }
-  if (backend == Backend::gpu && options_.gpu_bend_solver)
+  const bool gpu_bend = backend == Backend::gpu && (options_.bend_solver == BendSolverChoice::gpu ||
+                                                    (options_.bend_solver == BendSolverChoice::automatic &&
+                                                     context->device().type != "cpu"));
+  if (gpu_bend)
     s.bend = std::make_unique<fem::GpuCorotationalSolver>(*context, stick.volume, options_.material);
   else
     s.bend = std::make_unique<fem::CpuBendSolver>(stick.volume, options_.material, options_.fem);
@@ -144,6 +147,13 @@ StereoMethod stereo_method_from_string(const std::string& name) {
   if (name == "sgbm") return StereoMethod::sgbm;
   if (name == "sgm") return StereoMethod::sgm;
   throw std::invalid_argument("unknown stereo method '" + name + "' (expected auto, sgbm or sgm)");
+}
+
+BendSolverChoice bend_solver_from_string(const std::string& name) {
+  if (name == "auto") return BendSolverChoice::automatic;
+  if (name == "cpu") return BendSolverChoice::cpu;
+  if (name == "gpu") return BendSolverChoice::gpu;
+  throw std::invalid_argument("unknown bend solver '" + name + "' (expected auto, cpu or gpu)");
 }
 
 void Track::good(std::vector<Vec3> positions, const RigidPose& frame_motion) {

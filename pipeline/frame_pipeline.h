@@ -4,11 +4,11 @@
 // bend step and a final rigid alignment. The same sequence runs on either backend: `cpu` uses
 // the CPU references, `gpu` the compute-shader stages (motion mask, ICP with all its iterations
 // and the final alignment, the second pruning with the medial axis's slicing and the curve's
-// RANSAC; the bend solve where PipelineOptions::gpu_bend_solver asks; stereo where
+// RANSAC; the bend solve where PipelineOptions::bend_solver gives the GPU solver; stereo where
 // PipelineOptions::stereo_method gives SGM, gated there by the motion mask), each one
 // submission, with the moving cloud kept on the device for ICP and the second prunings
 // (DeviceCloud); the global alignment (Open3D), the bend search, the medial offsets
-// (deformed_offsets), the curve's refit and the FEM's reference are CPU on both.
+// (deformed_offsets) and the curve's refit are CPU on both.
 #pragma once
 
 #include <opencv2/core/mat.hpp>
@@ -51,6 +51,11 @@ Backend backend_from_string(const std::string& name);  // throws std::invalid_ar
 // otherwise; sgm on the cpu backend is the plain C++ reference.
 enum class StereoMethod { automatic, sgbm, sgm };
 StereoMethod stereo_method_from_string(const std::string& name);  // throws std::invalid_argument
+// The bend step's solver: the CPU reference, the GPU solver, or automatic: the GPU solver on the
+// gpu backend unless the device is a CPU (lavapipe, where it takes several times the CPU
+// reference's time: fem_gpu/README.md), the CPU reference otherwise.
+enum class BendSolverChoice { automatic, cpu, gpu };
+BendSolverChoice bend_solver_from_string(const std::string& name);  // throws std::invalid_argument
 
 struct PipelineOptions {
   StereoOptions stereo;
@@ -76,10 +81,9 @@ struct PipelineOptions {
   // (README, "How process follows the bend", has the weights tried).
   fem::StickConstraintWeights weights;
   fem::SolveOptions fem;         // CPU reference
-  // The gpu backend's bend step on the GPU solver. Off by default: on lavapipe it takes about
-  // twice the CPU reference's time (benchmarks/README.md), which then serves both backends;
-  // report.json names the solver that ran.
-  bool gpu_bend_solver = false;
+  // Which solver the gpu backend's bend step runs (the cpu backend always runs the CPU
+  // reference); report.json names the solver that ran.
+  BendSolverChoice bend_solver = BendSolverChoice::automatic;
   ShaftCurveOptions curve_fit;   // the shaft curve refitted on RANSAC's inliers
   // Second pruning to FEM, repeated from the bent shape: one frame's change of bend (up to 6
   // degrees when the stick springs back) is more than one pass follows.

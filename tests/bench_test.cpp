@@ -100,8 +100,7 @@ TEST(Bench, WritesTheDocumentedJsonWithMeasuredTimes) {
     EXPECT_GT(stereo.at("points").get<std::size_t>(), 1000u) << key;
   }
   EXPECT_GT(j["peers"].at("fem").at("cpu_ldlt").at("ms").get<double>(), 0);
-  EXPECT_LE(j["peers"]["fem"].at("gpu").at("linear_iterations").get<int>(), 50 + 100)
-      << "capped (plus at most one spectrum estimate)";
+  EXPECT_LE(j["peers"]["fem"].at("gpu").at("linear_iterations").get<int>(), 50) << "capped";
 }
 
 TEST(Compare, ExitStatusAgreesWithItsTable) {

@@ -1,10 +1,12 @@
 // The GPU bend solver (GpuCorotationalSolver) against the CPU reference on the same constrained
-// problems: a beam and the real (procedural) stick template, both methods; warm starts,
-// determinism and the input checks. Meshes are small so that lavapipe runs each test in seconds.
+// problems: a beam and the real (procedural) stick template; warm starts, one submission a
+// solve, determinism and the input checks. Meshes are small so that lavapipe runs each test in seconds.
 #include "fem_gpu/box_mesh.h"
 #include "fem_gpu/corotational_gpu.h"
 #include "fem_gpu/stick_constraints.h"
 #include "fem_gpu/synthetic_frames.h"
+#include "compute_shaders/fem.h"
+#include "runtime/context.h"
 #include "fem_test_helpers.h"
 #include "pipeline/parity.h"
 #include "runtime_gpu_test.h"
@@ -85,12 +87,10 @@ struct StickProblem {
   }
 };
 
-const char* method_name(GpuMethod m) { return m == GpuMethod::pcg ? "pcg" : "chebyshev"; }
-
-void print(const char* what, GpuMethod method, const TetMesh& mesh, const SolveResult& gpu, double difference) {
-  std::printf("  %s, %s: %zu vertices, %zu tets: %d rounds, %d iterations, %.0f ms (GPU %.0f ms), residual %.2g, "
+void print(const char* what, const TetMesh& mesh, const SolveResult& gpu, double difference) {
+  std::printf("  %s: %zu vertices, %zu tets: %d submissions, %d iterations, %.0f ms (GPU %.0f ms), residual %.2g, "
               "max |gpu - cpu| %.4f mm\n",
-              what, method_name(method), mesh.vertices.size(), mesh.tets.size(), gpu.outer_iterations,
+              what, mesh.vertices.size(), mesh.tets.size(), gpu.outer_iterations,
               gpu.linear_iterations, gpu.milliseconds, gpu.gpu_milliseconds.value_or(0.0), gpu.relative_residual,
               1e3 * difference);
 }
@@ -101,43 +101,27 @@ TEST_F(FemGpu, PcgMatchesCpuOnABentBeamFromRest) {
   const BeamProblem beam;
   const auto constraints = beam.frame(20.0);
   GpuCorotationalSolver gpu(context(), beam.mesh, Material{});
-  ASSERT_EQ(gpu.options().method, GpuMethod::pcg);
   const SolveResult result = gpu.solve(constraints);
   // From rest the float residual stays above the relative tolerance (1e-3 measured); the step
   // test ends the solve once the shape stops moving.
   EXPECT_TRUE(result.converged) << result.message;
   const double difference = max_difference(result.positions, cpu_reference(beam.mesh, constraints).positions);
-  print("beam 20 deg from rest", GpuMethod::pcg, beam.mesh, result, difference);
+  print("beam 20 deg from rest", beam.mesh, result, difference);
   EXPECT_LE(difference, kMaxDifference);
 }
 
 // What the pipeline does: the next frame from the previous one (here the CPU's, so that both
-// solvers start from the same shape), for both methods.
-class FemGpuMethod : public gpu::testing::GpuTest, public ::testing::WithParamInterface<GpuMethod> {
- protected:
-  GpuSolveOptions solve_options() const {
-    GpuSolveOptions o;
-    o.method = GetParam();
-    return o;
-  }
-};
-
-TEST_P(FemGpuMethod, MatchesCpuOnABentBeamFromThePreviousFrame) {
+// solvers start from the same shape).
+TEST_F(FemGpu, MatchesCpuOnABentBeamFromThePreviousFrame) {
   const BeamProblem beam;
   const std::vector<Vec3> previous = cpu_reference(beam.mesh, beam.frame(20.0)).positions;
   const auto next = beam.frame(21.0);
   const SolveResult cpu = cpu_reference(beam.mesh, next);
-  GpuSolveOptions o = solve_options();
-  // Chebyshev's residual falls slowly (its smallest-eigenvalue guess is loose) while the shape
-  // is already there: bounded by iterations, judged by the distance alone.
-  if (GetParam() == GpuMethod::chebyshev) o.max_iterations = 3000;
-  GpuCorotationalSolver gpu(context(), beam.mesh, Material{}, o);
+  GpuCorotationalSolver gpu(context(), beam.mesh, Material{});
   const SolveResult result = gpu.solve(next, previous);
-  if (GetParam() == GpuMethod::pcg) {
-    EXPECT_TRUE(result.converged) << result.message;
-  }
+  EXPECT_TRUE(result.converged) << result.message;
   const double difference = max_difference(result.positions, cpu.positions);
-  print("beam 20 -> 21 deg", GetParam(), beam.mesh, result, difference);
+  print("beam 20 -> 21 deg", beam.mesh, result, difference);
   std::printf("    (the frame step itself moves vertices by up to %.2f mm)\n", 1e3 * max_difference(previous, cpu.positions));
   EXPECT_LE(difference, kMaxDifference);
 }
@@ -145,19 +129,19 @@ TEST_P(FemGpuMethod, MatchesCpuOnABentBeamFromThePreviousFrame) {
 // The CPU's solution is a fixed point of the GPU iteration on the real template: the GPU
 // evaluates the same energy gradient (rotations, forces, constraints) to float precision, so
 // iterating from there (tolerance 0: every iteration runs) does not walk away from it.
-TEST_P(FemGpuMethod, TheCpuSolutionOnTheStickTemplateIsAGpuFixedPoint) {
+TEST_F(FemGpu, TheCpuSolutionOnTheStickTemplateIsAGpuFixedPoint) {
   const StickProblem& stick = StickProblem::get();
   const TetMesh& mesh = stick.stick.volume;
   const auto constraints = stick.frame(20.0);
   const SolveResult cpu = cpu_reference(mesh, constraints);
-  GpuSolveOptions o = solve_options();
+  GpuSolveOptions o;
   o.max_iterations = 300;
   o.tolerance = 0.0;
   o.step_tolerance_m = 0.0;
   GpuCorotationalSolver gpu(context(), mesh, Material{}, o);
   const SolveResult result = gpu.solve(constraints, cpu.positions);
   const double difference = max_difference(result.positions, cpu.positions);
-  print("stick 20 deg A-C from the CPU's solution", GetParam(), mesh, result, difference);
+  print("stick 20 deg A-C from the CPU's solution", mesh, result, difference);
   EXPECT_EQ(result.linear_iterations, 300);
   EXPECT_LT(result.relative_residual, GpuSolveOptions{}.tolerance);
   EXPECT_LE(difference, 0.1 * kMaxDifference);
@@ -165,29 +149,24 @@ TEST_P(FemGpuMethod, TheCpuSolutionOnTheStickTemplateIsAGpuFixedPoint) {
 
 // With the blade held 100x more firmly than by default (1e4 N/m per vertex, still a tenth of
 // the strip's), the blade's soft modes are gone and the GPU lands on the CPU's shape.
-TEST_P(FemGpuMethod, MatchesCpuOnTheStickTemplateWithAFirmerBlade) {
+TEST_F(FemGpu, MatchesCpuOnTheStickTemplateWithAFirmerBlade) {
   const StickProblem& stick = StickProblem::get();
   const TetMesh& mesh = stick.stick.volume;
   StickConstraintWeights weights;
   weights.blade = 1e4;
   const std::vector<Vec3> previous = cpu_reference(mesh, stick.frame(20.0, weights)).positions;
   const auto next = stick.frame(21.0, weights);
-  GpuSolveOptions o = solve_options();
-  if (GetParam() == GpuMethod::chebyshev) o.max_iterations = 3000;  // as on the beam
-  GpuCorotationalSolver gpu(context(), mesh, Material{}, o);
+  GpuCorotationalSolver gpu(context(), mesh, Material{});
   const SolveResult result = gpu.solve(next, previous);
-  if (GetParam() == GpuMethod::pcg) {
-    EXPECT_TRUE(result.converged) << result.message;
-  }
+  EXPECT_TRUE(result.converged) << result.message;
   const double difference = max_difference(result.positions, cpu_reference(mesh, next).positions);
-  print("stick 20 -> 21 deg A-C, blade 1e4 N/m", GetParam(), mesh, result, difference);
+  print("stick 20 -> 21 deg A-C, blade 1e4 N/m", mesh, result, difference);
   EXPECT_LE(difference, kMaxDifference);
 }
 
 // With the default blade weight (1e2 N/m) the blade is nearly free to swing about the hosel;
 // block-Jacobi PCG alone stalled 1.6 mm off at the blade's toe after 10,000 iterations. PCG's
-// coarse level (rigid modes of vertex aggregates) reaches those modes. Chebyshev does not use
-// it and still stalls, so only PCG is checked here.
+// coarse level (rigid modes of vertex aggregates) reaches those modes.
 TEST_F(FemGpu, PcgMatchesCpuOnTheStickTemplateFromThePreviousFrame) {
   const StickProblem& stick = StickProblem::get();
   const TetMesh& mesh = stick.stick.volume;
@@ -199,7 +178,7 @@ TEST_F(FemGpu, PcgMatchesCpuOnTheStickTemplateFromThePreviousFrame) {
   const SolveResult result = gpu.solve(next, previous);
   EXPECT_TRUE(result.converged) << result.message;
   const double difference = max_difference(result.positions, expected);
-  print("stick 20 -> 21 deg A-C", GpuMethod::pcg, mesh, result, difference);
+  print("stick 20 -> 21 deg A-C", mesh, result, difference);
   EXPECT_LE(difference, kMaxDifference);
   // The coarse level is what does it: block Jacobi alone, given 4x the iterations, is still off.
   GpuSolveOptions jacobi;
@@ -210,7 +189,7 @@ TEST_F(FemGpu, PcgMatchesCpuOnTheStickTemplateFromThePreviousFrame) {
   gpu.set_options(jacobi);
   const SolveResult alone = gpu.solve(next, previous);
   const double alone_difference = max_difference(alone.positions, expected);
-  print("same, block Jacobi alone", GpuMethod::pcg, mesh, alone, alone_difference);
+  print("same, block Jacobi alone", mesh, alone, alone_difference);
   EXPECT_GT(alone_difference, kMaxDifference);
 }
 
@@ -242,21 +221,22 @@ TEST_F(FemGpu, SmallBendEndsOnTheStepTestNearTheCpu) {
   GpuCorotationalSolver gpu(context(), mesh, Material{}, o);
   const SolveResult result = gpu.solve(next, previous);
   const double difference = max_difference(result.positions, cpu_reference(mesh, next, previous).positions);
-  print("stick 0.3 -> 0.6 deg A-C", GpuMethod::pcg, mesh, result, difference);
+  print("stick 0.3 -> 0.6 deg A-C", mesh, result, difference);
   EXPECT_TRUE(result.converged) << result.message;
   EXPECT_NE(result.message.find("steps under"), std::string::npos) << result.message;
   EXPECT_LT(result.linear_iterations, 300);
   EXPECT_LE(difference, kMaxDifference);
 }
 
-TEST_P(FemGpuMethod, TheSameSolveGivesTheSameBits) {
+TEST_F(FemGpu, TheSameSolveGivesTheSameBits) {
   const BeamProblem beam;
-  GpuSolveOptions o = solve_options();
-  o.max_iterations = 400;  // bits, not convergence
+  GpuSolveOptions o;
+  o.max_iterations = 150;  // bits, not convergence
+  o.iterations_per_submit = 64;  // three submissions a solve: the state carries across them
   GpuCorotationalSolver gpu(context(), beam.mesh, Material{}, o);
   const std::vector<Vec3> previous = cpu_reference(beam.mesh, beam.frame(20.0)).positions;
   const auto next = beam.frame(21.0);
-  gpu.solve(next, previous);  // Chebyshev estimates its spectrum in the first solve only
+  gpu.solve(beam.frame(25.0), previous);  // another solve first: nothing of it may carry over
   const SolveResult a = gpu.solve(next, previous);
   const SolveResult b = gpu.solve(next, previous);
   EXPECT_GT(a.linear_iterations, 0);
@@ -268,8 +248,64 @@ TEST_P(FemGpuMethod, TheSameSolveGivesTheSameBits) {
   EXPECT_GT(max_difference(a.positions, previous), 1e-3);  // it did move
 }
 
-INSTANTIATE_TEST_SUITE_P(Methods, FemGpuMethod, ::testing::Values(GpuMethod::pcg, GpuMethod::chebyshev),
-                         [](const ::testing::TestParamInfo<GpuMethod>& p) { return method_name(p.param); });
+// The whole solve on the device: a warm frame that converges within one submission's
+// iterations is one queue submission and one wait (counted by the context, which the counters
+// test checks against a layer around the queue), and what comes back is the state and the shape.
+TEST_F(FemGpu, AWarmSolveIsOneSubmission) {
+  const StickProblem& stick = StickProblem::get();
+  const TetMesh& mesh = stick.stick.volume;
+  const std::vector<Vec3> previous = cpu_reference(mesh, stick.frame(20.0)).positions;
+  GpuCorotationalSolver gpu(context(), mesh, Material{});
+  const gpu::GpuCounters before = context().counters();
+  const SolveResult result = gpu.solve(stick.frame(21.0), previous);
+  const gpu::GpuCounters used = context().counters() - before;
+  ASSERT_TRUE(result.converged) << result.message;
+  ASSERT_LE(result.linear_iterations, gpu.options().iterations_per_submit);
+  std::printf("  one warm solve: %d iterations, %llu submissions, %llu waits, %llu dispatches, %llu bytes up, %llu down\n",
+              result.linear_iterations, static_cast<unsigned long long>(used.submissions),
+              static_cast<unsigned long long>(used.waits), static_cast<unsigned long long>(used.dispatches),
+              static_cast<unsigned long long>(used.bytes_up), static_cast<unsigned long long>(used.bytes_down));
+  EXPECT_EQ(used.submissions, 1u);
+  EXPECT_EQ(used.waits, 1u);
+  EXPECT_EQ(result.outer_iterations, 1);
+  EXPECT_EQ(used.bytes_down, 16 * mesh.vertices.size() + 4 * FEM_STATE_WORDS);
+}
+
+// The coarse level follows a rigid motion without being factored again: the same frame turned
+// 30 degrees as a whole (targets and warm start) reuses the factorization, with C^-1 turned
+// with each aggregate, and converges as the unturned frame did. A frame that starts from a shape
+// bent 8 degrees further than the factorization's is factored again.
+TEST_F(FemGpu, TheCoarseLevelFollowsARigidTurnAndIsFactoredAgainForANewBend) {
+  const StickProblem& stick = StickProblem::get();
+  const TetMesh& mesh = stick.stick.volume;
+  const std::vector<Vec3> previous = cpu_reference(mesh, stick.frame(20.0)).positions;
+  const auto next = stick.frame(21.0);
+  GpuCorotationalSolver gpu(context(), mesh, Material{});
+  const SolveResult straight = gpu.solve(next, previous);
+  ASSERT_TRUE(straight.converged) << straight.message;
+  ASSERT_EQ(gpu.coarse_factorizations(), 1);
+
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(30.0 * std::numbers::pi / 180.0, Vec3(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  const Vec3 shift(0.2, -0.1, 0.4);
+  const auto moved = [&](const Vec3& x) -> Vec3 { return turn * x + shift; };
+  std::vector<Vec3> turned_previous;
+  for (const Vec3& x : previous) turned_previous.push_back(moved(x));
+  std::vector<PositionConstraint> turned_next = next;
+  for (PositionConstraint& c : turned_next) c.target = moved(c.target);
+  const SolveResult turned = gpu.solve(turned_next, turned_previous);
+  ASSERT_TRUE(turned.converged) << turned.message;
+  std::vector<Vec3> expected;
+  for (const Vec3& x : cpu_reference(mesh, next).positions) expected.push_back(moved(x));
+  const double difference = max_difference(turned.positions, expected);
+  print("stick 20 -> 21 deg A-C, turned 30 deg, coarse level reused", mesh, turned, difference);
+  EXPECT_EQ(gpu.coarse_factorizations(), 1);
+  EXPECT_LE(difference, kMaxDifference);
+  EXPECT_LE(turned.linear_iterations, straight.linear_iterations + straight.linear_iterations / 4);
+
+  const SolveResult bent = gpu.solve(stick.frame(29.0), cpu_reference(mesh, stick.frame(28.0)).positions);
+  EXPECT_TRUE(bent.converged) << bent.message;
+  EXPECT_EQ(gpu.coarse_factorizations(), 2);
+}
 
 class FemGpuInput : public gpu::testing::GpuTest {};
 

@@ -167,16 +167,34 @@ TEST(Process, AWideRigFromAboveMatchesTheTruth) {
   EXPECT_LE(e.mean_shaft_rms_mm, 6.0);                 // 4.85
 }
 
-class ProcessGpu : public gpu::testing::GpuTest {};
+class ProcessGpu : public gpu::testing::GpuTest {
+ protected:
+  ProcessOptions gpu_backend() {
+    ProcessOptions o;
+    o.backend = Backend::gpu;
+    o.context = &context();
+    return o;
+  }
+};
+
+// The accuracy asked of both backends on the short shot: 1.0 degree and 5 mm of the truth.
+void expect_within_the_accuracy_bounds(const fs::path& out) {
+  const ShotEvaluation e = evaluate_reconstruction(out, short_shot().dir);
+  std::cout << "max bend error A-B " << e.max_angle_ab_error_deg << ", A-C " << e.max_angle_ac_error_deg
+            << " deg; mean shaft RMS " << e.mean_shaft_rms_mm << " mm\n";
+  EXPECT_LE(std::abs(e.max_angle_ab_error_deg), 1.0);
+  EXPECT_LE(std::abs(e.max_angle_ac_error_deg), 1.0);
+  EXPECT_LE(e.mean_shaft_rms_mm, 5.0);
+}
 
 TEST_F(ProcessGpu, SameAnglesAsTheCpuBackend) {
-  ProcessOptions o;
-  o.backend = Backend::gpu;
-  o.context = &context();
+  const ProcessOptions o = gpu_backend();
   const fs::path out = scratch() / "gpu";
   const ProcessSummary s = process_shot(short_shot().dir, short_shot().stick, out, o);
   std::cout << "gpu (" << s.device << ", " << s.bend_solver << "): median total " << s.median_ms.at("total")
             << " ms per frame\n";
+  // By default the GPU solver on a GPU, the CPU reference on a CPU device (lavapipe).
+  EXPECT_EQ(s.bend_solver, context().device().type == "cpu" ? "cpu-ldlt" : "gpu-pcg");
   EXPECT_EQ(s.failed_frames, 0);
   const auto cpu = read_json(cpu_result(short_shot()) / "report.json").at("frames");
   const auto gpu = read_json(out / "report.json").at("frames");
@@ -194,12 +212,24 @@ TEST_F(ProcessGpu, SameAnglesAsTheCpuBackend) {
   EXPECT_LE(worst, 0.1);
 }
 
+// The bend step on the GPU solver (the default on a GPU; asked for here, on lavapipe) answers to
+// the truth as the CPU reference does, and report.json says which solver ran.
+TEST_F(ProcessGpu, GpuBendSolverFollowsTheTruth) {
+  ProcessOptions o = gpu_backend();
+  o.pipeline.bend_solver = BendSolverChoice::gpu;
+  const fs::path out = scratch() / "gpu_fem";
+  const ProcessSummary s = process_shot(short_shot().dir, short_shot().stick, out, o);
+  std::cout << "gpu (" << s.device << ", " << s.bend_solver << "): median fem " << s.median_ms.at("fem")
+            << " ms, total " << s.median_ms.at("total") << " ms per frame\n";
+  EXPECT_EQ(read_json(out / "report.json").at("bend_solver").get<std::string>(), "gpu-pcg");
+  EXPECT_EQ(s.failed_frames, 0);
+  expect_within_the_accuracy_bounds(out);  // -0.41 / -0.37 deg, 2.28 mm measured
+}
+
 // The GPU backend with its own stereo (SGM on the device; `auto` keeps OpenCV SGBM on lavapipe)
 // answers to the truth as the CPU backend does.
 TEST_F(ProcessGpu, GpuStereoFollowsTheTruth) {
-  ProcessOptions o;
-  o.backend = Backend::gpu;
-  o.context = &context();
+  ProcessOptions o = gpu_backend();
   o.pipeline.stereo_method = StereoMethod::sgm;
   // With the depth band (the default) about a minute on lavapipe: A-B -0.43, A-C -0.66 deg,
   // 2.55 mm; with the full window 110 s under load (-0.14, -0.27 deg, 3.05 mm).
@@ -217,13 +247,7 @@ TEST_F(ProcessGpu, GpuStereoFollowsTheTruth) {
     EXPECT_GE(host_ms, 0.0) << "frame " << frame.at("frame");
     EXPECT_LE(host_ms, frame.at("ms").at("total").get<double>()) << "frame " << frame.at("frame");
   }
-  const ShotEvaluation e = evaluate_reconstruction(out, short_shot().dir);
-  std::cout << "max bend error A-B " << e.max_angle_ab_error_deg << ", A-C " << e.max_angle_ac_error_deg
-            << " deg; mean shaft RMS " << e.mean_shaft_rms_mm << " mm\n";
-  // The accuracy asked of both backends: 1.0 degree and 5 mm.
-  EXPECT_LE(std::abs(e.max_angle_ab_error_deg), 1.0);
-  EXPECT_LE(std::abs(e.max_angle_ac_error_deg), 1.0);
-  EXPECT_LE(e.mean_shaft_rms_mm, 5.0);
+  expect_within_the_accuracy_bounds(out);
 }
 
 TEST(Process, ResumeContinuesWhereTheRunStopped) {

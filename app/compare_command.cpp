@@ -12,6 +12,7 @@
 
 #include "analysis/bend_angles.h"
 #include "benchmarks/shot_frames.h"
+#include "fem_gpu/corotational_gpu.h"
 #include "geometry/files.h"
 #include "geometry/stats.h"
 #include "pipeline/frame_pipeline.h"
@@ -96,7 +97,8 @@ void add_compare_command(CLI::App& app, const std::string& device) {
 
     StageDifference stereo{parity::kStereoDisparity}, stereo_points{parity::kStereoPoints}, mask{parity::kMotionMask},
         prune{parity::kClosestPoint}, medial{parity::kMedialAxis}, icp_t{parity::kIcpTranslation},
-        icp_r{parity::kIcpRotation}, curve{parity::kCurveInliers}, angles{parity::kBendAngles}, shape{parity::kShape};
+        icp_r{parity::kIcpRotation}, curve{parity::kCurveInliers}, bend{parity::kFemPositions},
+        angles{parity::kBendAngles}, shape{parity::kShape};
     BendAngles max_cpu, max_gpu;             // each backend's maxima over the frames both kept
     double frame_angles_apart = 0;           // the most one frame's angle differs
     std::vector<double> frame_shape_rms_mm;  // per frame both kept, the RMS between their shapes
@@ -121,6 +123,9 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     // The gpu backend's way: the curve's RANSAC in the medial axis's submission.
     GpuCurveRansac chained_curve(*context, options.curve);
     GpuMedialAxis gpu_medial(*context, medial_shape, options.prune, options.medial, &chained_curve);
+    fem::CpuBendSolver cpu_bend(stick.volume, options.material, options.fem);
+    fem::GpuCorotationalSolver gpu_bend(*context, stick.volume, options.material);
+    const std::vector<std::int32_t> blade_held = blade_constraint_vertices(stick.labels, stick.surface.vertices.size());
 
     Track track_cpu, track_gpu;
     std::vector<std::string> failures;
@@ -206,6 +211,20 @@ void add_compare_command(CLI::App& app, const std::string& device) {
           icp_t.add(0, 1000 * (ia.pose.translation - ib.pose.translation).norm());
           icp_r.add(0, rotation_between_deg(ia.pose, ib.pose));
         }
+        // The bend step: the CPU's curve with the offsets and the blade of the previous CPU shape
+        // moved by this frame's ICP, from there, as a pass of the pipeline poses it.
+        if (!track_cpu.shape.empty()) {
+          std::vector<Vec3> start;
+          for (const Vec3& x : track_cpu.shape) start.push_back(a.motion.apply(x));
+          const std::vector<Vec3> start_offsets =
+              deformed_offsets(axial, swing_rotations(stick.volume, start, stick.labels.axis_direction));
+          const std::vector<fem::PositionConstraint> constraints = fem::make_stick_constraints(
+              stick_targets(a.curve, axial, start_offsets, stick.labels.constraint_line, blade_held, start), options.weights);
+          const fem::SolveResult fa = cpu_bend.solve(constraints, start), fb = gpu_bend.solve(constraints, start);
+          double apart = fa.converged && fb.converged ? 0 : std::numeric_limits<double>::infinity();
+          for (std::size_t v = 0; v < fa.positions.size(); ++v) apart = std::max(apart, (fa.positions[v] - fb.positions[v]).norm());
+          bend.add(0, 1000 * apart);
+        }
         std::vector<double> s;
         std::vector<Vec3> points;
         curve_input(a.curve, s, points);
@@ -249,7 +268,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     std::printf("%-16s %6s %12s %12s %12s %13s %8s  %s\n", "stage", "unit", "max", "rms", "tolerance", "within", "", "why");
     json rows = json::array();
     bool all_ok = true;
-    for (const StageDifference* d : {&stereo, &stereo_points, &mask, &prune, &medial, &icp_t, &icp_r, &curve, &angles, &shape}) {
+    for (const StageDifference* d : {&stereo, &stereo_points, &mask, &prune, &medial, &icp_t, &icp_r, &curve, &bend, &angles, &shape}) {
       const std::string within = std::to_string(d->within) + "/" + std::to_string(d->count);
       const parity::Tolerance& t = d->tolerance;
       std::printf("%-16s %6s %12.4g %12.4g %12.4g %13s %8s  %s\n", std::string(t.name).c_str(), std::string(t.unit).c_str(),

@@ -67,7 +67,7 @@ SB_PUSH_CONSTANTS_BEGIN(FemPush)
   uint stage;                  // FEM_STAGE_*
   uint max_iterations;         // PCG iterations in all; the solve is done after this many
   uint rotation_iterations;    // most Mueller et al. 2016 steps per rotation refresh
-  uint reset_rotations;        // 1: start the rotation iteration from the identity
+  uint reset_rotations;        // 1: start the rotation iteration from pc.start_rotation
   uint refresh_rotations;      // fem_tet_forces (residual stage): 1 refreshes the rotations from x
   uint coarse_aggregates;      // m of the coarse level; 0: block Jacobi alone
   uint partial_count;          // vertex workgroups, each one FEM_BINDING_PARTIALS entry
@@ -79,6 +79,12 @@ SB_PUSH_CONSTANTS_BEGIN(FemPush)
   // (m): the float residual has a floor, the step test sees it.
   float stop_step;             // 0: off
   uint stall_iterations;
+  // The warm start's rigid rotation against the rest shape (unit quaternion x, y, z, w), where
+  // each solve's rotations start: a tet's own is then within its bend of it.
+  float start_rotation_x;
+  float start_rotation_y;
+  float start_rotation_z;
+  float start_rotation_w;
 SB_PUSH_CONSTANTS_END(FemPush)
 
 #endif

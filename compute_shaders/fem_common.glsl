@@ -113,19 +113,24 @@ mat3 quaternion_matrix(vec4 q) {
 
 // The rotation of F by the iterative extraction of Mueller, Bender, Chentanez and Macklin ("A
 // Robust Method to Extract the Rotational Part of Deformations", 2016) from the tet's stored
-// rotation (or the identity): rotate R by omega = sum_i r_i x f_i / (|sum_i r_i . f_i| + eps)
-// (r_i, f_i the columns of R and F) until |omega| is below float resolution. Its fixed point
-// maximises tr(R^T F), the polar rotation the CPU reference gets from the SVD, whenever
-// det F > 0 (inverted tets differ; see fem_gpu/README.md). Stores and returns R.
-mat3 refresh_rotation(uint t, mat3 f, bool from_identity) {
-  vec4 quat = from_identity ? vec4(0.0, 0.0, 0.0, 1.0) : tet_rotation[t].quaternion;
+// rotation (or the mesh's rigid rotation, pc.start_rotation): rotate R by omega = sum_i r_i x
+// f_i / (|sum_i r_i . f_i| + eps) (r_i, f_i the columns of R and F) until |omega| is below float
+// resolution. Its fixed point maximises tr(R^T F), the polar rotation the CPU reference gets
+// from the SVD, whenever det F > 0 (inverted tets differ; see fem_gpu/README.md). The step's
+// angle is the ratio of the two sums' sizes, capped at pi: where R is about 120 degrees from F
+// the dot sum is near 0, and |omega| itself overflowed float (a NaN rotation: a frame that a
+// global alignment had turned far failed so). Stores and returns R.
+mat3 refresh_rotation(uint t, mat3 f, bool from_start) {
+  vec4 quat = from_start ? vec4(pc.start_rotation_x, pc.start_rotation_y, pc.start_rotation_z, pc.start_rotation_w)
+                         : tet_rotation[t].quaternion;
   mat3 rot = quaternion_matrix(quat);
   for (uint k = 0; k < pc.rotation_iterations; ++k) {
-    const vec3 omega = (cross(rot[0], f[0]) + cross(rot[1], f[1]) + cross(rot[2], f[2])) /
-                       (abs(dot(rot[0], f[0]) + dot(rot[1], f[1]) + dot(rot[2], f[2])) + 1e-30);
-    const float angle = length(omega);
+    const vec3 turn = cross(rot[0], f[0]) + cross(rot[1], f[1]) + cross(rot[2], f[2]);
+    const float turn_length = length(turn);  // at most 3 |F|: no overflow
+    const float angle = min(turn_length / (abs(dot(rot[0], f[0]) + dot(rot[1], f[1]) + dot(rot[2], f[2])) + 1e-30),
+                            3.14159265);
     if (angle < 1e-7) break;
-    quat = normalize(quaternion_multiply(vec4(sin(0.5 * angle) / angle * omega, cos(0.5 * angle)), quat));
+    quat = normalize(quaternion_multiply(vec4(sin(0.5 * angle) / turn_length * turn, cos(0.5 * angle)), quat));
     rot = quaternion_matrix(quat);
   }
   tet_rotation[t].quaternion = quat;

@@ -1,7 +1,7 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// One invocation per tet: its rotation from the current positions (refresh_rotation in
-// fem_common.glsl), before the preconditioner is built for a round.
+// One invocation per tet: its rotation from the warm start, iterated from the warm start's rigid
+// rotation (refresh_rotation in fem_common.glsl), before the solve's first preconditioner.
 #include "grid.glsl"
 #include "fem_common.glsl"
 

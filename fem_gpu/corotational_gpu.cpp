@@ -2,6 +2,7 @@
 
 #include "compute_shaders/fem.h"
 #include "embedded_shaders.h"
+#include "geometry/rigid_fit.h"
 #include "runtime/batch.h"
 #include "runtime/context.h"
 
@@ -169,6 +170,8 @@ void GpuCorotationalSolver::upload_start(gpu::Batch& batch, std::span<const Vec3
   batch.upload(buffers_[FEM_BINDING_CONSTRAINT], std::span<const std::array<Vec4f, 4>>(packed));
   const std::array<std::uint32_t, FEM_STATE_WORDS> state{};
   batch.upload(buffers_[FEM_BINDING_STATE], std::span<const std::uint32_t>(state));
+  start_rotation_ = Eigen::Quaterniond(
+      fit_rigid(mesh_.vertices, std::vector<Vec3>(positions.begin(), positions.end())).rotation);
 }
 
 void GpuCorotationalSolver::upload_coarse(gpu::Batch& batch, std::span<const Vec3> positions) {
@@ -244,8 +247,13 @@ void GpuCorotationalSolver::record_iterations(gpu::Batch& batch, bool start, int
     dispatch(k.reduce, FEM_STAGE_PRECONDITION, options_.workgroup_size, "fem_reduce_residual");
   };
   if (start) {
-    // Rotations from the identity every solve, so that a solve depends only on its inputs.
+    // Every solve's rotations start from its warm start's rigid rotation, so that a solve depends
+    // only on its inputs and a tet's rotation starts within its bend of where it ends.
     push.reset_rotations = 1;
+    push.start_rotation_x = static_cast<float>(start_rotation_.x());
+    push.start_rotation_y = static_cast<float>(start_rotation_.y());
+    push.start_rotation_z = static_cast<float>(start_rotation_.z());
+    push.start_rotation_w = static_cast<float>(start_rotation_.w());
     push.rotation_iterations = static_cast<std::uint32_t>(options_.start_rotation_iterations);
     dispatch(k.rotations, 0, push.tet_count, "fem_rotations");
     push.reset_rotations = 0;

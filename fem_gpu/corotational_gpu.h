@@ -15,6 +15,8 @@
 #include "runtime/buffer.h"
 #include "runtime/pipeline.h"
 
+#include <Eigen/Geometry>
+
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -31,8 +33,9 @@ struct GpuSolveOptions {
   // On |b - K(R(x)) x| / |W (t - X) + f| (b includes the rotated rest forces R K X), right after
   // the rotation refresh each iteration makes. The residual is dominated by stiff local modes and
   // says little about the soft ones, so this is set from the distance to the CPU reference it
-  // leaves (fem_gpu/README.md, "GPU solver").
-  double tolerance = 2e-4;
+  // leaves on the pipeline's own frames (`compare`'s fem_positions row: 2e-4 left up to 0.45 mm,
+  // 5e-5 up to 0.021 mm, 2e-5 0.015 mm; fem_gpu/README.md, "GPU solver").
+  double tolerance = 5e-5;
   // Most iterations recorded in one submission; the host submits again only while the device has
   // not stopped. The first submission plans for the last solve's count and a quarter more (64
   // for a solver's first solve), each further one twice the one before: the steps after the
@@ -42,7 +45,7 @@ struct GpuSolveOptions {
   // iterations (the rotations are refreshed every iteration).
   int preconditioner_every = 32;
   int rotation_iterations = 10;    // most Mueller steps per refresh (warm: usually 1 to 3)
-  // Mueller steps from the identity at the start of each solve; the iteration gains about 3x a
+  // Mueller steps from the warm start's rigid rotation at the start of each solve; the iteration gains about 3x a
   // step, so this converges rotations of any size a bend step sees.
   int start_rotation_iterations = 40;
   std::uint32_t workgroup_size = 64;  // every kernel's; a power of two
@@ -92,7 +95,8 @@ class GpuCorotationalSolver final : public BendSolver {
   // W and W t + f per vertex (double) and the residual scale.
   void set_loads(std::span<const PositionConstraint> constraints, std::span<const NodalForce> forces);
   // Into the solve's first submission: x_ref = float(positions), u = what float cut off, the
-  // constraint right-hand side W (t - x_ref) + f (in double) and the zeroed state.
+  // constraint right-hand side W (t - x_ref) + f (in double) and the zeroed state; and
+  // start_rotation_, the rigid rotation of `positions` against the rest shape.
   void upload_start(gpu::Batch& batch, std::span<const Vec3> positions);
   // Into every submission, with the coarse level: its basis at `positions` (the warm start, then
   // the shape the last submission reached), the aggregates' rotations since its factorization
@@ -113,6 +117,7 @@ class GpuCorotationalSolver final : public BendSolver {
   std::vector<Vec3> load_;                          // W t + f per vertex
   std::vector<Vec3> reference_;                     // x_ref as uploaded (float values)
   int last_iterations_ = 0;                         // the last solve's, to plan the next
+  Eigen::Quaterniond start_rotation_ = Eigen::Quaterniond::Identity();  // the warm start's rigid rotation
   CoarseLevel coarse_;  // empty: block Jacobi alone
   std::vector<Vec3> coarse_positions_;              // the shape of its last factorization
   std::vector<Eigen::Matrix3d> coarse_constraints_;  // W then

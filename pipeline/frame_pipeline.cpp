@@ -63,10 +63,7 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
   s.rectification = make_rectification(calibration);
   s.axial = axial_frame(stick);
   s.axis = {stick.labels.butt_end, stick.labels.axis_direction.normalized(), stick.labels.shaft_length};
-  std::vector<bool> on_line(stick.surface.vertices.size(), false);
-  for (std::int32_t v : stick.labels.constraint_line) on_line[static_cast<std::size_t>(v)] = true;
-  for (std::int32_t v : stick.labels.blade_vertices)
-    if (!on_line[static_cast<std::size_t>(v)]) s.blade_constraint_vertices.push_back(v);
+  s.blade_constraint_vertices = blade_constraint_vertices(stick.labels, stick.surface.vertices.size());
   StereoMethod stereo = options_.stereo_method;
   if (stereo == StereoMethod::automatic)
     stereo = backend == Backend::gpu && context->device().type != "cpu" ? StereoMethod::sgm : StereoMethod::sgbm;

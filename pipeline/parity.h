@@ -64,7 +64,8 @@ inline constexpr Tolerance kIcpRotation{"icp_rotation", "deg", 4e-3, 0,
 inline constexpr Tolerance kCurveInliers{"curve_inliers", "points", 0, 0,
                                          "the same drawn hypotheses and integer scores: same inliers"};
 
-// The bend step: an iterative solve in float against the LDLT reference converged far below it.
+// The bend step: an iterative solve in float, stopped at a relative residual of 5e-5, against the
+// LDLT reference at 1e-6 m steps (compare on the demo shot's first 24 frames: 0.053 mm at most).
 inline constexpr Tolerance kFemPositions{"fem_positions", "mm", 0.1, 0,
                                          "a tenth of a millimetre, a thirtieth of the shaft RMS error against the truth"};
 

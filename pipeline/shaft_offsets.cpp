@@ -73,4 +73,13 @@ fem::StickTargets stick_targets(const ShaftCurve& curve, const AxialFrame& frame
   return targets;
 }
 
+std::vector<std::int32_t> blade_constraint_vertices(const TemplateLabels& labels, std::size_t vertex_count) {
+  std::vector<bool> on_line(vertex_count, false);
+  for (std::int32_t v : labels.constraint_line) on_line[static_cast<std::size_t>(v)] = true;
+  std::vector<std::int32_t> held;
+  for (std::int32_t v : labels.blade_vertices)
+    if (!on_line[static_cast<std::size_t>(v)]) held.push_back(v);
+  return held;
+}
+
 }  // namespace sb

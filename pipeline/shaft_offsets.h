@@ -47,4 +47,7 @@ fem::StickTargets stick_targets(const ShaftCurve& curve, const AxialFrame& frame
                                 const std::vector<std::int32_t>& line_vertices,
                                 const std::vector<std::int32_t>& blade_vertices, const std::vector<Vec3>& positions);
 
+// The blade vertices the bend step holds: those not on the constraint line.
+std::vector<std::int32_t> blade_constraint_vertices(const TemplateLabels& labels, std::size_t vertex_count);
+
 }  // namespace sb

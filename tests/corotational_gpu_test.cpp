@@ -143,7 +143,9 @@ TEST_F(FemGpu, TheCpuSolutionOnTheStickTemplateIsAGpuFixedPoint) {
   const double difference = max_difference(result.positions, cpu.positions);
   print("stick 20 deg A-C from the CPU's solution", mesh, result, difference);
   EXPECT_EQ(result.linear_iterations, 300);
-  EXPECT_LT(result.relative_residual, GpuSolveOptions{}.tolerance);
+  // The float residual's floor there (1e-4 measured): above the default tolerance (5e-5), which
+  // the pipeline's larger loads reach and where this frame's solves end on the step test.
+  EXPECT_LT(result.relative_residual, 2e-4);
   EXPECT_LE(difference, 0.1 * kMaxDifference);
 }
 
@@ -271,6 +273,26 @@ TEST_F(FemGpu, AWarmSolveIsOneSubmission) {
   EXPECT_EQ(used.bytes_down, 16 * mesh.vertices.size() + 4 * FEM_STATE_WORDS);
 }
 
+// The stick's 20 -> 21 degree frame (warm from the CPU's 20) and the CPU's answer, turned and
+// moved as a whole by `degrees` about a fixed skew axis.
+struct TurnedFrame {
+  std::vector<PositionConstraint> constraints;
+  std::vector<Vec3> warm_start, expected;
+};
+TurnedFrame turned_frame(double degrees) {
+  const StickProblem& stick = StickProblem::get();
+  const TetMesh& mesh = stick.stick.volume;
+  const Eigen::Matrix3d turn =
+      Eigen::AngleAxisd(degrees * std::numbers::pi / 180.0, Vec3(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  const auto moved = [&](const Vec3& x) -> Vec3 { return turn * x + Vec3(0.2, -0.1, 0.4); };
+  TurnedFrame f;
+  f.constraints = stick.frame(21.0);
+  for (PositionConstraint& c : f.constraints) c.target = moved(c.target);
+  for (const Vec3& x : cpu_reference(mesh, stick.frame(20.0)).positions) f.warm_start.push_back(moved(x));
+  for (const Vec3& x : cpu_reference(mesh, stick.frame(21.0)).positions) f.expected.push_back(moved(x));
+  return f;
+}
+
 // The coarse level follows a rigid motion without being factored again: the same frame turned
 // 30 degrees as a whole (targets and warm start) reuses the factorization, with C^-1 turned
 // with each aggregate, and converges as the unturned frame did. A frame that starts from a shape
@@ -278,25 +300,14 @@ TEST_F(FemGpu, AWarmSolveIsOneSubmission) {
 TEST_F(FemGpu, TheCoarseLevelFollowsARigidTurnAndIsFactoredAgainForANewBend) {
   const StickProblem& stick = StickProblem::get();
   const TetMesh& mesh = stick.stick.volume;
-  const std::vector<Vec3> previous = cpu_reference(mesh, stick.frame(20.0)).positions;
-  const auto next = stick.frame(21.0);
+  const TurnedFrame straight_frame = turned_frame(0.0), turned_by_30 = turned_frame(30.0);
   GpuCorotationalSolver gpu(context(), mesh, Material{});
-  const SolveResult straight = gpu.solve(next, previous);
+  const SolveResult straight = gpu.solve(straight_frame.constraints, straight_frame.warm_start);
   ASSERT_TRUE(straight.converged) << straight.message;
   ASSERT_EQ(gpu.coarse_factorizations(), 1);
-
-  const Eigen::Matrix3d turn = Eigen::AngleAxisd(30.0 * std::numbers::pi / 180.0, Vec3(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
-  const Vec3 shift(0.2, -0.1, 0.4);
-  const auto moved = [&](const Vec3& x) -> Vec3 { return turn * x + shift; };
-  std::vector<Vec3> turned_previous;
-  for (const Vec3& x : previous) turned_previous.push_back(moved(x));
-  std::vector<PositionConstraint> turned_next = next;
-  for (PositionConstraint& c : turned_next) c.target = moved(c.target);
-  const SolveResult turned = gpu.solve(turned_next, turned_previous);
+  const SolveResult turned = gpu.solve(turned_by_30.constraints, turned_by_30.warm_start);
   ASSERT_TRUE(turned.converged) << turned.message;
-  std::vector<Vec3> expected;
-  for (const Vec3& x : cpu_reference(mesh, next).positions) expected.push_back(moved(x));
-  const double difference = max_difference(turned.positions, expected);
+  const double difference = max_difference(turned.positions, turned_by_30.expected);
   print("stick 20 -> 21 deg A-C, turned 30 deg, coarse level reused", mesh, turned, difference);
   EXPECT_EQ(gpu.coarse_factorizations(), 1);
   EXPECT_LE(difference, kMaxDifference);
@@ -305,6 +316,24 @@ TEST_F(FemGpu, TheCoarseLevelFollowsARigidTurnAndIsFactoredAgainForANewBend) {
   const SolveResult bent = gpu.solve(stick.frame(29.0), cpu_reference(mesh, stick.frame(28.0)).positions);
   EXPECT_TRUE(bent.converged) << bent.message;
   EXPECT_EQ(gpu.coarse_factorizations(), 2);
+}
+
+// Each solve's rotations start from its warm start's rigid rotation, and the rotation iteration's
+// step is capped: a frame turned far as a whole (a global alignment's first frame is) solves as
+// the unturned one does. (The solver before both changes passed this too, at every 5 degrees from
+// 90 to 180 about this axis; what it failed was wristshot 2026's first frame through `process`,
+// a NaN residual before the first iteration, which either change alone mends.)
+TEST_F(FemGpu, AFrameTurnedFarAsAWholeSolvesAsTheUnturnedOne) {
+  const TetMesh& mesh = StickProblem::get().stick.volume;
+  for (const double degrees : {120.0, 180.0}) {
+    const TurnedFrame frame = turned_frame(degrees);
+    GpuCorotationalSolver gpu(context(), mesh, Material{});
+    const SolveResult result = gpu.solve(frame.constraints, frame.warm_start);
+    const double difference = max_difference(result.positions, frame.expected);
+    print(degrees == 120.0 ? "stick 20 -> 21 deg A-C, turned 120 deg" : "same, turned 180 deg", mesh, result, difference);
+    EXPECT_TRUE(result.converged) << degrees << " deg: " << result.message;
+    EXPECT_LE(difference, kMaxDifference) << degrees << " deg";
+  }
 }
 
 class FemGpuInput : public gpu::testing::GpuTest {};

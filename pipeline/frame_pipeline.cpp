@@ -45,6 +45,7 @@ struct FramePipeline::Stages {
   std::unique_ptr<MedialAxisStage> medial;  // the second pruning and the medial axis
   std::unique_ptr<CurveRansacStage> curve;
   std::unique_ptr<fem::BendSolver> bend;
+  std::unique_ptr<fem::BendSolver> bend_fallback;  // the CPU reference, behind the GPU solver
   // The gpu backend's moving cloud on the device, which ICP and the second prunings read; the
   // GPU SGM writes it there, gated by the GPU motion mask (then both are set here too).
   std::unique_ptr<DeviceCloud> moving_points;
@@ -98,9 +99,10 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
   const bool gpu_bend = backend == Backend::gpu && (options_.bend_solver == BendSolverChoice::gpu ||
                                                     (options_.bend_solver == BendSolverChoice::automatic &&
                                                      context->device().type != "cpu"));
-  if (gpu_bend)
-    s.bend = std::make_unique<fem::GpuCorotationalSolver>(*context, stick.volume, options_.material);
-  else
+  if (gpu_bend) {
+    s.bend = std::make_unique<fem::GpuCorotationalSolver>(*context, stick.volume, options_.material, options_.gpu_fem);
+    s.bend_fallback = std::make_unique<fem::CpuBendSolver>(stick.volume, options_.material, options_.fem);
+  } else
     s.bend = std::make_unique<fem::CpuBendSolver>(stick.volume, options_.material, options_.fem);
 }
 
@@ -307,11 +309,16 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     const fem::StickTargets targets = stick_targets(r.curve, s.axial, offsets, stick_.labels.constraint_line,
                                                     s.blade_constraint_vertices, predicted);
     const std::vector<fem::PositionConstraint> constraints = fem::make_stick_constraints(targets, options_.weights);
-    const fem::SolveResult bent = s.bend->solve(constraints, predicted);
+    fem::SolveResult bent = s.bend->solve(constraints, predicted);
     r.ms["fem"] += bent.milliseconds;
     gpu_time("fem", bent.gpu_milliseconds);
     r.fem_iterations += bent.outer_iterations;
     r.fem_linear_iterations += bent.linear_iterations;
+    if (!bent.converged && s.bend_fallback) {
+      bent = s.bend_fallback->solve(constraints, predicted);
+      r.ms["fem"] += bent.milliseconds;
+      ++r.fem_cpu_fallbacks;
+    }
     r.fem_residual = bent.gpu_milliseconds ? bent.relative_residual : bent.last_update_m;
     r.fem_converged = bent.converged;
     if (!bent.converged) return fail("fem", bent.message);

@@ -21,6 +21,7 @@
 
 #include "capture/stereo_calibration.h"
 #include "fem_gpu/corotational.h"
+#include "fem_gpu/corotational_gpu.h"
 #include "fem_gpu/stick_constraints.h"
 #include "geometry/types.h"
 #include "pipeline/bend_search.h"
@@ -84,6 +85,7 @@ struct PipelineOptions {
   // Which solver the gpu backend's bend step runs (the cpu backend always runs the CPU
   // reference); report.json names the solver that ran.
   BendSolverChoice bend_solver = BendSolverChoice::automatic;
+  fem::GpuSolveOptions gpu_fem;  // the GPU solver's, where it runs
   ShaftCurveOptions curve_fit;   // the shaft curve refitted on RANSAC's inliers
   // Second pruning to FEM, repeated from the bent shape: one frame's change of bend (up to 6
   // degrees when the stick springs back) is more than one pass follows.
@@ -126,6 +128,9 @@ struct FrameResult {
   int fem_linear_iterations = 0;
   double fem_residual = 0;
   bool fem_converged = false;
+  // Passes whose GPU bend solve did not converge (a stall at its iteration cap: slap 41's frame
+  // 22 at 10,000 iterations, relative residual 0.01) and were solved again by the CPU reference.
+  int fem_cpu_fallbacks = 0;
   double final_fitness = 0;
   // What the frame's trust is judged on (pipeline/frame_quality.h); bend_rate_deg_s is the
   // caller's, which knows the frames before.

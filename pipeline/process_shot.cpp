@@ -163,6 +163,7 @@ json frame_json(int frame, double time_s, const FrameResult& r, const FrameAsses
             {"fem_linear_iterations", r.fem_linear_iterations},
             {"fem_residual", r.fem_residual},
             {"fem_converged", r.fem_converged},
+            {"fem_cpu_fallbacks", r.fem_cpu_fallbacks},
             {"final_alignment_fitness", r.final_fitness},
             {"quality", r.ok ? to_string(assessment.quality) : "failed"},
             {"quality_reasons", r.ok ? assessment.reasons : std::vector<std::string>{r.failure}},

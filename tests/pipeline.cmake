@@ -5,10 +5,11 @@ stickbend_add_test(pipeline_tests
   LIBS stickbend_pipeline stickbend_synth stickbend_analysis opencv_imgcodecs
   LABELS gpu pipeline
   TIMEOUT 45  # damaged frames 10 s alone
-  # 33, 30 and 22 s alone
+  # 33, 30, 22 and 44 s alone (the last: the GPU bend solver on lavapipe)
   SLOW Process.CpuBackendMatchesTheTruth 120
        ProcessGpu.SameAnglesAsTheCpuBackend 120
        ProcessGpu.GpuStereoFollowsTheTruth 120
+       ProcessGpu.GpuBendSolverFollowsTheTruth 120
        Process.ResumeContinuesWhereTheRunStopped 90)
 stickbend_add_test(pipeline_shaft_curve_tests
   SOURCES pipeline_shaft_curve_test.cpp

@@ -226,6 +226,24 @@ TEST_F(ProcessGpu, GpuBendSolverFollowsTheTruth) {
   expect_within_the_accuracy_bounds(out);  // -0.41 / -0.37 deg, 2.28 mm measured
 }
 
+// A GPU bend solve that does not converge is solved again by the CPU reference, and said so:
+// here every one, the GPU solver capped at 3 iterations.
+TEST_F(ProcessGpu, AGpuBendSolveThatStallsFallsBackToTheCpuReference) {
+  ProcessOptions o = gpu_backend();
+  o.pipeline.bend_solver = BendSolverChoice::gpu;
+  o.pipeline.gpu_fem.max_iterations = 3;
+  o.end_frame = 3;
+  const fs::path out = scratch() / "gpu_fem_capped";
+  const ProcessSummary s = process_shot(short_shot().dir, short_shot().stick, out, o);
+  EXPECT_EQ(s.failed_frames, 0);
+  const auto frames = read_json(out / "report.json").at("frames");
+  ASSERT_EQ(frames.size(), 3u);
+  for (const auto& frame : frames) {
+    EXPECT_TRUE(frame.at("fem_converged").get<bool>()) << frame.at("frame");
+    EXPECT_EQ(frame.at("fem_cpu_fallbacks").get<int>(), PipelineOptions{}.passes) << frame.at("frame");
+  }
+}
+
 // The GPU backend with its own stereo (SGM on the device; `auto` keeps OpenCV SGBM on lavapipe)
 // answers to the truth as the CPU backend does.
 TEST_F(ProcessGpu, GpuStereoFollowsTheTruth) {

@@ -166,10 +166,16 @@ class Ring {
       }
       last_host_ns = host_ns;
       last_sequence = f->sequence;
-      if (options_.frames > 0 && p >= options_.frames) break;
-      for (std::int64_t gap = next_expected; gap < p; ++gap) {
+      // A frame past the last pair still tells that the pairs before it were lost: the last
+      // pair is then written with this camera's frame missing instead of not at all.
+      const bool past_end = options_.frames > 0 && p >= options_.frames;
+      for (std::int64_t gap = next_expected; gap < (past_end ? options_.frames : p); ++gap) {
         ++counts.lost;
         note(gap, who + ": frame lost");
+      }
+      if (past_end) {
+        latest_[c] = options_.frames - 1;
+        break;
       }
       next_expected = p + 1;
       latest_[c] = p;

@@ -104,6 +104,27 @@ TEST(Acquisition, LostDamagedAndLateFramesAreMarkedNotSkipped) {
   EXPECT_EQ(rec.rows[12].right, 12) << "pairing resumes after the gap";
 }
 
+// Seen on Aravis's fake camera with lost packets (the clean-clone CI of 2d7dc78): camera 1 lost
+// the last pair's frame, its next frame was past the end, and the capture ended a pair short
+// ("time reached", 24 of 25). The last pair is a row, marked, like any other lost frame.
+TEST(Acquisition, TheLastPairsLostFrameIsAMarkedRow) {
+  ScriptedCamera cam0, cam1;
+  cam1.lost = {24};
+  ScriptedSource source(500, cam0, cam1);
+  Recorder rec;
+  const sb::AcquisitionReport r = sb::acquire_pairs(source, frames(25), rec.writer());
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  EXPECT_EQ(r.stopped_because, "frame count reached");
+  ASSERT_EQ(rec.rows.size(), 25u);
+  EXPECT_EQ(r.pairs, 25);
+  EXPECT_EQ(r.cameras[1].lost, 1);
+  ASSERT_EQ(r.dropped.size(), 1u);
+  EXPECT_EQ(r.dropped[0].index, 24);
+  EXPECT_NE(r.dropped[0].reason.find("camera 1: frame lost"), std::string::npos) << r.dropped[0].reason;
+  EXPECT_EQ(rec.rows[24].left, 24) << "the image that did arrive is kept";
+  EXPECT_EQ(rec.rows[24].right, -1);
+}
+
 // Aravis's fake camera with lost packets once delivered a damaged buffer whose counter was 118
 // ahead: taken at its word, it ended that camera's capture early. Its pair is marked lost instead.
 TEST(Acquisition, DamagedBufferWithAGarbledCounterIsNotPlaced) {

@@ -79,10 +79,10 @@ struct CpuSurfaceCorrespondence::Tree {
 
 namespace {
 
-// Whether p lies farther than `distance` from every point of triangle t (its ball says so).
-bool beyond_ball(const SurfaceModel& m, std::size_t t, const Vec3& p, double distance) {
+// No point of triangle t lies nearer to p than this (its ball says so).
+double ball_distance(const SurfaceModel& m, std::size_t t, const Vec3& p) {
   const Eigen::Vector4d& ball = m.balls[t];
-  return (p - ball.head<3>()).norm() - ball[3] > distance;
+  return (p - ball.head<3>()).norm() - ball[3];
 }
 
 SurfacePoint on_one_triangle(const SurfaceModel& m, std::int32_t t, const Vec3& p) {
@@ -118,7 +118,7 @@ SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3
     for (std::uint32_t k = m.ring_offsets[static_cast<std::size_t>(v)]; k < m.ring_offsets[static_cast<std::size_t>(v) + 1];
          ++k) {
       const auto other = static_cast<std::int32_t>(m.ring_triangles[k]);
-      if (other == best.triangle || beyond_ball(m, static_cast<std::size_t>(other), p, best.distance + tie)) continue;
+      if (other == best.triangle || ball_distance(m, static_cast<std::size_t>(other), p) > best.distance + tie) continue;
       const SurfacePoint q = on_one_triangle(m, other, p);
       if (q.distance < best.distance - tie || (q.distance <= best.distance + tie && other < best.triangle)) best = q;
     }
@@ -126,10 +126,15 @@ SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3
   return best;
 }
 
-SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32_t> vertices, const Vec3& p) {
+SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32_t> vertices, const Vec3& p,
+                              RingChoice* choice) {
   SurfacePoint out;
   out.distance = std::numeric_limits<double>::infinity();
   double best = 0;
+  // A lower bound of every other triangle's distance: exact (squared) where tested, the ball's
+  // where the ball left it out.
+  double others_squared = std::numeric_limits<double>::infinity();
+  double others_ball = std::numeric_limits<double>::infinity();
   // Neighbouring vertices share triangles; each is tested once (a repeat could not win: ties go
   // to the first seen).
   std::array<std::uint32_t, 64> tested;
@@ -141,17 +146,30 @@ SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32
       if (std::find(tested.begin(), tested.begin() + tested_count, t) != tested.begin() + tested_count) continue;
       if (tested_count < tested.size()) tested[tested_count++] = t;
       // Not nearer than the best so far (a tie goes to the first seen anyway).
-      if (out.triangle >= 0 && beyond_ball(m, t, p, std::sqrt(best))) continue;
+      if (out.triangle >= 0) {
+        const double ball = ball_distance(m, static_cast<std::size_t>(t), p);
+        if (ball > std::sqrt(best)) {
+          others_ball = std::min(others_ball, ball);
+          continue;
+        }
+      }
       const Triangle& f = m.triangles[t];
       const Vec3 x = closest_point_on_triangle(p, m.vertices[static_cast<std::size_t>(f[0])],
                                                m.vertices[static_cast<std::size_t>(f[1])],
                                                m.vertices[static_cast<std::size_t>(f[2])]);
       const double e = (p - x).squaredNorm();
       if (out.triangle < 0 || e < best) {
+        if (out.triangle >= 0) others_squared = std::min(others_squared, best);
         best = e;
         out.triangle = static_cast<std::int32_t>(t);
+      } else {
+        others_squared = std::min(others_squared, e);
       }
     }
+  }
+  if (choice) {
+    choice->triangle = out.triangle;
+    choice->margin = out.triangle < 0 ? 0 : std::min(std::sqrt(others_squared), others_ball) - std::sqrt(best);
   }
   return out.triangle < 0 ? out : point_on_triangle(m, out.triangle, p);
 }
@@ -166,7 +184,7 @@ void CpuSurfaceCorrespondence::set_surface(const TriangleMesh& surface) {
   triangles_.set(model_);
 }
 
-SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* found) const {
+SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* found, RingChoice* choice) const {
   SurfacePoint out;
   if (!tree_) {
     out.distance = std::numeric_limits<double>::infinity();
@@ -188,7 +206,7 @@ SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* f
                      ? std::sqrt(d2[CORRESPONDENCE_NEAREST]) - std::sqrt(d2[CORRESPONDENCE_NEAREST - 1])
                      : std::numeric_limits<double>::infinity();
   }
-  return closest_on_rings(model_, searched, p);
+  return closest_on_rings(model_, searched, p, choice);
 }
 
 CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose,
@@ -259,7 +277,7 @@ bool closest_point_callback(RTCPointQueryFunctionArguments* args) {
   if (state->any && best.triangle >= 0) return false;
   const auto t = static_cast<std::int32_t>(args->primID);
   const SurfaceModel& m = *state->model;
-  if (beyond_ball(m, args->primID, state->p, best.distance + kTie)) return false;
+  if (ball_distance(m, args->primID, state->p) > best.distance + kTie) return false;
   const Triangle& f = m.triangles[args->primID];
   const Vec3 x = closest_point_on_triangle(state->p, m.vertices[static_cast<std::size_t>(f[0])],
                                            m.vertices[static_cast<std::size_t>(f[1])],

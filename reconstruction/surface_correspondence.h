@@ -67,10 +67,21 @@ struct SurfacePoint {
 // two searches pick a triangle of the same neighbourhood.
 SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3& p);
 
+// Which of the rings' triangles a search chose (before point_on_triangle), and by how much
+// every other one of them was farther from the point (a lower bound; infinity with no other).
+// Distances change no more than the point moves, so while it moves less than half the margin
+// (and the rings stay the same) the search would choose the same triangle again.
+struct RingChoice {
+  std::int32_t triangle = -1;
+  double margin = 0;
+};
+
 // The closest point to p on the triangles around the given vertices (their one-rings, in this
 // order, ties to the first seen), finished by point_on_triangle. Indices of 0xffffffff end the
 // list. The search both correspondence stages run (the GPU's in float, the host's in double).
-SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32_t> vertices, const Vec3& p);
+// `choice`, where given, gets the triangle chosen and its margin.
+SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32_t> vertices, const Vec3& p,
+                              RingChoice* choice = nullptr);
 
 // Embree's tree over a SurfaceModel's triangles (float boxes, double distances), refitted
 // where a new shape keeps the triangles. The model must outlive it, unmoved, until the next set().
@@ -129,11 +140,12 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
     // moves less than half of it.
     double gap = 0;
   };
-  // One point, template frame (used by the CPU ICP); `found`, where given, gets its vertices.
-  SurfacePoint closest(const Vec3& template_point, NearestVertices* found = nullptr) const;
+  // One point, template frame (used by the CPU ICP); `found`, where given, gets its vertices,
+  // `choice` the triangle the rings gave.
+  SurfacePoint closest(const Vec3& template_point, NearestVertices* found = nullptr, RingChoice* choice = nullptr) const;
   // The same search from the vertices of an earlier one, where they are still the nearest.
-  SurfacePoint closest_from(const Vec3& template_point, const NearestVertices& found) const {
-    return closest_on_rings(model_, found.vertices, template_point);
+  SurfacePoint closest_from(const Vec3& template_point, const NearestVertices& found, RingChoice* choice = nullptr) const {
+    return closest_on_rings(model_, found.vertices, template_point, choice);
   }
   // Whether some triangle comes within `within` of the point (template frame).
   bool any_within(const Vec3& template_point, double within) const { return triangles_.any_within(template_point, within); }

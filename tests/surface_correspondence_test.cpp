@@ -279,6 +279,56 @@ TEST(SurfaceCorrespondence, NearestVertexLessLongestEdgeBoundsTheDistance) {
   EXPECT_GT(near_bound, 1000u);  // not so loose that it never skips a point
 }
 
+// The ring search's margin: moved by just under half of it (and of the nearest vertices' gap),
+// a point gets the same triangle from a new search, so the CPU ICP may ask only that triangle
+// (point_on_triangle) and its sums stay the same to the bit. And every other triangle of the
+// rings is at least the margin farther than the chosen one.
+TEST(SurfaceCorrespondence, WithinHalfTheMarginTheRingsChooseTheSameTriangle) {
+  const TemplateSearches t;
+  const SurfaceModel& m = t.cpu.model();
+  const auto distance_to = [&](std::int32_t triangle, const Vec3& p) {
+    const Triangle& f = m.triangles[static_cast<std::size_t>(triangle)];
+    return (p - closest_point_on_triangle(p, m.vertices[static_cast<std::size_t>(f[0])],
+                                          m.vertices[static_cast<std::size_t>(f[1])],
+                                          m.vertices[static_cast<std::size_t>(f[2])]))
+        .norm();
+  };
+  std::size_t with_margin = 0, count = 0;
+  for (const double sigma : {0.002, 0.005, 0.03}) {
+    const std::vector<Vec3> points = sb::testing::visible_cloud(t.stick.surface, t.pose, 3000, sigma, 7);
+    const RigidPose to_template = t.pose.inverse();
+    for (std::size_t i = 0; i < points.size(); ++i, ++count) {
+      const Vec3 p = to_template.apply(points[i]);
+      CpuSurfaceCorrespondence::NearestVertices found;
+      RingChoice choice;
+      const SurfacePoint at = t.cpu.closest(p, &found, &choice);
+      ASSERT_GE(choice.triangle, 0) << "point " << i;
+      ASSERT_GE(choice.margin, 0.0) << "point " << i;
+      const double chosen = distance_to(choice.triangle, p);
+      EXPECT_LE(at.distance, chosen + kExact) << "point " << i;
+      for (const std::uint32_t v : found.vertices) {
+        for (std::uint32_t k = m.ring_offsets[v]; k < m.ring_offsets[v + 1]; ++k) {
+          const auto other = static_cast<std::int32_t>(m.ring_triangles[k]);
+          if (other != choice.triangle)
+            EXPECT_GE(distance_to(other, p), chosen + choice.margin - kExact) << "point " << i << " triangle " << other;
+        }
+      }
+      const double step = 0.499 * std::min(choice.margin, found.gap);
+      if (step > 1e-6) ++with_margin;
+      for (const Vec3& direction : {Vec3(1, -2, 2), Vec3(-3, 0, 4), Vec3(0, 1, 0)}) {
+        const Vec3 moved = p + step * direction.normalized();
+        const SurfacePoint fresh = t.cpu.closest(moved);
+        const SurfacePoint reused = point_on_triangle(m, choice.triangle, moved);
+        EXPECT_EQ(reused.triangle, fresh.triangle) << "point " << i;
+        EXPECT_EQ(reused.point, fresh.point) << "point " << i;
+        EXPECT_EQ(reused.distance, fresh.distance) << "point " << i;
+      }
+    }
+  }
+  std::cout << with_margin << " of " << count << " points may move more than 1 um without a new search\n";
+  EXPECT_GT(with_margin, count / 2);  // not so tight that it never spares a search
+}
+
 // A search bounded to the pruning's cut-off (what the second pruning asks) answers every point
 // that lies within it as the unbounded search does, and leaves out only points that Embree's
 // exact distance puts beyond it. Embree's tree refitted to a new shape of the same triangles

@@ -130,30 +130,32 @@ SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32
                               RingChoice* choice) {
   SurfacePoint out;
   out.distance = std::numeric_limits<double>::infinity();
-  double best = 0;
+  double best = 0, best_distance = 0;  // squared, and its root
   // A lower bound of every other triangle's distance: exact (squared) where tested, the ball's
   // where the ball left it out.
   double others_squared = std::numeric_limits<double>::infinity();
   double others_ball = std::numeric_limits<double>::infinity();
-  // Neighbouring vertices share triangles; each is tested once (a repeat could not win: ties go
-  // to the first seen).
-  std::array<std::uint32_t, 64> tested;
-  std::size_t tested_count = 0;
-  for (const std::uint32_t v : vertices) {
+  // Neighbouring vertices share triangles; each is tested once, in the ring of the first of
+  // its vertices in the list (a repeat could not win: ties go to the first seen).
+  for (std::size_t j = 0; j < vertices.size(); ++j) {
+    const std::uint32_t v = vertices[j];
     if (v >= m.vertices.size()) break;
+    const auto earlier = vertices.first(j);
     for (std::uint32_t k = m.ring_offsets[v]; k < m.ring_offsets[v + 1]; ++k) {
       const std::uint32_t t = m.ring_triangles[k];
-      if (std::find(tested.begin(), tested.begin() + tested_count, t) != tested.begin() + tested_count) continue;
-      if (tested_count < tested.size()) tested[tested_count++] = t;
+      const Triangle& f = m.triangles[t];
+      if (std::ranges::any_of(f, [&](std::int32_t corner) {
+            return std::ranges::find(earlier, static_cast<std::uint32_t>(corner)) != earlier.end();
+          }))
+        continue;
       // Not nearer than the best so far (a tie goes to the first seen anyway).
       if (out.triangle >= 0) {
         const double ball = ball_distance(m, static_cast<std::size_t>(t), p);
-        if (ball > std::sqrt(best)) {
+        if (ball > best_distance) {
           others_ball = std::min(others_ball, ball);
           continue;
         }
       }
-      const Triangle& f = m.triangles[t];
       const Vec3 x = closest_point_on_triangle(p, m.vertices[static_cast<std::size_t>(f[0])],
                                                m.vertices[static_cast<std::size_t>(f[1])],
                                                m.vertices[static_cast<std::size_t>(f[2])]);
@@ -161,6 +163,7 @@ SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32
       if (out.triangle < 0 || e < best) {
         if (out.triangle >= 0) others_squared = std::min(others_squared, best);
         best = e;
+        best_distance = std::sqrt(e);
         out.triangle = static_cast<std::int32_t>(t);
       } else {
         others_squared = std::min(others_squared, e);
@@ -169,7 +172,7 @@ SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32
   }
   if (choice) {
     choice->triangle = out.triangle;
-    choice->margin = out.triangle < 0 ? 0 : std::min(std::sqrt(others_squared), others_ball) - std::sqrt(best);
+    choice->margin = out.triangle < 0 ? 0 : std::min(std::sqrt(others_squared), others_ball) - best_distance;
   }
   return out.triangle < 0 ? out : point_on_triangle(m, out.triangle, p);
 }
@@ -191,22 +194,38 @@ SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* f
     return out;
   }
   // The same search as the shader: the rings of the CORRESPONDENCE_NEAREST nearest vertices
-  // (one more found where the caller asks how long they stay the nearest).
-  std::array<std::uint32_t, CORRESPONDENCE_NEAREST + 1> nearest;
+  // (the candidates and one more found where the caller asks how long they stay the nearest).
+  static_assert(kNearestCandidates >= CORRESPONDENCE_NEAREST);
+  std::array<std::uint32_t, kNearestCandidates + 1> nearest;
   nearest.fill(0xffffffffu);
-  std::array<double, CORRESPONDENCE_NEAREST + 1> d2{};
+  std::array<double, kNearestCandidates + 1> d2{};
   const std::size_t count = tree_->tree.knnSearch(p.data(), found ? nearest.size() : CORRESPONDENCE_NEAREST,
                                                   nearest.data(), d2.data());
-  const std::span<const std::uint32_t> searched(nearest.data(), CORRESPONDENCE_NEAREST);
   if (found) {
-    std::copy(searched.begin(), searched.end(), found->vertices.begin());
+    std::copy_n(nearest.begin(), kNearestCandidates, found->candidates.begin());
     found->nearest = count > 0 ? std::sqrt(d2[0]) : std::numeric_limits<double>::infinity();
     // With no other vertex none can come nearer.
-    found->gap = count > CORRESPONDENCE_NEAREST
-                     ? std::sqrt(d2[CORRESPONDENCE_NEAREST]) - std::sqrt(d2[CORRESPONDENCE_NEAREST - 1])
+    found->gap = count > kNearestCandidates
+                     ? std::sqrt(d2[kNearestCandidates]) - std::sqrt(d2[CORRESPONDENCE_NEAREST - 1])
                      : std::numeric_limits<double>::infinity();
   }
-  return closest_on_rings(model_, searched, p, choice);
+  return closest_on_rings(model_, std::span<const std::uint32_t>(nearest.data(), CORRESPONDENCE_NEAREST), p, choice);
+}
+
+SurfacePoint CpuSurfaceCorrespondence::closest_from(const Vec3& p, const NearestVertices& found,
+                                                    RingChoice* choice) const {
+  // The candidates nearest to p now, nearest first, as a new search orders them.
+  std::array<std::pair<double, std::uint32_t>, kNearestCandidates> by_distance;
+  for (std::size_t k = 0; k < kNearestCandidates; ++k) {
+    const std::uint32_t v = found.candidates[k];
+    by_distance[k] = {v < model_.vertices.size() ? (model_.vertices[v] - p).squaredNorm()
+                                                 : std::numeric_limits<double>::infinity(),
+                      v};
+  }
+  std::partial_sort(by_distance.begin(), by_distance.begin() + CORRESPONDENCE_NEAREST, by_distance.end());
+  std::array<std::uint32_t, CORRESPONDENCE_NEAREST> nearest;
+  for (std::size_t k = 0; k < CORRESPONDENCE_NEAREST; ++k) nearest[k] = by_distance[k].second;
+  return closest_on_rings(model_, nearest, p, choice);
 }
 
 CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose,

@@ -129,24 +129,25 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
   void set_surface(const TriangleMesh& surface) override;
   CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose, DeviceCloud* resident = nullptr,
                            double within = std::numeric_limits<double>::infinity()) override;
-  // The vertices a search took the rings of, and how far the point may move before they could
-  // change (distances to a vertex change no more than the point moves).
-  // Default-made (0, 0) it promises nothing: a point with it is searched.
+  // The template vertices nearest to where a search was made, nearest first, of which the
+  // first CORRESPONDENCE_NEAREST gave the rings, and how far the point may move before its
+  // CORRESPONDENCE_NEAREST nearest could be others than candidates (distances to a vertex change
+  // no more than the point moves). Default-made (gap 0) it promises nothing: a point with it is searched.
+  static constexpr std::size_t kNearestCandidates = 12;
   struct NearestVertices {
-    std::array<std::uint32_t, CORRESPONDENCE_NEAREST> vertices{};
+    std::array<std::uint32_t, kNearestCandidates> candidates{};  // 0xffffffff past the mesh's vertices
     // To the first: the point is at least this less SurfaceModel::longest_edge off the surface.
     double nearest = 0;
-    // The next vertex's distance less the last one's: they stay the nearest while the point
-    // moves less than half of it.
+    // The next vertex's distance less the CORRESPONDENCE_NEAREST-th one's: while the point moves
+    // less than half of it, its CORRESPONDENCE_NEAREST nearest vertices are among the candidates.
     double gap = 0;
   };
-  // One point, template frame (used by the CPU ICP); `found`, where given, gets its vertices,
-  // `choice` the triangle the rings gave.
+  // One point, template frame (used by the CPU ICP); `found`, where given, gets its nearest
+  // vertices, `choice` the triangle the rings gave.
   SurfacePoint closest(const Vec3& template_point, NearestVertices* found = nullptr, RingChoice* choice = nullptr) const;
-  // The same search from the vertices of an earlier one, where they are still the nearest.
-  SurfacePoint closest_from(const Vec3& template_point, const NearestVertices& found, RingChoice* choice = nullptr) const {
-    return closest_on_rings(model_, found.vertices, template_point, choice);
-  }
+  // The same search with the nearest vertices taken from an earlier one's candidates, where
+  // they still hold them (NearestVertices::gap).
+  SurfacePoint closest_from(const Vec3& template_point, const NearestVertices& found, RingChoice* choice = nullptr) const;
   // Whether some triangle comes within `within` of the point (template frame).
   bool any_within(const Vec3& template_point, double within) const { return triangles_.any_within(template_point, within); }
   const SurfaceModel& model() const { return model_; }

@@ -260,15 +260,13 @@ TEST(SurfaceCorrespondence, NearestVertexLessLongestEdgeBoundsTheDistance) {
       EXPECT_LE(nearest_vertex - edge, e.closest[i].distance + kExact) << "point " << i;
       EXPECT_LE(nearest_vertex - edge, c.distance + kExact) << "point " << i;
       if (nearest_vertex - edge > 0.5 * e.closest[i].distance) ++near_bound;
-      // Moved by just under half the gap, the point has the same nearest vertices (in some order),
-      // and the search from them answers as a new search does.
+      // Moved by just under half the gap, the point's nearest vertices are among the candidates,
+      // and the search from those answers as a new search does.
       const Vec3 moved = to_template.apply(points[i]) + 0.499 * found.gap * Vec3(1, -2, 2).normalized();
       CpuSurfaceCorrespondence::NearestVertices again;
       const SurfacePoint fresh = t.cpu.closest(moved, &again);
-      auto before = found.vertices, after = again.vertices;
-      std::sort(before.begin(), before.end());
-      std::sort(after.begin(), after.end());
-      EXPECT_EQ(before, after) << "point " << i;
+      for (const std::uint32_t v : std::span(again.candidates).first(CORRESPONDENCE_NEAREST))
+        EXPECT_NE(std::ranges::find(found.candidates, v), found.candidates.end()) << "point " << i;
       const SurfacePoint reused = t.cpu.closest_from(moved, found);
       EXPECT_EQ(reused.triangle, fresh.triangle) << "point " << i;
       EXPECT_EQ(reused.point, fresh.point) << "point " << i;
@@ -306,11 +304,12 @@ TEST(SurfaceCorrespondence, WithinHalfTheMarginTheRingsChooseTheSameTriangle) {
       ASSERT_GE(choice.margin, 0.0) << "point " << i;
       const double chosen = distance_to(choice.triangle, p);
       EXPECT_LE(at.distance, chosen + kExact) << "point " << i;
-      for (const std::uint32_t v : found.vertices) {
+      for (const std::uint32_t v : std::span(found.candidates).first(CORRESPONDENCE_NEAREST)) {
         for (std::uint32_t k = m.ring_offsets[v]; k < m.ring_offsets[v + 1]; ++k) {
           const auto other = static_cast<std::int32_t>(m.ring_triangles[k]);
-          if (other != choice.triangle)
+          if (other != choice.triangle) {
             EXPECT_GE(distance_to(other, p), chosen + choice.margin - kExact) << "point " << i << " triangle " << other;
+          }
         }
       }
       const double step = 0.499 * std::min(choice.margin, found.gap);

@@ -221,8 +221,8 @@ void add_compare_command(CLI::App& app, const std::string& device) {
           const std::vector<fem::PositionConstraint> constraints = fem::make_stick_constraints(
               stick_targets(a.curve, axial, start_offsets, stick.labels.constraint_line, blade_held, start), options.weights);
           const fem::SolveResult fa = cpu_bend.solve(constraints, start), fb = gpu_bend.solve(constraints, start);
-          double apart = fa.converged && fb.converged ? 0 : std::numeric_limits<double>::infinity();
-          for (std::size_t v = 0; v < fa.positions.size(); ++v) apart = std::max(apart, (fa.positions[v] - fb.positions[v]).norm());
+          const double apart = fa.converged && fb.converged ? largest_distance(fa.positions, fb.positions)
+                                                             : std::numeric_limits<double>::infinity();
           bend.add(0, 1000 * apart);
         }
         std::vector<double> s;

@@ -53,11 +53,7 @@ std::vector<Frame> slapshot_frames(const StickTemplate& stick, int count, double
   return frames;
 }
 
-double max_difference_mm(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  double d = 0.0;
-  for (std::size_t v = 0; v < a.size(); ++v) d = std::max(d, (a[v] - b[v]).norm());
-  return 1e3 * d;
-}
+double max_difference_mm(const std::vector<Vec3>& a, const std::vector<Vec3>& b) { return 1e3 * largest_distance(a, b); }
 
 // Runs the sequence warm-started frame to frame; `reference` (the CPU's shapes) fills the
 // differences.

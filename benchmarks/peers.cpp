@@ -13,6 +13,7 @@
 #include <numbers>
 
 #include "benchmarks/stats.h"
+#include "geometry/stats.h"
 #include "reconstruction/sgm.h"
 #include "fem_gpu/bend_solver.h"
 #include "fem_gpu/corotational_gpu.h"
@@ -198,9 +199,7 @@ json fem_peer(const StickTemplate& stick, gpu::Context* context, int gpu_iterati
   options.max_iterations = gpu_iterations;
   fem::GpuCorotationalSolver gpu(*context, stick.volume, defaults.material, options);
   const fem::SolveResult g = gpu.solve(constraints);
-  double d = 0;
-  for (std::size_t v = 0; v < g.positions.size() && v < c.positions.size(); ++v)
-    d = std::max(d, (g.positions[v] - c.positions[v]).norm());
+  const double d = largest_distance(g.positions, c.positions);
   j["gpu"] = {{"solver", gpu.name()},
               {"ms", g.milliseconds},
               {"gpu_ms", g.gpu_milliseconds.value_or(0.0)},

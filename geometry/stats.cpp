@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstddef>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace sb {
 
@@ -15,6 +17,15 @@ double median(std::vector<double> values) {
   std::nth_element(values.begin(), middle, values.end());
   if (n % 2 == 1) return *middle;
   return 0.5 * (*std::max_element(values.begin(), middle) + *middle);
+}
+
+double largest_distance(std::span<const Vec3> a, std::span<const Vec3> b) {
+  if (a.size() != b.size())
+    throw std::invalid_argument("shapes of " + std::to_string(a.size()) + " and " + std::to_string(b.size()) +
+                                " points compared");
+  double d = 0;
+  for (std::size_t v = 0; v < a.size(); ++v) d = std::max(d, (a[v] - b[v]).norm());
+  return d;
 }
 
 }  // namespace sb

@@ -8,6 +8,7 @@
 #include "compute_shaders/fem.h"
 #include "runtime/context.h"
 #include "fem_test_helpers.h"
+#include "geometry/stats.h"
 #include "pipeline/parity.h"
 #include "runtime_gpu_test.h"
 #include "stick_template/procedural.h"
@@ -31,12 +32,6 @@ using test::vertices_where;
 
 // GPU against CPU, vertex by vertex (m).
 constexpr double kMaxDifference = 1e-3 * parity::kFemPositions.absolute;
-
-double max_difference(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  double d = 0.0;
-  for (std::size_t v = 0; v < a.size(); ++v) d = std::max(d, (a[v] - b[v]).norm());
-  return d;
-}
 
 // A CPU reference converged well past the GPU's tolerance, so the difference is the GPU's.
 SolveResult cpu_reference(const TetMesh& mesh, std::span<const PositionConstraint> constraints,
@@ -105,7 +100,7 @@ TEST_F(FemGpu, PcgMatchesCpuOnABentBeamFromRest) {
   // From rest the float residual stays above the relative tolerance (1e-3 measured); the step
   // test ends the solve once the shape stops moving.
   EXPECT_TRUE(result.converged) << result.message;
-  const double difference = max_difference(result.positions, cpu_reference(beam.mesh, constraints).positions);
+  const double difference = largest_distance(result.positions, cpu_reference(beam.mesh, constraints).positions);
   print("beam 20 deg from rest", beam.mesh, result, difference);
   EXPECT_LE(difference, kMaxDifference);
 }
@@ -120,9 +115,9 @@ TEST_F(FemGpu, MatchesCpuOnABentBeamFromThePreviousFrame) {
   GpuCorotationalSolver gpu(context(), beam.mesh, Material{});
   const SolveResult result = gpu.solve(next, previous);
   EXPECT_TRUE(result.converged) << result.message;
-  const double difference = max_difference(result.positions, cpu.positions);
+  const double difference = largest_distance(result.positions, cpu.positions);
   print("beam 20 -> 21 deg", beam.mesh, result, difference);
-  std::printf("    (the frame step itself moves vertices by up to %.2f mm)\n", 1e3 * max_difference(previous, cpu.positions));
+  std::printf("    (the frame step itself moves vertices by up to %.2f mm)\n", 1e3 * largest_distance(previous, cpu.positions));
   EXPECT_LE(difference, kMaxDifference);
 }
 
@@ -140,7 +135,7 @@ TEST_F(FemGpu, TheCpuSolutionOnTheStickTemplateIsAGpuFixedPoint) {
   o.step_tolerance_m = 0.0;
   GpuCorotationalSolver gpu(context(), mesh, Material{}, o);
   const SolveResult result = gpu.solve(constraints, cpu.positions);
-  const double difference = max_difference(result.positions, cpu.positions);
+  const double difference = largest_distance(result.positions, cpu.positions);
   print("stick 20 deg A-C from the CPU's solution", mesh, result, difference);
   EXPECT_EQ(result.linear_iterations, 300);
   // The float residual's floor there (1e-4 measured): above the default tolerance (5e-5), which
@@ -161,7 +156,7 @@ TEST_F(FemGpu, MatchesCpuOnTheStickTemplateWithAFirmerBlade) {
   GpuCorotationalSolver gpu(context(), mesh, Material{});
   const SolveResult result = gpu.solve(next, previous);
   EXPECT_TRUE(result.converged) << result.message;
-  const double difference = max_difference(result.positions, cpu_reference(mesh, next).positions);
+  const double difference = largest_distance(result.positions, cpu_reference(mesh, next).positions);
   print("stick 20 -> 21 deg A-C, blade 1e4 N/m", mesh, result, difference);
   EXPECT_LE(difference, kMaxDifference);
 }
@@ -179,7 +174,7 @@ TEST_F(FemGpu, PcgMatchesCpuOnTheStickTemplateFromThePreviousFrame) {
   ASSERT_GT(gpu.options().coarse_aggregates, 0);
   const SolveResult result = gpu.solve(next, previous);
   EXPECT_TRUE(result.converged) << result.message;
-  const double difference = max_difference(result.positions, expected);
+  const double difference = largest_distance(result.positions, expected);
   print("stick 20 -> 21 deg A-C", mesh, result, difference);
   EXPECT_LE(difference, kMaxDifference);
   // The coarse level is what does it: block Jacobi alone, given 4x the iterations, is still off.
@@ -190,7 +185,7 @@ TEST_F(FemGpu, PcgMatchesCpuOnTheStickTemplateFromThePreviousFrame) {
   jacobi.max_iterations = 4 * result.linear_iterations;
   gpu.set_options(jacobi);
   const SolveResult alone = gpu.solve(next, previous);
-  const double alone_difference = max_difference(alone.positions, expected);
+  const double alone_difference = largest_distance(alone.positions, expected);
   print("same, block Jacobi alone", mesh, alone, alone_difference);
   EXPECT_GT(alone_difference, kMaxDifference);
 }
@@ -207,7 +202,7 @@ TEST_F(FemGpu, WarmStartFromThePreviousFrameTakesFewerIterations) {
   std::printf("  pcg, next frame +1 deg: warm %d iterations %.0f ms, from rest %d iterations %.0f ms\n",
               warm.linear_iterations, warm.milliseconds, cold.linear_iterations, cold.milliseconds);
   EXPECT_LT(warm.linear_iterations, cold.linear_iterations);
-  EXPECT_LE(max_difference(warm.positions, cpu_reference(beam.mesh, next).positions), kMaxDifference);
+  EXPECT_LE(largest_distance(warm.positions, cpu_reference(beam.mesh, next).positions), kMaxDifference);
 }
 
 // A small bend (the start and end of a shot): the load |W (t - X)| is small, so the float
@@ -222,7 +217,7 @@ TEST_F(FemGpu, SmallBendEndsOnTheStepTestNearTheCpu) {
   o.max_iterations = 1500;
   GpuCorotationalSolver gpu(context(), mesh, Material{}, o);
   const SolveResult result = gpu.solve(next, previous);
-  const double difference = max_difference(result.positions, cpu_reference(mesh, next, previous).positions);
+  const double difference = largest_distance(result.positions, cpu_reference(mesh, next, previous).positions);
   print("stick 0.3 -> 0.6 deg A-C", mesh, result, difference);
   EXPECT_TRUE(result.converged) << result.message;
   EXPECT_NE(result.message.find("steps under"), std::string::npos) << result.message;
@@ -247,7 +242,7 @@ TEST_F(FemGpu, TheSameSolveGivesTheSameBits) {
   std::size_t different = 0;
   for (std::size_t v = 0; v < a.positions.size(); ++v) different += a.positions[v] == b.positions[v] ? 0 : 1;
   EXPECT_EQ(different, 0u) << "of " << a.positions.size() << " vertices";
-  EXPECT_GT(max_difference(a.positions, previous), 1e-3);  // it did move
+  EXPECT_GT(largest_distance(a.positions, previous), 1e-3);  // it did move
 }
 
 // The whole solve on the device: a warm frame that converges within one submission's
@@ -307,7 +302,7 @@ TEST_F(FemGpu, TheCoarseLevelFollowsARigidTurnAndIsFactoredAgainForANewBend) {
   ASSERT_EQ(gpu.coarse_factorizations(), 1);
   const SolveResult turned = gpu.solve(turned_by_30.constraints, turned_by_30.warm_start);
   ASSERT_TRUE(turned.converged) << turned.message;
-  const double difference = max_difference(turned.positions, turned_by_30.expected);
+  const double difference = largest_distance(turned.positions, turned_by_30.expected);
   print("stick 20 -> 21 deg A-C, turned 30 deg, coarse level reused", mesh, turned, difference);
   EXPECT_EQ(gpu.coarse_factorizations(), 1);
   EXPECT_LE(difference, kMaxDifference);
@@ -329,7 +324,7 @@ TEST_F(FemGpu, AFrameTurnedFarAsAWholeSolvesAsTheUnturnedOne) {
     const TurnedFrame frame = turned_frame(degrees);
     GpuCorotationalSolver gpu(context(), mesh, Material{});
     const SolveResult result = gpu.solve(frame.constraints, frame.warm_start);
-    const double difference = max_difference(result.positions, frame.expected);
+    const double difference = largest_distance(result.positions, frame.expected);
     print(degrees == 120.0 ? "stick 20 -> 21 deg A-C, turned 120 deg" : "same, turned 180 deg", mesh, result, difference);
     EXPECT_TRUE(result.converged) << degrees << " deg: " << result.message;
     EXPECT_LE(difference, kMaxDifference) << degrees << " deg";

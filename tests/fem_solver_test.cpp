@@ -4,6 +4,7 @@
 #include "fem_gpu/corotational.h"
 #include "fem_gpu/stick_constraints.h"
 #include "fem_test_helpers.h"
+#include "geometry/stats.h"
 
 #include <gtest/gtest.h>
 
@@ -170,11 +171,7 @@ TEST(FemSolver, BendsTheDesignBeamOntoTheCurveAndWarmStartsFaster) {
   plain.anderson_depth = 0;
   const SolveResult unaccelerated = solver.solve(constraints, {}, plain);
   ASSERT_TRUE(unaccelerated.converged);
-  double difference = 0.0;
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-    difference = std::max(difference, (unaccelerated.positions[v] - cold.positions[v]).norm());
-  }
-  EXPECT_LT(difference, 1e-5);  // the same minimum
+  EXPECT_LT(largest_distance(unaccelerated.positions, cold.positions), 1e-5);  // the same minimum
   EXPECT_LT(cold.outer_iterations, unaccelerated.outer_iterations);
 
   std::printf("  beam %zu vertices, %zu tets, %zu constraints; line off the curve: max %.2f mm, "
@@ -195,11 +192,7 @@ TEST(FemSolver, BendsTheDesignBeamOntoTheCurveAndWarmStartsFaster) {
                 step_deg, warm.outer_iterations, warm.milliseconds, warm_plain.outer_iterations,
                 warm_plain.milliseconds, fresh.outer_iterations, fresh.milliseconds);
     EXPECT_LT(warm.outer_iterations, fresh.outer_iterations);
-    double warm_difference = 0.0;
-    for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
-      warm_difference = std::max(warm_difference, (warm.positions[v] - fresh.positions[v]).norm());
-    }
-    EXPECT_LT(warm_difference, 1e-5);
+    EXPECT_LT(largest_distance(warm.positions, fresh.positions), 1e-5);
   }
 }
 

@@ -1,10 +1,13 @@
-// geometry/stats.h's median, the one every stage and command reports with, and geometry/philox.h.
+// geometry/stats.h (the median every stage and command reports with, the distance between two
+// shapes) and geometry/philox.h.
 #include "geometry/philox.h"
 #include "geometry/stats.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <vector>
 
 namespace {
 
@@ -20,6 +23,14 @@ TEST(Median, MeanOfTheTwoMiddleValuesOfAnEvenCount) {
 }
 
 TEST(Median, NaNForNoValues) { EXPECT_TRUE(std::isnan(sb::median({}))); }
+
+TEST(LargestDistance, OfTheFarthestPairAndRefusesShapesOfDifferentSizes) {
+  const std::vector<sb::Vec3> a = {sb::Vec3(0, 0, 0), sb::Vec3(1, 0, 0), sb::Vec3(0, 1, 0)};
+  const std::vector<sb::Vec3> b = {sb::Vec3(0, 0, 0.5), sb::Vec3(1, 3, 4), sb::Vec3(0, 1, 0)};
+  EXPECT_DOUBLE_EQ(sb::largest_distance(a, b), 5.0);
+  EXPECT_EQ(sb::largest_distance({}, {}), 0.0);
+  EXPECT_THROW(sb::largest_distance(a, std::vector<sb::Vec3>(2)), std::invalid_argument);
+}
 
 }  // namespace
 

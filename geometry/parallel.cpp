@@ -43,23 +43,27 @@ void set_worker_threads(std::size_t threads) { threads_set.store(threads); }
 
 void parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& body, std::size_t min_chunk) {
   if (n == 0) return;
-  const std::size_t chunks = std::clamp<std::size_t>(n / std::max<std::size_t>(min_chunk, 1), 1, worker_threads());
-  if (chunks == 1) {
+  const std::size_t threads = std::clamp<std::size_t>(n / std::max<std::size_t>(min_chunk, 1), 1, worker_threads());
+  if (threads == 1) {
     body(0, n);
     return;
   }
-  const std::size_t step = (n + chunks - 1) / chunks;
-  std::vector<std::exception_ptr> errors(chunks);
+  // Blocks handed out as threads come free, not one half each: a cloud's points near the stick
+  // cost far more than the player's, and the image's order keeps each kind together.
+  const std::size_t block = std::max<std::size_t>(1, n / (16 * threads));
+  std::atomic<std::size_t> next{0};
+  std::vector<std::exception_ptr> errors(threads);
   std::vector<std::thread> helpers;
-  helpers.reserve(chunks - 1);
-  const auto run = [&](std::size_t c) {
+  helpers.reserve(threads - 1);
+  const auto run = [&](std::size_t t) {
     try {
-      body(c * step, std::min(n, (c + 1) * step));
+      for (std::size_t begin = next.fetch_add(block); begin < n; begin = next.fetch_add(block))
+        body(begin, std::min(n, begin + block));
     } catch (...) {
-      errors[c] = std::current_exception();
+      errors[t] = std::current_exception();
     }
   };
-  for (std::size_t c = 1; c < chunks; ++c) helpers.emplace_back(run, c);
+  for (std::size_t t = 1; t < threads; ++t) helpers.emplace_back(run, t);
   run(0);
   for (std::thread& t : helpers) t.join();
   for (const std::exception_ptr& e : errors)

@@ -15,9 +15,11 @@ std::size_t worker_threads();
 // Overrides that from now on (0: back to it); the tests' way to run a stage on 1 and on 3 threads.
 void set_worker_threads(std::size_t threads);
 
-// body(begin, end) over [0, n) split into at most worker_threads() chunks of at least
-// min_chunk indices; the calling thread runs the first chunk. An exception from a body is
-// rethrown here after every chunk has finished.
+// body(begin, end) over [0, n) in contiguous blocks, on at most worker_threads() threads, the
+// calling thread one of them, and at most one thread per min_chunk indices (fewer than
+// 2 min_chunk: one call, body(0, n)). Blocks go to whichever thread is free, so uneven work
+// (points near the stick and far from it) keeps every thread busy. An exception from a body
+// stops its thread; the others finish the remaining blocks, then it is rethrown here.
 void parallel_for(std::size_t n, const std::function<void(std::size_t begin, std::size_t end)>& body,
                   std::size_t min_chunk = 512);
 

@@ -1,9 +1,13 @@
-// parallel_for (geometry/parallel.h): every index once, whatever the thread count, and a body's
-// exception reaches the caller.
+// parallel_for (geometry/parallel.h): every index once, on no more threads than allowed,
+// whatever the thread count, and a body's exception reaches the caller.
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <mutex>
+#include <set>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "geometry/parallel.h"
@@ -16,40 +20,74 @@ struct Threads {
   ~Threads() { set_worker_threads(0); }
 };
 
-TEST(ParallelFor, VisitsEveryIndexOnceInContiguousChunks) {
+TEST(ParallelFor, VisitsEveryIndexOnceOnAtMostTheThreadsAllowed) {
   for (const std::size_t threads : {1u, 2u, 3u, 7u}) {
     const Threads use(threads);
     EXPECT_EQ(worker_threads(), threads);
-    for (const std::size_t n : {0u, 1u, 5u, 511u, 512u, 1025u, 10000u}) {
+    for (const std::size_t n : {0u, 1u, 5u, 199u, 512u, 1025u, 10000u}) {
       std::vector<int> visits(n, 0);
       std::atomic<std::size_t> calls{0};
+      std::mutex mutex;
+      std::set<std::thread::id> ran_on;
       parallel_for(
           n,
           [&](std::size_t begin, std::size_t end) {
             ASSERT_LT(begin, end);
             ++calls;
+            {
+              const std::lock_guard lock(mutex);
+              ran_on.insert(std::this_thread::get_id());
+            }
             for (std::size_t i = begin; i < end; ++i) ++visits[i];
           },
           100);
       for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(visits[i], 1) << "index " << i << " of " << n;
-      EXPECT_LE(calls.load(), threads);
-      EXPECT_LE(calls.load(), n / 100 + 1);
+      EXPECT_LE(ran_on.size(), std::max<std::size_t>(1, std::min(threads, n / 100))) << n << " indices";
+      if (n > 0 && n < 200) {
+        EXPECT_EQ(calls.load(), 1u) << "fewer than 2 min_chunk: one call";
+      }
     }
   }
 }
 
+// The work of the second half only (as a cloud's points near the stick, which the image's order
+// keeps together): both threads share it, where halves split once would leave it to one.
+TEST(ParallelFor, UnevenWorkIsShared) {
+  const Threads use(2);
+  std::mutex mutex;
+  std::set<std::thread::id> heavy_on;
+  parallel_for(
+      1000,
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) {
+          if (i < 500) continue;
+          {
+            const std::lock_guard lock(mutex);
+            heavy_on.insert(std::this_thread::get_id());
+          }
+          std::this_thread::sleep_for(std::chrono::microseconds(200));
+        }
+      },
+      1);
+  EXPECT_EQ(heavy_on.size(), 2u);
+}
+
 TEST(ParallelFor, AnExceptionInAChunkReachesTheCaller) {
   const Threads use(3);
-  std::atomic<std::size_t> done{0};
+  std::atomic<std::size_t> done{0}, failed{0};
   EXPECT_THROW(parallel_for(
                    3000,
                    [&](std::size_t begin, std::size_t end) {
-                     if (begin <= 2500 && 2500 < end) throw std::runtime_error("chunk failed");
+                     if (begin <= 2500 && 2500 < end) {
+                       failed = end - begin;
+                       throw std::runtime_error("block failed");
+                     }
                      done += end - begin;
                    },
                    1000),
                std::runtime_error);
-  EXPECT_EQ(done.load(), 2000u);  // the other chunks still ran to their end
+  EXPECT_GT(failed.load(), 0u);
+  EXPECT_EQ(done.load() + failed.load(), 3000u);  // the other threads still ran every other block
 }
 
 }  // namespace

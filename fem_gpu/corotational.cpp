@@ -309,14 +309,14 @@ CorotationalSolver::CorotationalSolver(TetMesh rest_mesh, Material material)
     }
   }
   const auto dofs = static_cast<Eigen::Index>(3 * mesh_.vertices.size());
-  matrix_.resize(dofs, dofs);
-  matrix_.setFromTriplets(entries.begin(), entries.end());
-  matrix_.makeCompressed();
+  Eigen::SparseMatrix<double> lower(dofs, dofs);
+  lower.setFromTriplets(entries.begin(), entries.end());
+  lower.makeCompressed();
 
-  auto slot = [this](int row, int col) {
-    const int* begin = matrix_.innerIndexPtr() + matrix_.outerIndexPtr()[col];
-    const int* end = matrix_.innerIndexPtr() + matrix_.outerIndexPtr()[col + 1];
-    return static_cast<int>(std::lower_bound(begin, end, row) - matrix_.innerIndexPtr());
+  auto slot = [&lower](int row, int col) {
+    const int* begin = lower.innerIndexPtr() + lower.outerIndexPtr()[col];
+    const int* end = lower.innerIndexPtr() + lower.outerIndexPtr()[col + 1];
+    return static_cast<int>(std::lower_bound(begin, end, row) - lower.innerIndexPtr());
   };
   auto diagonal_slots = [&](int v, int* out) {
     for (int i = 0, k = 0; i < 3; ++i) {
@@ -324,6 +324,7 @@ CorotationalSolver::CorotationalSolver(TetMesh rest_mesh, Material material)
     }
   };
   tet_slots_.resize(mesh_.tets.size());
+  tet_terms_.resize(mesh_.tets.size());
   for (std::size_t e_index = 0; e_index < mesh_.tets.size(); ++e_index) {
     const Tet& t = mesh_.tets[e_index];
     int* out = tet_slots_[e_index].data();
@@ -342,6 +343,26 @@ CorotationalSolver::CorotationalSolver(TetMesh rest_mesh, Material material)
     diagonal_slots(static_cast<int>(v), vertex_slots_[v].data());
   }
   rhs_.resize(dofs);
+
+  // The order Eigen's LDL^T with AMD would take, and the permuted upper triangle it would copy
+  // the system into: made here by the same expression from each entry's index, so each slot
+  // can point where its entry lands and the factorization is the same to the bit.
+  {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> amd;
+    amd.analyzePattern(lower);
+    order_ = amd.permutationP();
+    order_inverse_ = amd.permutationPinv();
+  }
+  for (Eigen::Index k = 0; k < lower.nonZeros(); ++k) lower.valuePtr()[k] = static_cast<double>(k);
+  matrix_.resize(dofs, dofs);
+  matrix_.selfadjointView<Eigen::Upper>() = lower.selfadjointView<Eigen::Lower>().twistedBy(order_);
+  std::vector<int> lands_at(static_cast<std::size_t>(lower.nonZeros()));
+  for (Eigen::Index k = 0; k < matrix_.nonZeros(); ++k)
+    lands_at[static_cast<std::size_t>(matrix_.valuePtr()[k])] = static_cast<int>(k);
+  for (auto& slots : tet_slots_)
+    for (int& s : slots) s = lands_at[static_cast<std::size_t>(s)];
+  for (auto& slots : vertex_slots_)
+    for (int& s : slots) s = lands_at[static_cast<std::size_t>(s)];
   ldlt_.analyzePattern(matrix_);
 }
 
@@ -361,41 +382,53 @@ void CorotationalSolver::compute_rotations(std::span<const Vec3> positions) {
 
 void CorotationalSolver::assemble(std::span<const PositionConstraint> constraints,
                                   std::span<const NodalForce> forces) {
-  double* values = matrix_.valuePtr();
-  std::fill(values, values + matrix_.nonZeros(), 0.0);
-  rhs_.setZero();
+  // Each tet's 78 matrix entries and 4 force vectors side by side, then summed into the matrix
+  // and the right-hand side in tet order, as one loop would: the same sums to the bit.
   const double rest_force_scale = 2.0 * mu_ + 3.0 * lambda_;
-  for (std::size_t e = 0; e < mesh_.tets.size(); ++e) {
-    const Tet& t = mesh_.tets[e];
-    const double volume = rest_[e].volume;
-    // R K_ab R^T = V (mu (r_a.r_b) I + mu r_b r_a^T + lambda r_a r_b^T) with r = R g: the rotated
-    // stiffness only needs the rotated gradients. R K_e X_e reduces to V (2 mu + 3 lambda) r_a.
-    std::array<Vec3, 4> r;
-    for (int a = 0; a < 4; ++a) {
-      r[a] = rotations_[e] * rest_[e].gradients[a];
-      rhs_.segment<3>(3 * t[a]) += volume * rest_force_scale * r[a];
-    }
-    auto block = [&](int a, int b) {
-      Eigen::Matrix3d k = mu_ * r[b] * r[a].transpose() + lambda_ * r[a] * r[b].transpose();
-      k.diagonal().array() += mu_ * r[a].dot(r[b]);
-      return Eigen::Matrix3d(volume * k);
-    };
-    const int* slot = tet_slots_[e].data();
-    for (int a = 0; a < 4; ++a) {
-      const Eigen::Matrix3d k = block(a, a);
-      for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j <= i; ++j) values[*slot++] += k(i, j);
+  parallel_for(mesh_.tets.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t e = begin; e < end; ++e) {
+      const Tet& t = mesh_.tets[e];
+      const double volume = rest_[e].volume;
+      TetTerms& out = tet_terms_[e];
+      // R K_ab R^T = V (mu (r_a.r_b) I + mu r_b r_a^T + lambda r_a r_b^T) with r = R g: the rotated
+      // stiffness only needs the rotated gradients. R K_e X_e reduces to V (2 mu + 3 lambda) r_a.
+      std::array<Vec3, 4> r;
+      for (int a = 0; a < 4; ++a) {
+        r[a] = rotations_[e] * rest_[e].gradients[a];
+        out.forces[static_cast<std::size_t>(a)] = volume * rest_force_scale * r[a];
       }
-    }
-    for (int a = 0; a < 4; ++a) {
-      for (int b = a + 1; b < 4; ++b) {
-        // Entries (3 hi + i, 3 lo + j): block (a, b) when t[a] is the higher vertex, else its transpose.
-        const Eigen::Matrix3d k = t[a] > t[b] ? block(a, b) : block(b, a);
+      auto block = [&](int a, int b) {
+        Eigen::Matrix3d k = mu_ * r[b] * r[a].transpose() + lambda_ * r[a] * r[b].transpose();
+        k.diagonal().array() += mu_ * r[a].dot(r[b]);
+        return Eigen::Matrix3d(volume * k);
+      };
+      double* entry = out.entries.data();
+      for (int a = 0; a < 4; ++a) {
+        const Eigen::Matrix3d k = block(a, a);
         for (int i = 0; i < 3; ++i) {
-          for (int j = 0; j < 3; ++j) values[*slot++] += k(i, j);
+          for (int j = 0; j <= i; ++j) *entry++ = k(i, j);
+        }
+      }
+      for (int a = 0; a < 4; ++a) {
+        for (int b = a + 1; b < 4; ++b) {
+          // Entries (3 hi + i, 3 lo + j): block (a, b) when t[a] is the higher vertex, else its transpose.
+          const Eigen::Matrix3d k = t[a] > t[b] ? block(a, b) : block(b, a);
+          for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) *entry++ = k(i, j);
+          }
         }
       }
     }
+  });
+  double* values = matrix_.valuePtr();
+  std::fill(values, values + matrix_.nonZeros(), 0.0);
+  rhs_.setZero();
+  for (std::size_t e = 0; e < mesh_.tets.size(); ++e) {
+    const Tet& t = mesh_.tets[e];
+    const TetTerms& terms = tet_terms_[e];
+    for (int a = 0; a < 4; ++a) rhs_.segment<3>(3 * t[a]) += terms.forces[static_cast<std::size_t>(a)];
+    const int* slot = tet_slots_[e].data();
+    for (const double entry : terms.entries) values[*slot++] += entry;
   }
   for (const PositionConstraint& c : constraints) {
     const Eigen::Matrix3d w = c.weight * direction_projector(c);
@@ -450,7 +483,7 @@ SolveResult CorotationalSolver::solve(std::span<const PositionConstraint> constr
         d.minCoeff() <= kSingularPivotRatio * d.cwiseAbs().maxCoeff()) {
       throw FemError("fem: the system is singular (factorization found a zero pivot)");
     }
-    flat(solved) = ldlt_.solve(rhs_);
+    flat(solved) = order_inverse_ * ldlt_.solve(order_ * rhs_);
     ++result.outer_iterations;
     double update = 0.0;
     for (std::size_t v = 0; v < n; ++v) update = std::max(update, (solved[v] - input[v]).norm());

@@ -142,14 +142,23 @@ class CorotationalSolver {
   int part_count_ = 0;
   std::vector<Eigen::Matrix3d> rotations_;
 
-  // The lower triangle of the 3n x 3n system, pattern fixed at construction. For each tet the
-  // 78 slots of its lower-triangle entries in matrix_.valuePtr() (4 diagonal blocks x 6, then
-  // 6 vertex pairs x 9), and for each vertex the 6 slots of its diagonal block (for constraints).
+  // The 3n x 3n system, pattern fixed at construction, as the factorization reads it: its lower
+  // triangle moved by a fill-reducing order (AMD) into an upper one, assembled in place, so that
+  // no copy is made at each factorization. For each tet the 78 slots in matrix_.valuePtr() of
+  // its lower-triangle entries (4 diagonal blocks x 6, then 6 vertex pairs x 9), and for each
+  // vertex the 6 slots of its diagonal block (for constraints).
   Eigen::SparseMatrix<double> matrix_;
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> order_, order_inverse_;
   std::vector<std::array<int, 78>> tet_slots_;
   std::vector<std::array<int, 6>> vertex_slots_;
+  // Each tet's share of the system, made in parallel before it is summed in tet order.
+  struct TetTerms {
+    std::array<double, 78> entries;  // in tet_slots_'s order
+    std::array<Vec3, 4> forces;
+  };
+  std::vector<TetTerms> tet_terms_;
   Eigen::VectorXd rhs_;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt_;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Upper, Eigen::NaturalOrdering<int>> ldlt_;
 };
 
 }  // namespace sb::fem

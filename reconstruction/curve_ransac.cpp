@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "compute_shaders/curve_ransac.h"
+#include "geometry/parallel.h"
 #include "geometry/philox.h"
 #include "geometry/stats.h"
 #include "reconstruction/internal.h"
@@ -60,8 +61,11 @@ CurveProblem make_curve_problem(const std::vector<double>& s, const std::vector<
   if (n >= CURVE_SAMPLE_SIZE) p.hypothesis_count = static_cast<std::size_t>(std::max(0, options.hypotheses));
   if (draw_samples) {
     p.samples.resize(p.hypothesis_count * CURVE_SAMPLE_SIZE);
-    for (std::size_t h = 0; h < p.hypothesis_count; ++h)
-      draw_curve_sample(p.seed, static_cast<std::uint32_t>(h), static_cast<std::uint32_t>(n), &p.samples[h * CURVE_SAMPLE_SIZE]);
+    parallel_for(p.hypothesis_count, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t h = begin; h < end; ++h)
+        draw_curve_sample(p.seed, static_cast<std::uint32_t>(h), static_cast<std::uint32_t>(n),
+                          &p.samples[h * CURVE_SAMPLE_SIZE]);
+    });
   }
   return p;
 }
@@ -114,7 +118,9 @@ std::uint32_t score_curve_hypothesis(const CurveProblem& p, std::size_t h) {
 
 void CpuCurveRansac::choose(const CurveProblem& problem, CurveRansacResult& result) {
   result.scores.resize(problem.hypotheses());
-  for (std::size_t h = 0; h < result.scores.size(); ++h) result.scores[h] = score_curve_hypothesis(problem, h);
+  parallel_for(result.scores.size(), [&](std::size_t begin, std::size_t end) {
+    for (std::size_t h = begin; h < end; ++h) result.scores[h] = score_curve_hypothesis(problem, h);
+  });
   // The first of the largest: most inliers, ties to the lowest index, as the device picks.
   for (std::size_t h = 0; h < result.scores.size(); ++h) {
     if (result.best_hypothesis < 0 || result.scores[h] > result.best_inliers) {

@@ -1,6 +1,7 @@
 #include "reconstruction/motion_mask.h"
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -43,21 +44,13 @@ MotionMaskResult CpuMotionMask::run(const cv::Mat& previous, const cv::Mat& curr
   MotionMaskResult result;
   result.failure = detail::check_motion_inputs(previous, current);
   if (!result.failure.empty()) return result;
-  const int w = previous.cols, h = previous.rows, r = static_cast<int>(options_.radius);
-  cv::Mat diff;
+  const int r = static_cast<int>(options_.radius);
+  cv::Mat diff, largest;
   cv::absdiff(previous, current, diff);
-  result.mask = cv::Mat::zeros(h, w, CV_8UC1);
-  for (int y = 0; y < h; ++y) {
-    std::uint8_t* out = result.mask.ptr<std::uint8_t>(y);
-    for (int x = 0; x < w; ++x) {
-      int largest = 0;
-      for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
-        const std::uint8_t* row = diff.ptr<std::uint8_t>(yy);
-        for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) largest = std::max(largest, int(row[xx]));
-      }
-      out[x] = largest > static_cast<int>(options_.threshold) ? 255 : 0;
-    }
-  }
+  // The largest difference in each pixel's window, the window cut off at the image's sides
+  // (dilate's default border never wins a maximum).
+  cv::dilate(diff, largest, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * r + 1, 2 * r + 1)));
+  cv::compare(largest, cv::Scalar(static_cast<double>(options_.threshold)), result.mask, cv::CMP_GT);
   detail::finish_motion_result(result, options_);
   result.wall_ms = ms_since(start);
   return result;

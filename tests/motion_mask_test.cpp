@@ -114,6 +114,20 @@ TEST(MotionMask, ThresholdIsStrict) {
   }
 }
 
+// Changes at the image's corners are widened by the radius inward and cut off at the sides.
+TEST(MotionMask, ChangesAtTheSidesAreWidenedInwardOnly) {
+  cv::Mat previous(100, 120, CV_8UC1, cv::Scalar(100)), current = previous.clone();
+  current(cv::Rect(0, 0, 8, 8)).setTo(cv::Scalar(150));
+  current(cv::Rect(112, 92, 8, 8)).setTo(cv::Scalar(50));
+  const MotionMaskResult r = CpuMotionMask(with_radius(2)).run(previous, current);
+  ASSERT_TRUE(r.ok) << r.failure;
+  cv::Mat expected = cv::Mat::zeros(previous.size(), CV_8UC1);
+  expected(cv::Rect(0, 0, 10, 10)).setTo(255);
+  expected(cv::Rect(110, 90, 10, 10)).setTo(255);
+  EXPECT_EQ(cv::countNonZero(r.mask != expected), 0);
+  EXPECT_EQ(r.moving_pixels, 200u);
+}
+
 // Too few moving pixels fails as "static": identical frames, and a change one pixel short of
 // min_moving_pixels (50); at 50 the frame passes.
 TEST(MotionMask, StaticFramesFail) {

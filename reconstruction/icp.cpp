@@ -118,21 +118,16 @@ IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose
       const double moved = (points[i] - last.at).norm();
       if (std::max(last.beyond, last.nearest.nearest - longest_edge) - moved >= cutoff) continue;  // triangle -1: left out
       if (2 * moved + slack < last.nearest.gap) {
-        if (2 * (points[i] - last.chosen_at).norm() + slack < last.chosen.margin) {
-          correspondences[i] = point_on_triangle(closest_.model(), last.chosen.triangle, points[i]);
-          continue;
-        }
         correspondences[i] = closest_.closest_from(points[i], last.nearest, &last.chosen);
-        last.chosen_at = points[i];
         continue;
       }
       // Nothing within the reach: left out until it has moved by reach - cutoff.
       if (!closest_.any_within(points[i], reach)) {
-        last = {points[i], {}, reach, points[i], {}};
+        last = {points[i], {}, reach, {}};
         continue;
       }
       correspondences[i] = closest_.closest(points[i], &last.nearest, &last.chosen);
-      last.at = last.chosen_at = points[i];
+      last.at = points[i];
       last.beyond = 0;
     }
   });

@@ -79,15 +79,14 @@ class CpuIcp final : public IcpStage {
   // moves the points less and less: while a point's move since then is under half their gap
   // they are still its nearest, and the k-d tree is not asked again; while it stays beyond the
   // cut-off by more than its move, it needs no search at all (most of a moving cloud is the
-  // player, far from the stick). And while it moves less than half the margin of the triangle
-  // its rings gave at `chosen_at`, they give that triangle again, and only it is asked. None of
-  // these changes a sum.
+  // player, far from the stick). And while its rings are the same and it has moved less than
+  // half the margin of the triangle they chose, only that triangle is asked. None of these
+  // changes a sum.
   struct Searched {
     Vec3 at = Vec3::Zero();
     CpuSurfaceCorrespondence::NearestVertices nearest;  // before the first search: none
     double beyond = 0;
-    Vec3 chosen_at = Vec3::Zero();
-    RingChoice chosen;  // before the first search: none (margin 0)
+    CpuSurfaceCorrespondence::LastChoice chosen;  // before the first search: none
   };
   IcpSums accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose, const Vec3& centre,
                      std::vector<Searched>& searched);

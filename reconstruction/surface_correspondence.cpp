@@ -187,7 +187,19 @@ void CpuSurfaceCorrespondence::set_surface(const TriangleMesh& surface) {
   triangles_.set(model_);
 }
 
-SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* found, RingChoice* choice) const {
+namespace {
+
+// The rings' vertices in index order, to compare two searches' rings.
+std::array<std::uint32_t, CORRESPONDENCE_NEAREST> ring_set(std::span<const std::uint32_t> nearest) {
+  std::array<std::uint32_t, CORRESPONDENCE_NEAREST> set;
+  std::copy_n(nearest.begin(), CORRESPONDENCE_NEAREST, set.begin());
+  std::sort(set.begin(), set.end());
+  return set;
+}
+
+}  // namespace
+
+SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* found, LastChoice* last) const {
   SurfacePoint out;
   if (!tree_) {
     out.distance = std::numeric_limits<double>::infinity();
@@ -209,11 +221,15 @@ SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* f
                      ? std::sqrt(d2[kNearestCandidates]) - std::sqrt(d2[CORRESPONDENCE_NEAREST - 1])
                      : std::numeric_limits<double>::infinity();
   }
-  return closest_on_rings(model_, std::span<const std::uint32_t>(nearest.data(), CORRESPONDENCE_NEAREST), p, choice);
+  const std::span<const std::uint32_t> rings(nearest.data(), CORRESPONDENCE_NEAREST);
+  if (!last) return closest_on_rings(model_, rings, p);
+  last->rings = ring_set(rings);
+  last->at = p;
+  return closest_on_rings(model_, rings, p, &last->choice);
 }
 
 SurfacePoint CpuSurfaceCorrespondence::closest_from(const Vec3& p, const NearestVertices& found,
-                                                    RingChoice* choice) const {
+                                                    LastChoice* last) const {
   // The candidates nearest to p now, nearest first, as a new search orders them.
   std::array<std::pair<double, std::uint32_t>, kNearestCandidates> by_distance;
   for (std::size_t k = 0; k < kNearestCandidates; ++k) {
@@ -225,7 +241,15 @@ SurfacePoint CpuSurfaceCorrespondence::closest_from(const Vec3& p, const Nearest
   std::partial_sort(by_distance.begin(), by_distance.begin() + CORRESPONDENCE_NEAREST, by_distance.end());
   std::array<std::uint32_t, CORRESPONDENCE_NEAREST> nearest;
   for (std::size_t k = 0; k < CORRESPONDENCE_NEAREST; ++k) nearest[k] = by_distance[k].second;
-  return closest_on_rings(model_, nearest, p, choice);
+  if (!last) return closest_on_rings(model_, nearest, p);
+  const auto rings = ring_set(nearest);
+  // Far above double rounding of the distances (about 1e-15 m), far below any move that counts.
+  constexpr double slack = 1e-12;
+  if (last->choice.triangle >= 0 && rings == last->rings && 2 * (p - last->at).norm() + slack < last->choice.margin)
+    return point_on_triangle(model_, last->choice.triangle, p);
+  last->rings = rings;
+  last->at = p;
+  return closest_on_rings(model_, nearest, p, &last->choice);
 }
 
 CorrespondenceResult CpuSurfaceCorrespondence::run(const std::vector<Vec3>& points, const RigidPose& pose,

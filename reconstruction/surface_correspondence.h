@@ -69,8 +69,8 @@ SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3
 
 // Which of the rings' triangles a search chose (before point_on_triangle), and by how much
 // every other one of them was farther from the point (a lower bound; infinity with no other).
-// Distances change no more than the point moves, so while it moves less than half the margin
-// (and the rings stay the same) the search would choose the same triangle again.
+// Distances change no more than the point moves, so while it moves less than half the margin,
+// the same rings would choose the same triangle again.
 struct RingChoice {
   std::int32_t triangle = -1;
   double margin = 0;
@@ -142,12 +142,21 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
     // less than half of it, its CORRESPONDENCE_NEAREST nearest vertices are among the candidates.
     double gap = 0;
   };
+  // A point's last ring search: its rings (the nearest vertices, in index order), where it was
+  // made, and the triangle chosen. Default-made it promises nothing.
+  struct LastChoice {
+    std::array<std::uint32_t, CORRESPONDENCE_NEAREST> rings{};
+    Vec3 at = Vec3::Zero();
+    RingChoice choice;
+  };
   // One point, template frame (used by the CPU ICP); `found`, where given, gets its nearest
-  // vertices, `choice` the triangle the rings gave.
-  SurfacePoint closest(const Vec3& template_point, NearestVertices* found = nullptr, RingChoice* choice = nullptr) const;
+  // vertices, `last` the search's choice.
+  SurfacePoint closest(const Vec3& template_point, NearestVertices* found = nullptr, LastChoice* last = nullptr) const;
   // The same search with the nearest vertices taken from an earlier one's candidates, where
-  // they still hold them (NearestVertices::gap).
-  SurfacePoint closest_from(const Vec3& template_point, const NearestVertices& found, RingChoice* choice = nullptr) const;
+  // they still hold them (NearestVertices::gap). Where those are `last`'s rings and the point has
+  // moved less than half its margin, only `last`'s triangle is asked (the search would choose it
+  // again); otherwise `last` gets this search's choice.
+  SurfacePoint closest_from(const Vec3& template_point, const NearestVertices& found, LastChoice* last = nullptr) const;
   // Whether some triangle comes within `within` of the point (template frame).
   bool any_within(const Vec3& template_point, double within) const { return triangles_.any_within(template_point, within); }
   const SurfaceModel& model() const { return model_; }

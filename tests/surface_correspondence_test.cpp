@@ -277,10 +277,11 @@ TEST(SurfaceCorrespondence, NearestVertexLessLongestEdgeBoundsTheDistance) {
   EXPECT_GT(near_bound, 1000u);  // not so loose that it never skips a point
 }
 
-// The ring search's margin: moved by just under half of it (and of the nearest vertices' gap),
-// a point gets the same triangle from a new search, so the CPU ICP may ask only that triangle
-// (point_on_triangle) and its sums stay the same to the bit. And every other triangle of the
-// rings is at least the margin farther than the chosen one.
+// The ring search's margin: every other triangle of the rings is at least the margin farther
+// than the chosen one. And the search from an earlier one's candidates (what the CPU ICP runs
+// while a point moves less than half their gap) answers as a new search does, to the bit,
+// whether it asks only the last choice's triangle (the same rings, moved by less than half the
+// margin) or the rings again (moved farther, or the nearest vertices changed among the candidates).
 TEST(SurfaceCorrespondence, WithinHalfTheMarginTheRingsChooseTheSameTriangle) {
   const TemplateSearches t;
   const SurfaceModel& m = t.cpu.model();
@@ -291,15 +292,16 @@ TEST(SurfaceCorrespondence, WithinHalfTheMarginTheRingsChooseTheSameTriangle) {
                                           m.vertices[static_cast<std::size_t>(f[2])]))
         .norm();
   };
-  std::size_t with_margin = 0, count = 0;
+  std::size_t spared = 0, searched_again = 0;
   for (const double sigma : {0.002, 0.005, 0.03}) {
     const std::vector<Vec3> points = sb::testing::visible_cloud(t.stick.surface, t.pose, 3000, sigma, 7);
     const RigidPose to_template = t.pose.inverse();
-    for (std::size_t i = 0; i < points.size(); ++i, ++count) {
+    for (std::size_t i = 0; i < points.size(); ++i) {
       const Vec3 p = to_template.apply(points[i]);
       CpuSurfaceCorrespondence::NearestVertices found;
-      RingChoice choice;
-      const SurfacePoint at = t.cpu.closest(p, &found, &choice);
+      CpuSurfaceCorrespondence::LastChoice last;
+      const SurfacePoint at = t.cpu.closest(p, &found, &last);
+      const RingChoice& choice = last.choice;
       ASSERT_GE(choice.triangle, 0) << "point " << i;
       ASSERT_GE(choice.margin, 0.0) << "point " << i;
       const double chosen = distance_to(choice.triangle, p);
@@ -312,20 +314,25 @@ TEST(SurfaceCorrespondence, WithinHalfTheMarginTheRingsChooseTheSameTriangle) {
           }
         }
       }
-      const double step = 0.499 * std::min(choice.margin, found.gap);
-      if (step > 1e-6) ++with_margin;
-      for (const Vec3& direction : {Vec3(1, -2, 2), Vec3(-3, 0, 4), Vec3(0, 1, 0)}) {
-        const Vec3 moved = p + step * direction.normalized();
-        const SurfacePoint fresh = t.cpu.closest(moved);
-        const SurfacePoint reused = point_on_triangle(m, choice.triangle, moved);
-        EXPECT_EQ(reused.triangle, fresh.triangle) << "point " << i;
-        EXPECT_EQ(reused.point, fresh.point) << "point " << i;
-        EXPECT_EQ(reused.distance, fresh.distance) << "point " << i;
+      for (const double step : {0.499 * std::min(choice.margin, found.gap), 0.499 * found.gap}) {
+        for (const Vec3& direction : {Vec3(1, -2, 2), Vec3(-3, 0, 4), Vec3(0, 1, 0)}) {
+          const Vec3 moved = p + step * direction.normalized();
+          CpuSurfaceCorrespondence::LastChoice again = last;
+          const SurfacePoint reused = t.cpu.closest_from(moved, found, &again);
+          const SurfacePoint fresh = t.cpu.closest(moved);
+          EXPECT_EQ(reused.triangle, fresh.triangle) << "point " << i;
+          EXPECT_EQ(reused.point, fresh.point) << "point " << i;
+          EXPECT_EQ(reused.distance, fresh.distance) << "point " << i;
+          // A search made again records where it was made.
+          if (step > 1e-6) ++(again.at == last.at ? spared : searched_again);
+        }
       }
     }
   }
-  std::cout << with_margin << " of " << count << " points may move more than 1 um without a new search\n";
-  EXPECT_GT(with_margin, count / 2);  // not so tight that it never spares a search
+  std::cout << spared << " moves of more than 1 um asked only the last triangle, " << searched_again
+            << " searched the rings again\n";
+  EXPECT_GT(spared, 10000u);  // of 54,000: not so tight that it never spares a search
+  EXPECT_GT(searched_again, 1000u);  // and the moves past half the margin are tried too
 }
 
 // A search bounded to the pruning's cut-off (what the second pruning asks) answers every point

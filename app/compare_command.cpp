@@ -124,7 +124,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     GpuCurveRansac chained_curve(*context, options.curve);
     GpuMedialAxis gpu_medial(*context, medial_shape, options.prune, options.medial, &chained_curve);
     fem::CpuBendSolver cpu_bend(stick.volume, options.material, options.fem);
-    fem::GpuCorotationalSolver gpu_bend(*context, stick.volume, options.material);
+    fem::GpuCorotationalSolver gpu_bend(*context, stick.volume, options.material, options.gpu_fem);
     const std::vector<std::int32_t> blade_held = blade_constraint_vertices(stick.labels, stick.surface.vertices.size());
 
     Track track_cpu, track_gpu;

@@ -99,11 +99,13 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
   const bool gpu_bend = backend == Backend::gpu && (options_.bend_solver == BendSolverChoice::gpu ||
                                                     (options_.bend_solver == BendSolverChoice::automatic &&
                                                      context->device().type != "cpu"));
+  auto cpu_bend = std::make_unique<fem::CpuBendSolver>(stick.volume, options_.material, options_.fem);
   if (gpu_bend) {
     s.bend = std::make_unique<fem::GpuCorotationalSolver>(*context, stick.volume, options_.material, options_.gpu_fem);
-    s.bend_fallback = std::make_unique<fem::CpuBendSolver>(stick.volume, options_.material, options_.fem);
-  } else
-    s.bend = std::make_unique<fem::CpuBendSolver>(stick.volume, options_.material, options_.fem);
+    s.bend_fallback = std::move(cpu_bend);
+  } else {
+    s.bend = std::move(cpu_bend);
+  }
 }
 
 FramePipeline::~FramePipeline() = default;

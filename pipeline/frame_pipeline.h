@@ -124,8 +124,8 @@ struct FrameResult {
   std::size_t medial_slices = 0;
   std::uint32_t ransac_inliers = 0;
   double curve_rmse = 0;
-  int fem_iterations = 0;       // outer (CPU) or rounds (GPU)
-  int fem_linear_iterations = 0;
+  int fem_iterations = 0;       // outer iterations (CPU) or submissions (GPU)
+  int fem_linear_iterations = 0;  // PCG iterations (GPU); 0 on the CPU
   double fem_residual = 0;
   bool fem_converged = false;
   // Passes whose GPU bend solve did not converge (a stall at its iteration cap: slap 41's frame

@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <optional>
 
 #include "geometry/parallel.h"
 #include "geometry/stats.h"
@@ -107,8 +108,6 @@ IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose
   // near (most of a moving cloud is the player) needs no search until it has moved by a cut-off,
   // which ICP's updates within a frame seldom add up to.
   const double reach = 2 * cutoff;
-  // Far above double rounding of the distances (about 1e-15 m), far below any move that counts.
-  constexpr double slack = 1e-12;
   std::vector<SurfacePoint> correspondences(cloud.size());
   std::vector<Vec3> points(cloud.size());
   parallel_for(cloud.size(), [&](std::size_t begin, std::size_t end) {
@@ -117,8 +116,8 @@ IcpSums CpuIcp::accumulate(const std::vector<Vec3>& cloud, const RigidPose& pose
       Searched& last = searched[i];
       const double moved = (points[i] - last.at).norm();
       if (std::max(last.beyond, last.nearest.nearest - longest_edge) - moved >= cutoff) continue;  // triangle -1: left out
-      if (2 * moved + slack < last.nearest.gap) {
-        correspondences[i] = closest_.closest_from(points[i], last.nearest, &last.chosen);
+      if (std::optional<SurfacePoint> q = closest_.closest_from(points[i], moved, last.nearest, &last.chosen)) {
+        correspondences[i] = *q;
         continue;
       }
       // Nothing within the reach: left out until it has moved by reach - cutoff.

@@ -76,12 +76,12 @@ class CpuIcp final : public IcpStage {
  private:
   // Per cloud point, where it was last searched (template frame), and its nearest template
   // vertices found there, or (beyond) how far it was then at least from every triangle. ICP
-  // moves the points less and less: while a point's move since then is under half their gap
-  // they are still its nearest, and the k-d tree is not asked again; while it stays beyond the
-  // cut-off by more than its move, it needs no search at all (most of a moving cloud is the
-  // player, far from the stick). And while its rings are the same and it has moved less than
-  // half the margin of the triangle they chose, only that triangle is asked. None of these
-  // changes a sum.
+  // moves the points less and less: while the candidates found there still vouch for a point's
+  // nearest vertices (CpuSurfaceCorrespondence::NearestVertices) the k-d tree is not asked
+  // again; while it stays beyond the cut-off by more than its move, it needs no search at all
+  // (most of a moving cloud is the player, far from the stick). And while its rings are the
+  // same and the triangle they chose stays nearer than the others could have come, only that
+  // triangle is asked. None of these changes a sum.
   struct Searched {
     Vec3 at = Vec3::Zero();
     CpuSurfaceCorrespondence::NearestVertices nearest;  // before the first search: none

@@ -109,9 +109,11 @@ bool on_boundary(const SurfaceModel& m, const Triangle& f, const Vec3& q) {
 
 }  // namespace
 
-SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3& p) {
-  SurfacePoint best = on_one_triangle(m, t, p);
-  const Triangle& f = m.triangles[static_cast<std::size_t>(t)];
+namespace {
+
+// point_on_triangle from the closest point on its triangle, which the caller has found.
+SurfacePoint finish_on_triangle(const SurfaceModel& m, SurfacePoint best, const Vec3& p) {
+  const Triangle& f = m.triangles[static_cast<std::size_t>(best.triangle)];
   if (!on_boundary(m, f, best.point)) return best;
   constexpr double tie = 1e-12;  // m: far below float rounding, far above double's
   for (const std::int32_t v : f) {
@@ -126,11 +128,17 @@ SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3
   return best;
 }
 
+}  // namespace
+
+SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3& p) {
+  return finish_on_triangle(m, on_one_triangle(m, t, p), p);
+}
+
 SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32_t> vertices, const Vec3& p,
                               RingChoice* choice) {
   SurfacePoint out;
   out.distance = std::numeric_limits<double>::infinity();
-  double best = 0, best_distance = 0;  // squared, and its root
+  double best = 0;  // squared
   // A lower bound of every other triangle's distance: exact (squared) where tested, the ball's
   // where the ball left it out.
   double others_squared = std::numeric_limits<double>::infinity();
@@ -151,7 +159,7 @@ SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32
       // Not nearer than the best so far (a tie goes to the first seen anyway).
       if (out.triangle >= 0) {
         const double ball = ball_distance(m, static_cast<std::size_t>(t), p);
-        if (ball > best_distance) {
+        if (ball > out.distance) {
           others_ball = std::min(others_ball, ball);
           continue;
         }
@@ -163,7 +171,8 @@ SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32
       if (out.triangle < 0 || e < best) {
         if (out.triangle >= 0) others_squared = std::min(others_squared, best);
         best = e;
-        best_distance = std::sqrt(e);
+        out.point = x;
+        out.distance = std::sqrt(e);  // as (p - x).norm()
         out.triangle = static_cast<std::int32_t>(t);
       } else {
         others_squared = std::min(others_squared, e);
@@ -172,9 +181,11 @@ SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32
   }
   if (choice) {
     choice->triangle = out.triangle;
-    choice->margin = out.triangle < 0 ? 0 : std::min(std::sqrt(others_squared), others_ball) - best_distance;
+    choice->others = std::min(std::sqrt(others_squared), others_ball);
   }
-  return out.triangle < 0 ? out : point_on_triangle(m, out.triangle, p);
+  if (out.triangle < 0) return out;
+  out.normal = m.normals[static_cast<std::size_t>(out.triangle)];
+  return finish_on_triangle(m, out, p);
 }
 
 CpuSurfaceCorrespondence::CpuSurfaceCorrespondence() = default;
@@ -217,9 +228,7 @@ SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* f
     std::copy_n(nearest.begin(), kNearestCandidates, found->candidates.begin());
     found->nearest = count > 0 ? std::sqrt(d2[0]) : std::numeric_limits<double>::infinity();
     // With no other vertex none can come nearer.
-    found->gap = count > kNearestCandidates
-                     ? std::sqrt(d2[kNearestCandidates]) - std::sqrt(d2[CORRESPONDENCE_NEAREST - 1])
-                     : std::numeric_limits<double>::infinity();
+    found->outside = count > kNearestCandidates ? std::sqrt(d2[kNearestCandidates]) : std::numeric_limits<double>::infinity();
   }
   const std::span<const std::uint32_t> rings(nearest.data(), CORRESPONDENCE_NEAREST);
   if (!last) return closest_on_rings(model_, rings, p);
@@ -228,8 +237,11 @@ SurfacePoint CpuSurfaceCorrespondence::closest(const Vec3& p, NearestVertices* f
   return closest_on_rings(model_, rings, p, &last->choice);
 }
 
-SurfacePoint CpuSurfaceCorrespondence::closest_from(const Vec3& p, const NearestVertices& found,
-                                                    LastChoice* last) const {
+std::optional<SurfacePoint> CpuSurfaceCorrespondence::closest_from(const Vec3& p, double moved,
+                                                                   const NearestVertices& found,
+                                                                   LastChoice* last) const {
+  // Far above double rounding of the distances (about 1e-15 m), far below any move that counts.
+  constexpr double slack = 1e-12;
   // The candidates nearest to p now, nearest first, as a new search orders them.
   std::array<std::pair<double, std::uint32_t>, kNearestCandidates> by_distance;
   for (std::size_t k = 0; k < kNearestCandidates; ++k) {
@@ -239,14 +251,18 @@ SurfacePoint CpuSurfaceCorrespondence::closest_from(const Vec3& p, const Nearest
                       v};
   }
   std::partial_sort(by_distance.begin(), by_distance.begin() + CORRESPONDENCE_NEAREST, by_distance.end());
+  // Every vertex that is not a candidate is at least outside - moved away now.
+  if (!(std::sqrt(by_distance[CORRESPONDENCE_NEAREST - 1].first) + moved + slack < found.outside)) return std::nullopt;
   std::array<std::uint32_t, CORRESPONDENCE_NEAREST> nearest;
   for (std::size_t k = 0; k < CORRESPONDENCE_NEAREST; ++k) nearest[k] = by_distance[k].second;
   if (!last) return closest_on_rings(model_, nearest, p);
   const auto rings = ring_set(nearest);
-  // Far above double rounding of the distances (about 1e-15 m), far below any move that counts.
-  constexpr double slack = 1e-12;
-  if (last->choice.triangle >= 0 && rings == last->rings && 2 * (p - last->at).norm() + slack < last->choice.margin)
-    return point_on_triangle(model_, last->choice.triangle, p);
+  if (last->choice.triangle >= 0 && rings == last->rings) {
+    const SurfacePoint on_last = on_one_triangle(model_, last->choice.triangle, p);
+    // Every other triangle of the rings is at least others - its move away now.
+    if (on_last.distance + (p - last->at).norm() + slack < last->choice.others)
+      return finish_on_triangle(model_, on_last, p);
+  }
   last->rings = rings;
   last->at = p;
   return closest_on_rings(model_, nearest, p, &last->choice);

@@ -67,19 +67,19 @@ struct SurfacePoint {
 // two searches pick a triangle of the same neighbourhood.
 SurfacePoint point_on_triangle(const SurfaceModel& m, std::int32_t t, const Vec3& p);
 
-// Which of the rings' triangles a search chose (before point_on_triangle), and by how much
-// every other one of them was farther from the point (a lower bound; infinity with no other).
-// Distances change no more than the point moves, so while it moves less than half the margin,
-// the same rings would choose the same triangle again.
+// Which of the rings' triangles a search chose (before point_on_triangle), and how near any
+// other one of them came to the point (a lower bound; infinity with no other). Distances change
+// no more than the point moves, so while the chosen triangle stays nearer than `others` less
+// the move, the same rings would choose it again.
 struct RingChoice {
   std::int32_t triangle = -1;
-  double margin = 0;
+  double others = 0;
 };
 
 // The closest point to p on the triangles around the given vertices (their one-rings, in this
 // order, ties to the first seen), finished by point_on_triangle. Indices of 0xffffffff end the
 // list. The search both correspondence stages run (the GPU's in float, the host's in double).
-// `choice`, where given, gets the triangle chosen and its margin.
+// `choice`, where given, gets the triangle chosen and the bound on the others.
 SurfacePoint closest_on_rings(const SurfaceModel& m, std::span<const std::uint32_t> vertices, const Vec3& p,
                               RingChoice* choice = nullptr);
 
@@ -130,17 +130,16 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
   CorrespondenceResult run(const std::vector<Vec3>& points, const RigidPose& pose, DeviceCloud* resident = nullptr,
                            double within = std::numeric_limits<double>::infinity()) override;
   // The template vertices nearest to where a search was made, nearest first, of which the
-  // first CORRESPONDENCE_NEAREST gave the rings, and how far the point may move before its
-  // CORRESPONDENCE_NEAREST nearest could be others than candidates (distances to a vertex change
-  // no more than the point moves). Default-made (gap 0) it promises nothing: a point with it is searched.
+  // first CORRESPONDENCE_NEAREST gave the rings, and how near the next vertex was. Distances to
+  // a vertex change no more than the point moves, so while the CORRESPONDENCE_NEAREST-th nearest
+  // candidate from where the point is now stays nearer than `outside` less the move, its
+  // nearest vertices are among the candidates. Default-made (outside 0) it promises nothing.
   static constexpr std::size_t kNearestCandidates = 12;
   struct NearestVertices {
     std::array<std::uint32_t, kNearestCandidates> candidates{};  // 0xffffffff past the mesh's vertices
     // To the first: the point is at least this less SurfaceModel::longest_edge off the surface.
     double nearest = 0;
-    // The next vertex's distance less the CORRESPONDENCE_NEAREST-th one's: while the point moves
-    // less than half of it, its CORRESPONDENCE_NEAREST nearest vertices are among the candidates.
-    double gap = 0;
+    double outside = 0;  // to the nearest vertex that is not a candidate (infinity: none)
   };
   // A point's last ring search: its rings (the nearest vertices, in index order), where it was
   // made, and the triangle chosen. Default-made it promises nothing.
@@ -152,11 +151,13 @@ class CpuSurfaceCorrespondence final : public SurfaceCorrespondenceStage {
   // One point, template frame (used by the CPU ICP); `found`, where given, gets its nearest
   // vertices, `last` the search's choice.
   SurfacePoint closest(const Vec3& template_point, NearestVertices* found = nullptr, LastChoice* last = nullptr) const;
-  // The same search with the nearest vertices taken from an earlier one's candidates, where
-  // they still hold them (NearestVertices::gap). Where those are `last`'s rings and the point has
-  // moved less than half its margin, only `last`'s triangle is asked (the search would choose it
+  // The same search with the nearest vertices taken from an earlier one's candidates, made
+  // `moved` (m) from here; none where the candidates no longer vouch for them (then search
+  // anew). Where those are `last`'s rings and `last`'s triangle is still nearer than its
+  // others less the point's move since, only that triangle is asked (the rings would choose it
   // again); otherwise `last` gets this search's choice.
-  SurfacePoint closest_from(const Vec3& template_point, const NearestVertices& found, LastChoice* last = nullptr) const;
+  std::optional<SurfacePoint> closest_from(const Vec3& template_point, double moved, const NearestVertices& found,
+                                           LastChoice* last = nullptr) const;
   // Whether some triangle comes within `within` of the point (template frame).
   bool any_within(const Vec3& template_point, double within) const { return triangles_.any_within(template_point, within); }
   const SurfaceModel& model() const { return model_; }

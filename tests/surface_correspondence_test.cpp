@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <iostream>
+#include <optional>
 
 #include "geometry/parallel.h"
 #include "reconstruction/surface_correspondence.h"
@@ -240,13 +241,16 @@ TEST(SurfaceCorrespondence, AgreesWithEmbreeOnTheTemplate) {
 
 // What CPU ICP's shortcuts rest on (icp.h, CpuIcp::Searched): the distance to the nearest
 // vertex less the longest edge is never more than the exact distance to the surface (Embree),
-// nor so the one-ring search's, for points 0 to 30 cm off the template; and a point moved by
-// less than half the gap after its nearest vertices keeps them, and the same answer.
+// nor so the one-ring search's, for points 0 to 30 cm off the template; and a point moved
+// while its candidates still vouch for its nearest vertices keeps them, and the same answer.
+// The candidates vouch at least as far as half the gap between the next vertex and the
+// CORRESPONDENCE_NEAREST-th (the bound before), and not without end.
 TEST(SurfaceCorrespondence, NearestVertexLessLongestEdgeBoundsTheDistance) {
   const TemplateSearches t;
-  const double edge = t.cpu.model().longest_edge;
+  const SurfaceModel& m = t.cpu.model();
+  const double edge = m.longest_edge;
   EXPECT_GT(edge, 0.0);
-  std::size_t near_bound = 0;
+  std::size_t near_bound = 0, vouched = 0, not_vouched = 0;
   for (const double sigma : {0.005, 0.03, 0.1}) {
     const std::vector<Vec3> points = sb::testing::visible_cloud(t.stick.surface, t.pose, 3000, sigma, 5);
     const CorrespondenceResult e = t.exact.run(points, t.pose);
@@ -254,35 +258,47 @@ TEST(SurfaceCorrespondence, NearestVertexLessLongestEdgeBoundsTheDistance) {
     for (std::size_t i = 0; i < points.size(); ++i) {
       CpuSurfaceCorrespondence::NearestVertices found;
       found.nearest = -1;
-      const SurfacePoint c = t.cpu.closest(to_template.apply(points[i]), &found);
+      const Vec3 p = to_template.apply(points[i]);
+      const SurfacePoint c = t.cpu.closest(p, &found);
       const double nearest_vertex = found.nearest;
       ASSERT_GE(nearest_vertex, 0.0);
       EXPECT_LE(nearest_vertex - edge, e.closest[i].distance + kExact) << "point " << i;
       EXPECT_LE(nearest_vertex - edge, c.distance + kExact) << "point " << i;
       if (nearest_vertex - edge > 0.5 * e.closest[i].distance) ++near_bound;
-      // Moved by just under half the gap, the point's nearest vertices are among the candidates,
-      // and the search from those answers as a new search does.
-      const Vec3 moved = to_template.apply(points[i]) + 0.499 * found.gap * Vec3(1, -2, 2).normalized();
-      CpuSurfaceCorrespondence::NearestVertices again;
-      const SurfacePoint fresh = t.cpu.closest(moved, &again);
-      for (const std::uint32_t v : std::span(again.candidates).first(CORRESPONDENCE_NEAREST))
-        EXPECT_NE(std::ranges::find(found.candidates, v), found.candidates.end()) << "point " << i;
-      const SurfacePoint reused = t.cpu.closest_from(moved, found);
-      EXPECT_EQ(reused.triangle, fresh.triangle) << "point " << i;
-      EXPECT_EQ(reused.point, fresh.point) << "point " << i;
+      const double last_ring = (m.vertices[found.candidates[CORRESPONDENCE_NEAREST - 1]] - p).norm();
+      const double half_gap = 0.499 * (found.outside - last_ring);
+      for (const double step : {half_gap, 2 * half_gap, 4 * half_gap}) {
+        const Vec3 moved = p + step * Vec3(1, -2, 2).normalized();
+        CpuSurfaceCorrespondence::NearestVertices again;
+        const SurfacePoint fresh = t.cpu.closest(moved, &again);
+        const std::optional<SurfacePoint> reused = t.cpu.closest_from(moved, step, found);
+        if (step == half_gap) {
+          EXPECT_TRUE(reused.has_value()) << "point " << i;
+        }
+        if (!reused) {
+          ++not_vouched;
+          continue;
+        }
+        ++vouched;
+        for (const std::uint32_t v : std::span(again.candidates).first(CORRESPONDENCE_NEAREST))
+          EXPECT_NE(std::ranges::find(found.candidates, v), found.candidates.end()) << "point " << i;
+        EXPECT_EQ(reused->triangle, fresh.triangle) << "point " << i;
+        EXPECT_EQ(reused->point, fresh.point) << "point " << i;
+      }
     }
   }
   std::cout << "longest edge " << edge * 1000 << " mm; bound above half the distance for " << near_bound
-            << " of 9000 points\n";
+            << " of 9000 points; candidates vouched on " << vouched << " moves, not on " << not_vouched << "\n";
   EXPECT_GT(near_bound, 1000u);  // not so loose that it never skips a point
+  EXPECT_GT(not_vouched, 1000u);  // nor the candidates' vouching
 }
 
-// The ring search's margin: every other triangle of the rings is at least the margin farther
-// than the chosen one. And the search from an earlier one's candidates (what the CPU ICP runs
-// while a point moves less than half their gap) answers as a new search does, to the bit,
-// whether it asks only the last choice's triangle (the same rings, moved by less than half the
-// margin) or the rings again (moved farther, or the nearest vertices changed among the candidates).
-TEST(SurfaceCorrespondence, WithinHalfTheMarginTheRingsChooseTheSameTriangle) {
+// The ring search's bound on the others: every other triangle of the rings is at least that far
+// from the point, and the chosen one no farther. And the search from an earlier one's
+// candidates (what the CPU ICP runs while they vouch for the nearest vertices) answers as a new
+// search does, to the bit, whether it asks only the last choice's triangle (the same rings, the
+// triangle still nearer than the others could have come) or the rings again.
+TEST(SurfaceCorrespondence, WhileTheChosenTriangleStaysNearerThanTheOthersCouldComeItIsChosenAgain) {
   const TemplateSearches t;
   const SurfaceModel& m = t.cpu.model();
   const auto distance_to = [&](std::int32_t triangle, const Vec3& p) {
@@ -292,7 +308,7 @@ TEST(SurfaceCorrespondence, WithinHalfTheMarginTheRingsChooseTheSameTriangle) {
                                           m.vertices[static_cast<std::size_t>(f[2])]))
         .norm();
   };
-  std::size_t spared = 0, searched_again = 0;
+  std::size_t spared = 0, searched_again = 0, not_vouched = 0;
   for (const double sigma : {0.002, 0.005, 0.03}) {
     const std::vector<Vec3> points = sb::testing::visible_cloud(t.stick.surface, t.pose, 3000, sigma, 7);
     const RigidPose to_template = t.pose.inverse();
@@ -303,26 +319,31 @@ TEST(SurfaceCorrespondence, WithinHalfTheMarginTheRingsChooseTheSameTriangle) {
       const SurfacePoint at = t.cpu.closest(p, &found, &last);
       const RingChoice& choice = last.choice;
       ASSERT_GE(choice.triangle, 0) << "point " << i;
-      ASSERT_GE(choice.margin, 0.0) << "point " << i;
       const double chosen = distance_to(choice.triangle, p);
+      ASSERT_GE(choice.others, chosen - kExact) << "point " << i;
       EXPECT_LE(at.distance, chosen + kExact) << "point " << i;
       for (const std::uint32_t v : std::span(found.candidates).first(CORRESPONDENCE_NEAREST)) {
         for (std::uint32_t k = m.ring_offsets[v]; k < m.ring_offsets[v + 1]; ++k) {
           const auto other = static_cast<std::int32_t>(m.ring_triangles[k]);
           if (other != choice.triangle) {
-            EXPECT_GE(distance_to(other, p), chosen + choice.margin - kExact) << "point " << i << " triangle " << other;
+            EXPECT_GE(distance_to(other, p), choice.others - kExact) << "point " << i << " triangle " << other;
           }
         }
       }
-      for (const double step : {0.499 * std::min(choice.margin, found.gap), 0.499 * found.gap}) {
+      const double margin = choice.others - chosen;
+      for (const double step : {0.499 * margin, 0.999 * margin, 0.002}) {
         for (const Vec3& direction : {Vec3(1, -2, 2), Vec3(-3, 0, 4), Vec3(0, 1, 0)}) {
           const Vec3 moved = p + step * direction.normalized();
           CpuSurfaceCorrespondence::LastChoice again = last;
-          const SurfacePoint reused = t.cpu.closest_from(moved, found, &again);
+          const std::optional<SurfacePoint> reused = t.cpu.closest_from(moved, step, found, &again);
+          if (!reused) {
+            ++not_vouched;
+            continue;
+          }
           const SurfacePoint fresh = t.cpu.closest(moved);
-          EXPECT_EQ(reused.triangle, fresh.triangle) << "point " << i;
-          EXPECT_EQ(reused.point, fresh.point) << "point " << i;
-          EXPECT_EQ(reused.distance, fresh.distance) << "point " << i;
+          EXPECT_EQ(reused->triangle, fresh.triangle) << "point " << i;
+          EXPECT_EQ(reused->point, fresh.point) << "point " << i;
+          EXPECT_EQ(reused->distance, fresh.distance) << "point " << i;
           // A search made again records where it was made.
           if (step > 1e-6) ++(again.at == last.at ? spared : searched_again);
         }
@@ -330,9 +351,9 @@ TEST(SurfaceCorrespondence, WithinHalfTheMarginTheRingsChooseTheSameTriangle) {
     }
   }
   std::cout << spared << " moves of more than 1 um asked only the last triangle, " << searched_again
-            << " searched the rings again\n";
-  EXPECT_GT(spared, 10000u);  // of 54,000: not so tight that it never spares a search
-  EXPECT_GT(searched_again, 1000u);  // and the moves past half the margin are tried too
+            << " searched the rings again, " << not_vouched << " left to a new search\n";
+  EXPECT_GT(spared, 10000u);  // of 81,000: not so tight that it never spares a search
+  EXPECT_GT(searched_again, 1000u);  // and the moves past the bound are tried too
 }
 
 // A search bounded to the pruning's cut-off (what the second pruning asks) answers every point

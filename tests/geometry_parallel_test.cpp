@@ -90,5 +90,34 @@ TEST(ParallelFor, AnExceptionInAChunkReachesTheCaller) {
   EXPECT_EQ(done.load() + failed.load(), 3000u);  // the other threads still ran every other block
 }
 
+// The helper threads are kept between loops: a loop started inside a body, or from several
+// threads at once, runs on its caller with whichever helpers are free, and none waits for
+// another to finish (a pool that made a loop wait for busy helpers would hang here).
+TEST(ParallelFor, LoopsInsideBodiesAndFromSeveralThreadsAtOnceEachFinish) {
+  const Threads use(3);
+  std::vector<std::atomic<int>> visits(64 * 300);
+  parallel_for(
+      64,
+      [&](std::size_t begin, std::size_t end) {
+        for (std::size_t outer = begin; outer < end; ++outer)
+          parallel_for(
+              300, [&](std::size_t b, std::size_t e) { for (std::size_t i = b; i < e; ++i) ++visits[outer * 300 + i]; },
+              10);
+      },
+      1);
+  for (std::size_t i = 0; i < visits.size(); ++i) ASSERT_EQ(visits[i].load(), 1) << "index " << i;
+
+  std::vector<std::vector<int>> counts(4, std::vector<int>(20000, 0));
+  std::vector<std::thread> callers;
+  for (std::size_t c = 0; c < counts.size(); ++c)
+    callers.emplace_back([&, c] {
+      for (int round = 0; round < 20; ++round)
+        parallel_for(counts[c].size(), [&](std::size_t b, std::size_t e) { for (std::size_t i = b; i < e; ++i) ++counts[c][i]; }, 100);
+    });
+  for (std::thread& t : callers) t.join();
+  for (const std::vector<int>& c : counts)
+    for (std::size_t i = 0; i < c.size(); ++i) ASSERT_EQ(c[i], 20) << "index " << i;
+}
+
 }  // namespace
 }  // namespace sb

@@ -453,6 +453,24 @@ double CorotationalSolver::elastic_energy(std::span<const Vec3> positions) const
   return energy;
 }
 
+CorotationalSolver::Energy CorotationalSolver::energy(std::span<const Vec3> positions,
+                                                      std::span<const PositionConstraint> constraints,
+                                                      std::span<const NodalForce> forces) {
+  if (positions.size() != mesh_.vertices.size())
+    throw FemError("fem: energy asked at " + std::to_string(positions.size()) + " positions for a mesh of " +
+                   std::to_string(mesh_.vertices.size()) + " vertices");
+  compute_rotations(positions);  // the energy is defined with R of the shape
+  Energy e;
+  e.elastic = elastic_energy(positions);
+  e.total = e.elastic;
+  for (const PositionConstraint& c : constraints) {
+    const Vec3 r = positions[c.vertex] - c.target;
+    e.total += 0.5 * c.weight * r.dot(direction_projector(c) * r);
+  }
+  for (const NodalForce& f : forces) e.total -= f.force.dot(positions[f.vertex] - mesh_.vertices[f.vertex]);
+  return e;
+}
+
 SolveResult CorotationalSolver::solve(std::span<const PositionConstraint> constraints,
                                       std::span<const Vec3> warm_start, const SolveOptions& options,
                                       std::span<const NodalForce> forces) {
@@ -496,17 +514,6 @@ SolveResult CorotationalSolver::solve(std::span<const PositionConstraint> constr
     flat(input) = anderson.next(flat(input), flat(solved));
   }
   result.positions = std::move(solved);
-
-  compute_rotations(result.positions);  // the energy is defined with R of the final shape
-  result.elastic_energy = elastic_energy(result.positions);
-  result.energy = result.elastic_energy;
-  for (const PositionConstraint& c : constraints) {
-    const Vec3 r = result.positions[c.vertex] - c.target;
-    result.energy += 0.5 * c.weight * r.dot(direction_projector(c) * r);
-  }
-  for (const NodalForce& f : forces) {
-    result.energy -= f.force.dot(result.positions[f.vertex] - mesh_.vertices[f.vertex]);
-  }
   result.milliseconds =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return result;

@@ -67,8 +67,6 @@ struct SolveResult {
   std::vector<Vec3> positions;
   int outer_iterations = 0;   // linear solves done
   double last_update_m = 0.0; // max vertex move in the last outer iteration
-  double energy = 0.0;        // total energy above, at `positions` (J)
-  double elastic_energy = 0.0;
   double milliseconds = 0.0;
   bool converged = false;
   std::string message;        // why it stopped
@@ -116,6 +114,16 @@ class CorotationalSolver {
   SolveResult solve(std::span<const PositionConstraint> constraints,
                     std::span<const Vec3> warm_start = {}, const SolveOptions& options = {},
                     std::span<const NodalForce> forces = {});
+
+  // The total energy above at `positions` (J), with its elastic part, the rotations taken from
+  // `positions`. Not part of solve(): nothing downstream of the bend step reads it, and it costs a
+  // rotation pass and a loop over the tets (about 1.2 ms on the stick).
+  struct Energy {
+    double total = 0.0;
+    double elastic = 0.0;
+  };
+  Energy energy(std::span<const Vec3> positions, std::span<const PositionConstraint> constraints,
+                std::span<const NodalForce> forces = {});
 
   const TetMesh& rest_mesh() const { return mesh_; }
   const Material& material() const { return material_; }

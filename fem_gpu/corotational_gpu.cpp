@@ -285,7 +285,7 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
   set_loads(constraints, forces);
 
   SolveResult result;
-  result.energy = result.elastic_energy = result.last_update_m = std::numeric_limits<double>::quiet_NaN();
+  result.last_update_m = std::numeric_limits<double>::quiet_NaN();
   double gpu_ms = 0.0;
   std::array<std::uint32_t, FEM_STATE_WORDS> state{};
   std::vector<Vec4f> correction(n);

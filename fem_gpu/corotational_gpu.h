@@ -79,8 +79,8 @@ class GpuCorotationalSolver final : public BendSolver {
   GpuCorotationalSolver(gpu::Context& context, TetMesh rest_mesh, Material material, GpuSolveOptions options = {});
   ~GpuCorotationalSolver() override;
 
-  // As CorotationalSolver::solve (same checks and errors), but `energy`, `elastic_energy` and
-  // `last_update_m` are not computed (NaN). `outer_iterations` counts submissions,
+  // As CorotationalSolver::solve (same checks and errors), but `last_update_m` is not computed
+  // (NaN). `outer_iterations` counts submissions,
   // `linear_iterations` the PCG iterations.
   SolveResult solve(std::span<const PositionConstraint> constraints, std::span<const Vec3> warm_start = {},
                     std::span<const NodalForce> forces = {}) override;

@@ -133,16 +133,17 @@ TEST(FemSolver, RigidRotationOfTheTargetsGivesNoStrain) {
   SolveOptions options;
   options.tolerance_m = 1e-10;
   const SolveResult result = solver.solve(constraints, {}, options);
-  std::printf("  rigid 40 deg rotation from rest: %d outer iterations, elastic energy %.3g J\n",
-              result.outer_iterations, result.elastic_energy);
   ASSERT_TRUE(result.converged) << result.message;
+  const CorotationalSolver::Energy energy = solver.energy(result.positions, constraints);
+  std::printf("  rigid 40 deg rotation from rest: %d outer iterations, elastic energy %.3g J\n",
+              result.outer_iterations, energy.elastic);
   double error = 0.0;
   for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
     error = std::max(error, (result.positions[v] - (q * mesh.vertices[v] + shift)).norm());
   }
   EXPECT_LT(error, 1e-9);
-  EXPECT_LT(result.elastic_energy, 1e-12);
-  EXPECT_LT(std::abs(result.energy), 1e-12);
+  EXPECT_LT(energy.elastic, 1e-12);
+  EXPECT_LT(std::abs(energy.total), 1e-12);
 }
 
 TEST(FemSolver, BendsTheDesignBeamOntoTheCurveAndWarmStartsFaster) {
@@ -179,7 +180,8 @@ TEST(FemSolver, BendsTheDesignBeamOntoTheCurveAndWarmStartsFaster) {
               mesh.vertices.size(), mesh.tets.size(), constraints.size(), 1e3 * line_error, 1e3 * middle_error);
   std::printf("  25 deg from rest: %d outer iterations, %.1f ms (%.1f ms each), energy %.3f J; "
               "without Anderson %d outer iterations, %.1f ms\n",
-              cold.outer_iterations, cold.milliseconds, cold.milliseconds / cold.outer_iterations, cold.energy,
+              cold.outer_iterations, cold.milliseconds, cold.milliseconds / cold.outer_iterations,
+              solver.energy(cold.positions, constraints).total,
               unaccelerated.outer_iterations, unaccelerated.milliseconds);
   for (double step_deg : {1.0, 3.0}) {
     const auto next = stick_frame(mesh, ArcBend{kBeam.x(), (25.0 + step_deg) * M_PI / 180.0});

@@ -96,7 +96,15 @@ StereoResult reproject_disparity(const StereoRectification& r, const StereoCalib
   cv::cv2eigen(r.Q, Q);
   const Eigen::Matrix3d rect_to_cam0 = R0.transpose();
   // Only the valid disparities, each once: a full-size reprojection and a projection of every
-  // point back through camera 0 would be most of stereo's time.
+  // point back through camera 0 would be most of stereo's time. Counted first, so that the
+  // cloud (100k points and more) is allocated once instead of grown.
+  std::size_t finite = 0;
+  for (int v = 0; v < disparity.rows; ++v) {
+    const float* d = disparity.ptr<float>(v);
+    for (int u = 0; u < disparity.cols; ++u) finite += std::isfinite(d[u]);
+  }
+  result.cloud.points.reserve(finite);
+  result.cloud.pixels.reserve(finite);
   for (int v = 0; v < disparity.rows; ++v) {
     const float* d = disparity.ptr<float>(v);
     for (int u = 0; u < disparity.cols; ++u) {

@@ -47,26 +47,31 @@ BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>
     for (std::size_t i = 0; i < shape.size(); ++i) candidate[i] = unbent[i] + scale * (shape[i] - unbent[i]);
     return candidate;
   };
-  const CloudCoverage::Fit reference = coverage.fit(shape, seen, options.reaches);
-  out.covered = reference.covered;
-  out.score = reference.score;
-  // The candidates are fitted side by side, then chosen in the order of `scales`.
-  std::vector<CloudCoverage::Fit> fits(options.scales.size());
+  // The shape as it is (first) and the candidates, fitted side by side, then chosen in the
+  // order of `scales`.
+  std::vector<CloudCoverage::Fit> fits(options.scales.size() + 1);
   parallel_for(
-      options.scales.size(),
+      fits.size(),
       [&](std::size_t begin, std::size_t end) {
-        for (std::size_t k = begin; k < end; ++k)
-          if (options.scales[k] != 1) fits[k] = coverage.fit(bent_by(options.scales[k]), seen, options.reaches);
+        for (std::size_t k = begin; k < end; ++k) {
+          if (k == 0)
+            fits[0] = coverage.fit(shape, seen, options.reaches);
+          else if (options.scales[k - 1] != 1)
+            fits[k] = coverage.fit(bent_by(options.scales[k - 1]), seen, options.reaches);
+        }
       },
       1);
+  out.covered = fits[0].covered;
+  out.score = fits[0].score;
   for (std::size_t k = 0; k < options.scales.size(); ++k) {
     const double scale = options.scales[k];
-    if (scale == 1 || fits[k].score <= out.score) continue;  // on a tie the shape as it is
+    const CloudCoverage::Fit& fit = fits[k + 1];
+    if (scale == 1 || fit.score <= out.score) continue;  // on a tie the shape as it is
     out.scale = scale;
-    out.covered = fits[k].covered;
-    out.score = fits[k].score;
+    out.covered = fit.covered;
+    out.score = fit.score;
     const std::vector<Vec3> candidate = bent_by(scale);
-    for (std::size_t i = 0; i < shape.size(); ++i) out.shape[i] = fits[k].pose.apply(candidate[i]);
+    for (std::size_t i = 0; i < shape.size(); ++i) out.shape[i] = fit.pose.apply(candidate[i]);
   }
   out.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return out;

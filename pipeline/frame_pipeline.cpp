@@ -76,10 +76,17 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
     s.stereo = std::move(sgm);
   } else
     s.stereo = std::make_unique<CpuSgmStereo>(s.rectification, calibration, options_.stereo, options_.sgm);
-  if (backend == Backend::gpu) {
+  if (s.gpu_sgm) {
+    // The GPU SGM gates its cloud with the mask on the device. Stereo on the host needs the mask
+    // there (its region, the pruning), so there the CPU reference makes it: the device's would
+    // be a submission and a wait to read back 51 KB of bits.
     auto motion = std::make_unique<GpuMotionMask>(*context, options_.motion);
     s.gpu_motion = motion.get();
     s.motion = std::move(motion);
+  } else {
+    s.motion = std::make_unique<CpuMotionMask>(options_.motion);
+  }
+  if (backend == Backend::gpu) {
     s.moving_points = std::make_unique<DeviceCloud>(*context);
     s.icp = std::make_unique<GpuIcp>(*context, options_.icp);
     // The curve's RANSAC scored in the same submission as the medial axis; s.curve then refits.
@@ -88,7 +95,6 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
                                                options_.medial, curve.get());
     s.curve = std::move(curve);
   } else {
-    s.motion = std::make_unique<CpuMotionMask>(options_.motion);
     s.icp = std::make_unique<CpuIcp>(options_.icp);
     // The GPU stage's own search (the nearest vertices, then their one-rings) in double, not
     // Embree's exact closest point, so that both backends pick the same triangle for a point

@@ -2,13 +2,14 @@
 // global alignment (first frame, or after a lost track) or ICP from the previous frame's shape
 // and a bend search, second pruning against that shape, medial axis, RANSAC curve, the FEM
 // bend step and a final rigid alignment. The same sequence runs on either backend: `cpu` uses
-// the CPU references, `gpu` the compute-shader stages (motion mask, ICP with all its iterations
-// and the final alignment, the second pruning with the medial axis's slicing and the curve's
-// RANSAC; the bend solve where PipelineOptions::bend_solver gives the GPU solver; stereo where
-// PipelineOptions::stereo_method gives SGM, gated there by the motion mask), each one
+// the CPU references, `gpu` the compute-shader stages (ICP with all its iterations and the
+// final alignment, the second pruning with the medial axis's slicing and the curve's RANSAC;
+// the bend solve where PipelineOptions::bend_solver gives the GPU solver; stereo and the motion
+// mask where PipelineOptions::stereo_method gives SGM, gated there by the mask), each one
 // submission, with the moving cloud kept on the device for ICP and the second prunings
 // (DeviceCloud); the global alignment (Open3D), the bend search, the medial offsets
-// (deformed_offsets) and the curve's refit are CPU on both.
+// (deformed_offsets) and the curve's refit are CPU on both, and so is the motion mask where
+// stereo runs on the host, which needs it there.
 #pragma once
 
 #include <opencv2/core/mat.hpp>

@@ -82,10 +82,10 @@ TEST_F(GpuCounters, EveryFrameCountsWhatReachesTheQueue) {
     EXPECT_GT(r.gpu_counters.at("bytes_down"), 0.0);
     EXPECT_GT(r.gpu_counters.at("host_ms"), 0.0);
     EXPECT_LE(r.gpu_counters.at("host_ms"), r.ms.at("total"));
-    // A tracked frame reads back bits (the motion mask's, the kept points'), the medial slices
-    // and ICP's and RANSAC's few numbers: under the 100 KB that issue 15 allows (the closest
-    // points came back before, 64 bytes a moving point and pass: megabytes). Stereo here is
-    // SGBM on the host (lavapipe), so no cloud comes back.
+    // A tracked frame reads back bits (the kept points'), the medial slices and ICP's and
+    // RANSAC's few numbers: under the 100 KB that issue 15 allows (the closest points came back
+    // before, 64 bytes a moving point and pass: megabytes). Stereo here is SGBM on the host
+    // (lavapipe), so no cloud comes back, and the motion mask is made on the host, which needs it.
     if (!r.global_alignment) {
       EXPECT_LE(r.gpu_counters.at("bytes_down"), 100.0 * 1024) << "frame " << k;
     }

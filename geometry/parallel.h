@@ -19,7 +19,9 @@ void set_worker_threads(std::size_t threads);
 // calling thread one of them, and at most one thread per min_chunk indices (fewer than
 // 2 min_chunk: one call, body(0, n)). Blocks go to whichever thread is free, so uneven work
 // (points near the stick and far from it) keeps every thread busy. An exception from a body
-// stops its thread; the others finish the remaining blocks, then it is rethrown here.
+// stops its thread; the others finish the remaining blocks, then it is rethrown here. The
+// helper threads are made once and kept for the next loops; a loop started inside a body, or
+// from several threads at once, runs on its caller with whichever helpers are free.
 void parallel_for(std::size_t n, const std::function<void(std::size_t begin, std::size_t end)>& body,
                   std::size_t min_chunk = 512);
 

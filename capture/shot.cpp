@@ -191,6 +191,9 @@ StereoPair read_stereo_pair(const Shot& shot, int index) {
   for (int cam = 0; cam < 2; ++cam) {
     const fs::path path = shot.image_path(cam, index);
     if (!fs::exists(path)) throw FrameError(index, path.string() + ": image missing");
+    // Opening a FIFO would wait for a writer for ever.
+    if (!fs::is_regular_file(path))
+      throw FrameError(index, path.string() + ": not a regular file (a FIFO, a device or a folder named as a frame)");
     // imread goes by the bytes, not the name: a JPEG named .png would be read, lossy.
     if (!has_png_signature(path)) throw FrameError(index, path.string() + ": not a PNG file (corrupt, or another format named .png: shots hold lossless PNG)");
     // Read unchanged (IMREAD_COLOR would convert silently) so a mono/colour mix-up is reported.

@@ -1,6 +1,7 @@
 #include "capture/shot.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include <fstream>
@@ -110,6 +111,22 @@ TEST(ShotFormat, CorruptAndWrongSizeImagesAreFrameErrors) {
   } catch (const sb::FrameError& e) {
     EXPECT_NE(std::string(e.what()).find("10x10"), std::string::npos) << e.what();
   }
+}
+
+// A FIFO where a frame should be: reading it would wait for a writer for ever.
+TEST(ShotFormat, AFrameThatIsAFifoIsAFrameErrorNotAHang) {
+  const fs::path dir = write_small_shot("fifo");
+  const fs::path frame = dir / "cam0" / "000002.png";
+  fs::remove(frame);
+  ASSERT_EQ(::mkfifo(frame.c_str(), 0600), 0);
+  const sb::Shot shot = sb::open_shot(dir);
+  try {
+    sb::read_stereo_pair(shot, 2);
+    FAIL() << "a FIFO read as a frame";
+  } catch (const sb::FrameError& e) {
+    EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << e.what();
+  }
+  EXPECT_NO_THROW(sb::read_stereo_pair(shot, 0));
 }
 
 TEST(ShotFormat, UnusableShotsAreClearErrors) {

@@ -1,5 +1,7 @@
 #include "app/template_command.h"
 
+#include <cmath>
+
 #include "geometry/mesh_io.h"
 #include "stick_template/procedural.h"
 #include "stick_template/stick_template.h"
@@ -53,7 +55,8 @@ void run_template(const TemplateArgs& args) {
     print("procedural stick: %zu vertices, %zu triangles in %.2f s\n", input.vertices.size(), input.triangles.size(),
           elapsed());
   } else {
-    if (!(args.scale > 0)) throw TemplateError("--scale must be positive");
+    if (!(args.scale > 0) || !std::isfinite(args.scale))
+      throw TemplateError("--scale must be a positive finite number (0.001 for a mesh in millimetres)");
     input = read_triangle_mesh(args.mesh);
     for (Vec3& p : input.vertices) p *= args.scale;
     print("read %s: %zu vertices, %zu triangles\n", args.mesh.string().c_str(), input.vertices.size(),
@@ -67,14 +70,9 @@ void run_template(const TemplateArgs& args) {
 }
 
 void run_check(const std::filesystem::path& dir) {
-  const StickTemplate stick = load_template(dir);
-  const TemplateCheck check = check_template(stick);
+  const StickTemplate stick = load_template(dir);  // names every problem of one that fails
   print("template %s: %zu vertices, %zu tets\n", dir.string().c_str(), stick.surface.vertices.size(),
         stick.volume.tets.size());
-  for (const std::string& problem : check.problems) print("problem: %s\n", problem.c_str());
-  if (!check.ok)
-    throw TemplateError("template " + dir.string() + " fails its check (" + std::to_string(check.problems.size()) +
-                        " problems)");
   print("ok: tet vertices equal surface vertices, all tets have positive volume, labels valid\n");
 }
 

@@ -292,6 +292,13 @@ StickTemplate load_template(const fs::path& dir) {
   if (count("vertices") != stick.surface.vertices.size() || count("triangles") != stick.surface.triangles.size() ||
       count("tets") != stick.volume.tets.size())
     throw FileError(dir, "files do not match the counts in " + std::string(kManifest) + " (a partial copy?)");
+  // Every reader indexes the surface with the labels and the tets: an edited labels.json with an
+  // index past the vertices would read past them.
+  if (const TemplateCheck check = check_template(stick); !check.ok) {
+    std::string problems;
+    for (const std::string& problem : check.problems) problems += (problems.empty() ? "" : "; ") + problem;
+    throw FileError(dir, "not a usable stick template: " + problems);
+  }
   return stick;
 }
 

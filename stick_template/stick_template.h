@@ -76,7 +76,8 @@ void save_template(const std::filesystem::path& dir, const StickTemplate& stick,
 // The template bundle as a kind of output directory, for commands that check --out up front.
 const ProductKind& template_product();
 
-// Throws FileError naming the file that is missing or malformed.
+// Throws FileError naming the file that is missing or malformed, or the problems of a bundle
+// that fails check_template.
 StickTemplate load_template(const std::filesystem::path& dir);
 
 inline constexpr const char* kTemplateFormat = "stickbend-template";

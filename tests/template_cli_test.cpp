@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <fstream>
 
+#include <nlohmann/json.hpp>
+
 namespace sb {
 namespace {
 
@@ -51,6 +53,35 @@ TEST(TemplateCli, ProceduralWritesACheckedTemplate) {
     std::ofstream(out / "volume.ele") << "1 4 0\n0 0 1 2 3\n";
   }
   EXPECT_NE(run_cli({"check-template", out.string()}).find("counts"), std::string::npos);
+}
+
+// An edited labels.json whose indices run past the vertices: every command that loads the
+// template stops with the problem named, before anything indexes the surface with them (process
+// read past the vertices and crashed).
+TEST(TemplateCli, LabelsPastTheVerticesAreRefusedOnLoad) {
+  const fs::path out = test::scratch_dir("cli-labels") / "stick";
+  ASSERT_EQ(run_cli({"template", "--procedural", "--out", out.string()}), "");
+  nlohmann::json labels = nlohmann::json::parse(std::ifstream(out / "labels.json"));
+  labels["constraint"]["line"][0] = 100000000;
+  std::ofstream(out / "labels.json") << labels.dump();
+  try {
+    load_template(out);
+    ADD_FAILURE() << "load_template took labels past the vertices";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("constraint line indexes vertices that do not exist"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_NE(run_cli({"check-template", out.string()}).find("constraint line indexes vertices"), std::string::npos);
+}
+
+TEST(TemplateCli, ScaleMustBeFinite) {
+  const fs::path dir = test::scratch_dir("cli-scale");
+  const fs::path mesh = dir / "mesh.ply";
+  write_triangle_mesh(mesh, make_procedural_stick(StickParams{}));
+  EXPECT_NE(run_cli({"template", "--mesh", mesh.string(), "--scale", "inf", "--out", (dir / "tpl").string()})
+                .find("--scale must be a positive finite number"),
+            std::string::npos);
+  expect_no_output(dir / "tpl");
 }
 
 TEST(TemplateCli, TenVerticesFailsWithoutOutput) {

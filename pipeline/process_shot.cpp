@@ -230,9 +230,11 @@ void check_result_directory(const fs::path& out, const fs::path& shot_dir) {
   }
 }
 
-// A result may only be resumed by the run that made it: the same shot, frame range and template.
+// A result may only be resumed by the run that made it: the same shot, frame range, template
+// and every setting that changes a frame (`settings`, as report.json records them; a run made
+// before a setting was recorded has none to compare).
 void check_same_run(const json& old, const fs::path& report_path, const fs::path& out, const fs::path& shot_dir,
-                    int first, int end, const StickTemplate& stick, std::uint64_t curve_seed) {
+                    int first, int end, const StickTemplate& stick, const json& settings) {
   const auto refuse = [&](const std::string& why) {
     throw FileError(report_path, "cannot resume: " + why + "; process into another --out to start afresh");
   };
@@ -250,9 +252,11 @@ void check_same_run(const json& old, const fs::path& report_path, const fs::path
            " (give the same --frames to resume it)");
   if (old.value("template_vertices", std::size_t{0}) != stick.surface.vertices.size())
     refuse("the run was made with another template");
-  // Another RANSAC draw would mix two runs' frames (a run before the seed was recorded has none).
-  if (const json seed = old.value("curve_seed", json()); seed.is_number_unsigned() && seed.get<std::uint64_t>() != curve_seed)
-    refuse("the run was made with --curve-seed " + std::to_string(seed.get<std::uint64_t>()) + " (give the same to resume it)");
+  // Another stereo matcher, bend solver, weight or RANSAC draw would mix two runs' frames.
+  for (const auto& [name, value] : settings.items())
+    if (const auto it = old.find(name); it != old.end() && *it != value)
+      refuse("the run was made with " + name + " " + it->dump() + ", this one with " + value.dump() +
+             " (give the same options to resume it)");
   if (fs::exists(out / "template")) {
     const StickTemplate used = load_template(out / "template");
     bool same = used.surface.triangles == stick.surface.triangles;
@@ -358,6 +362,14 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
   summary.device = context ? context->device_name() : "cpu";
   summary.bend_solver = pipeline.bend_solver_name();
   summary.stereo = pipeline.stereo_name();
+  // What changes a frame's numbers, recorded in report.json and checked by --resume.
+  const json settings = {{"backend", summary.backend},
+                         {"bend_solver", summary.bend_solver},
+                         {"stereo", summary.stereo},
+                         {"curve_seed", options.pipeline.curve.seed},
+                         {"line_weight_n_per_m", options.pipeline.weights.line},
+                         {"blade_weight_n_per_m", options.pipeline.weights.blade},
+                         {"final_alignment", options.pipeline.final_alignment}};
 
   // The result directory: a new one, or the one an interrupted run left (--resume); one writer.
   const DirectoryLock lock(out);
@@ -371,7 +383,7 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
   std::optional<LastBend> last_bend;
   int resume_from = first;
   if (old) {
-    check_same_run(*old, report_path, out, shot_dir, first, end, stick, options.pipeline.curve.seed);
+    check_same_run(*old, report_path, out, shot_dir, first, end, stick, settings);
     for (const json& f : old->at("frames")) {
       const int k = f.at("frame").get<int>();
       if (k < first || k >= end) throw FileError(report_path, "cannot resume: it lists frame " + std::to_string(k) +
@@ -397,17 +409,14 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
                  {"version", kResultVersion},
                  {"complete", false},
                  {"shot", fs::absolute(shot_dir).string()},
-                 {"backend", summary.backend},
                  {"device", summary.device},
-                 {"bend_solver", summary.bend_solver},
-                 {"stereo", summary.stereo},
-                 {"curve_seed", options.pipeline.curve.seed},
                  {"template_vertices", stick.surface.vertices.size()},
                  {"template_tets", stick.volume.tets.size()},
                  {"frame_range", {first, end}},
                  {"markers", json::array()},
                  {"labels", shot.info.labels}};
   for (const MarkerFrame& m : stick.labels.markers) report["markers"].push_back({{"name", m.name}, {"vertices", m.vertices}});
+  report.update(settings);
 
   const auto time_of = [&](int k) {
     const FrameRecord& a = shot.frames[static_cast<std::size_t>(first)];

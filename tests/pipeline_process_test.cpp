@@ -439,7 +439,7 @@ std::string error_of(const std::function<void()>& f) {
 }
 
 // Issue 14.3: --resume continues exactly the run it finds, or refuses with the reason.
-TEST(Process, ResumeRefusesAnotherRangeShotTemplateOrSeed) {
+TEST(Process, ResumeRefusesAnotherRangeShotTemplateOrSetting) {
   const TestShot& shot = tiny_shot();
   const fs::path out = scratch() / "tiny_out";
   ProcessOptions run;
@@ -468,9 +468,24 @@ TEST(Process, ResumeRefusesAnotherRangeShotTemplateOrSeed) {
   moved.volume.vertices[0].x() += 0.001;
   EXPECT_NE(error_of([&] { process_shot(shot.dir, moved, out, resume); }).find("another template"), std::string::npos);
 
-  ProcessOptions other_seed = resume;  // another RANSAC draw would mix two runs' frames
+  // Another RANSAC draw, stereo matcher, weight or final step would mix two runs' frames (a
+  // resume with another --stereo and --line-weight went through and named the new matcher for all).
+  ProcessOptions other_seed = resume;
   other_seed.pipeline.curve.seed = 5;
-  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, out, other_seed); }).find("--curve-seed 1"), std::string::npos);
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, out, other_seed); }).find("curve_seed 1, this one with 5"),
+            std::string::npos);
+  ProcessOptions other_stereo = resume;
+  other_stereo.pipeline.stereo_method = StereoMethod::sgm;
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, out, other_stereo); }).find("stereo \"opencv-sgbm\""),
+            std::string::npos);
+  ProcessOptions other_weight = resume;
+  other_weight.pipeline.weights.line = 5;
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, out, other_weight); }).find("line_weight_n_per_m"),
+            std::string::npos);
+  ProcessOptions no_final = resume;
+  no_final.pipeline.final_alignment = false;
+  EXPECT_NE(error_of([&] { process_shot(shot.dir, shot.stick, out, no_final); }).find("final_alignment true"),
+            std::string::npos);
 
   std::ifstream in(out / "report.json");
   EXPECT_EQ(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), report)

@@ -71,17 +71,42 @@ ShotEvaluation evaluate_reconstruction(const fs::path& out, const fs::path& shot
   if (!fs::is_directory(out / "meshes")) throw FileError(out, "has no meshes/ directory: not a process output");
 
   std::map<int, std::string> quality;
+  ShotEvaluation e;
+  e.end_frame = shot.info.frame_count;
   if (std::ifstream report{out / "report.json"}) {
+    const fs::path report_path = out / "report.json";
     try {
       const nlohmann::json parsed = nlohmann::json::parse(report);
-      for (const nlohmann::json& f : parsed.at("frames")) quality[f.at("frame").get<int>()] = f.value("quality", "unchecked");
+      int last_listed = -1;
+      for (const nlohmann::json& f : parsed.at("frames")) {
+        quality[f.at("frame").get<int>()] = f.value("quality", "unchecked");
+        last_listed = std::max(last_listed, f.at("frame").get<int>());
+      }
+      // A result of another shot would be measured against the wrong truth. A run before the
+      // identity was recorded is checked against the shot it names, where that is still there.
+      std::string id = parsed.value("shot_id", "");
+      const fs::path made_from = parsed.value("shot", std::string());
+      if (id.empty() && !made_from.empty() && fs::exists(made_from / "shot.json")) id = shot_identity(open_shot(made_from));
+      if (!id.empty() && id != shot_identity(shot))
+        throw FileError(report_path, "is the result of another shot (" + made_from.string() + ") than --truth " +
+                                         shot_dir.string());
+      // Only the frames the run was asked for, and of an interrupted run those it reached.
+      if (const nlohmann::json range = parsed.value("frame_range", nlohmann::json()); range.is_array() && range.size() == 2) {
+        e.first_frame = range[0].get<int>();
+        e.end_frame = range[1].get<int>();
+        if (e.first_frame < 0 || e.first_frame >= e.end_frame || e.end_frame > shot.info.frame_count)
+          throw FileError(report_path, "covers frames " + std::to_string(e.first_frame) + ":" +
+                                           std::to_string(e.end_frame) + ", but the truth's shot has " +
+                                           std::to_string(shot.info.frame_count) + " (another shot?)");
+      }
+      e.complete = parsed.value("complete", true);
+      if (!e.complete) e.end_frame = std::min(e.end_frame, last_listed + 1);
     } catch (const nlohmann::json::exception& ex) {
-      throw FileError(out / "report.json", std::string("is not a process report: ") + ex.what());
+      throw FileError(report_path, std::string("is not a process report: ") + ex.what());
     }
   }
-  ShotEvaluation e;
   int good = 0;
-  for (int f = 0; f < shot.info.frame_count; ++f) {
+  for (int f = e.first_frame; f < e.end_frame; ++f) {
     FrameEvaluation fe;
     fe.frame = f;
     fe.truth_angle_ab_deg = truth_angles[static_cast<std::size_t>(f)].ab_deg;
@@ -156,6 +181,8 @@ nlohmann::json to_json(const ShotEvaluation& e) {
     frames.push_back(j);
   }
   return {{"frames_evaluated", e.frames.size()},
+          {"frame_range", {e.first_frame, e.end_frame}},
+          {"complete", e.complete},
           {"failed_frames", e.failed_frames},
           {"doubtful_frames", e.doubtful_frames},
           {"worst_ok_angle_error_deg", e.worst_ok_angle_error_deg},

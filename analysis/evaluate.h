@@ -23,6 +23,10 @@ struct FrameEvaluation {
 
 struct ShotEvaluation {
   std::vector<FrameEvaluation> frames;
+  // The frames evaluated, [first_frame, end_frame): the run's range (report.json), of an
+  // interrupted run (complete false) up to the last frame it reached.
+  int first_frame = 0, end_frame = 0;
+  bool complete = true;
   int failed_frames = 0;
   int doubtful_frames = 0;  // frames the reconstruction itself flagged (report.json)
   // The largest |angle error| (A-B or A-C) over the frames rated ok and over those rated
@@ -38,9 +42,9 @@ struct ShotEvaluation {
 
 // Compares OUT/meshes/NNNNNN.ply with SHOT/truth/meshes/NNNNNN.ply frame by frame, using the
 // template in SHOT/truth/template for the shaft/blade split and the marker frames, and takes
-// each frame's quality from OUT/report.json where it is there. Throws
-// FileError when the truth is missing or malformed; a missing or mismatched output mesh is a
-// failed frame.
+// each frame's quality, the frames the run covered and the shot it was made from from
+// OUT/report.json where it is there. Throws FileError when the truth is missing or malformed, or
+// the result is of another shot; a missing or mismatched output mesh is a failed frame.
 ShotEvaluation evaluate_reconstruction(const std::filesystem::path& out, const std::filesystem::path& shot);
 
 nlohmann::json to_json(const ShotEvaluation& evaluation);

@@ -31,7 +31,8 @@ void add_eval_command(CLI::App& app) {
                   f.shaft_max_mm, f.blade_rms_mm, f.blade_max_mm, f.angle_ab_deg, f.truth_angle_ab_deg, f.angle_ac_deg,
                   f.truth_angle_ac_deg, f.quality.c_str());
     }
-    std::printf("\nframes: %zu, failed: %d, doubtful: %d\n", e.frames.size(), e.failed_frames, e.doubtful_frames);
+    std::printf("\nframes: %zu (%d:%d of the shot), failed: %d, doubtful: %d\n", e.frames.size(), e.first_frame,
+                e.end_frame, e.failed_frames, e.doubtful_frames);
     if (e.failed_frames == static_cast<int>(e.frames.size())) {
       if (!args->json.empty())
         write_file_atomically(args->json, [&](std::ostream& out) { out << to_json(e).dump(2) << '\n'; }, false);
@@ -50,6 +51,13 @@ void add_eval_command(CLI::App& app) {
     if (!args->json.empty()) {
       write_file_atomically(args->json, [&](std::ostream& out) { out << to_json(e).dump(2) << '\n'; }, false);
       std::printf("wrote %s\n", args->json.c_str());
+    }
+    if (!e.complete) {
+      std::fprintf(stderr,
+                   "stickbend: error: %s is an interrupted run (report.json: not complete): these numbers cover "
+                   "its frames %d:%d only; `process --resume` finishes it\n",
+                   args->out.c_str(), e.first_frame, e.end_frame);
+      throw CLI::RuntimeError(3);
     }
   });
 }

@@ -6,8 +6,10 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <sstream>
 #include <tuple>
@@ -173,6 +175,20 @@ Shot open_shot(const fs::path& dir) {
     }
   }
   return shot;
+}
+
+std::string shot_identity(const Shot& shot) {
+  std::ifstream in = open_for_reading(shot.dir / "shot.json", "missing: not a shot directory (no shot.json)");
+  // open_shot has parsed it already; a shot.json changed since is another shot's.
+  nlohmann::json info = nlohmann::json::parse(in, nullptr, false);
+  if (info.is_object()) info.erase("labels");
+  std::ifstream frames = open_for_reading(shot.dir / "frames.csv", "missing (every shot has frames.csv)");
+  const std::string bytes = info.dump() + '\n' + std::string(std::istreambuf_iterator<char>(frames), {});
+  std::uint64_t hash = 14695981039346656037ull;  // FNV-1a
+  for (const unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
+  char hex[17];
+  std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(hash));
+  return hex;
 }
 
 std::optional<fs::path> named_template(const Shot& shot) {

@@ -409,6 +409,7 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
                  {"version", kResultVersion},
                  {"complete", false},
                  {"shot", fs::absolute(shot_dir).string()},
+                 {"shot_id", shot_identity(shot)},
                  {"device", summary.device},
                  {"template_vertices", stick.surface.vertices.size()},
                  {"template_tets", stick.volume.tets.size()},

@@ -2,14 +2,17 @@
 
 #include "analysis/bend_plot.h"
 #include "capture/shot.h"
+#include "geometry/files.h"
 #include "geometry/mesh_io.h"
 #include "stick_template/stick_template.h"
 #include "synth/synthesize.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include <cstdio>
+#include <fstream>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
@@ -100,6 +103,53 @@ TEST(Evaluate, AngleErrorAndFailedFrames) {
     EXPECT_GT(std::abs(e.frames[static_cast<std::size_t>(f)].angle_ac_error_deg), 0.2);
     EXPECT_NEAR(e.frames[static_cast<std::size_t>(f)].angle_ab_error_deg, 0.0, 1e-6);
   }
+}
+
+// What report.json says of the run: eval measures only the frames it covered, of an interrupted
+// run those it reached, and refuses a result made from another shot (it measured a slap shot's
+// result against a wrist shot's truth, and counted the frames a range left out as failed).
+TEST(Evaluate, OnlyTheRunsFramesOfItsOwnShot) {
+  const fs::path shot = tiny_shot();
+  const fs::path out = output_from_truth(shot, "report", [](int, sb::TriangleMesh&) {});
+  const std::string id = sb::shot_identity(sb::open_shot(shot));
+  const auto report = [&](const nlohmann::json& extra) {
+    nlohmann::json r = {{"format", "stickbend-result"},
+                        {"shot", shot.string()},
+                        {"frames", {{{"frame", 1}, {"quality", "ok"}}, {{"frame", 2}, {"quality", "doubtful"}}}}};
+    r.update(extra);
+    std::ofstream(out / "report.json") << r.dump();
+  };
+  report({{"shot_id", id}, {"frame_range", {1, 4}}, {"complete", true}});
+  sb::ShotEvaluation e = sb::evaluate_reconstruction(out, shot);
+  ASSERT_EQ(e.frames.size(), 3u);
+  EXPECT_EQ(e.frames[0].frame, 1);
+  EXPECT_EQ(e.failed_frames, 0);
+  EXPECT_EQ(e.doubtful_frames, 1);
+  EXPECT_TRUE(e.complete);
+
+  report({{"shot_id", id}, {"frame_range", {0, 4}}, {"complete", false}});  // stopped after frame 2
+  e = sb::evaluate_reconstruction(out, shot);
+  EXPECT_FALSE(e.complete);
+  EXPECT_EQ(e.first_frame, 0);
+  EXPECT_EQ(e.end_frame, 3);
+  EXPECT_EQ(e.frames.size(), 3u);
+
+  report({{"shot_id", "0123456789abcdef"}, {"frame_range", {0, 4}}, {"complete", true}});
+  EXPECT_THROW(sb::evaluate_reconstruction(out, shot), sb::FileError);
+  report({{"shot_id", id}, {"frame_range", {0, 9}}, {"complete", true}});
+  EXPECT_THROW(sb::evaluate_reconstruction(out, shot), sb::FileError);
+
+  // The labels may be edited after processing; the shot stays the same shot.
+  const fs::path relabelled = shot.parent_path() / (shot.filename().string() + "_relabelled");
+  fs::remove_all(relabelled);
+  fs::copy(shot, relabelled, fs::copy_options::recursive);
+  nlohmann::json info = nlohmann::json::parse(std::ifstream(relabelled / "shot.json"));
+  info["labels"] = {{"player", "someone"}};
+  std::ofstream(relabelled / "shot.json") << info.dump(2);
+  EXPECT_EQ(sb::shot_identity(sb::open_shot(relabelled)), id);
+  info["fps"] = 500.0;
+  std::ofstream(relabelled / "shot.json") << info.dump(2);
+  EXPECT_NE(sb::shot_identity(sb::open_shot(relabelled)), id);
 }
 
 // The gpu backend's evaluation against the cpu's: plain data, no shot.

@@ -7,7 +7,11 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <memory>
+#include <optional>
+#include <string>
 
 namespace sb {
 
@@ -57,6 +61,7 @@ class FrameInput {
   }
 
   const std::string& spec() const { return spec_; }
+  const std::vector<fs::path>& files() const { return files_; }
 
  private:
   std::string spec_;
@@ -88,11 +93,38 @@ cv::Mat convert(const cv::Mat& m, PixelFormat f) {
 
 std::string size_text(const cv::Mat& m) { return std::to_string(m.cols) + "x" + std::to_string(m.rows); }
 
+// The frame number a file name ends in ("left_000012.png": 12); none without digits there.
+std::optional<long long> frame_number(const fs::path& file) {
+  const std::string stem = file.stem().string();
+  std::size_t digits = stem.size();
+  while (digits > 0 && std::isdigit(static_cast<unsigned char>(stem[digits - 1]))) --digits;
+  if (digits == stem.size() || stem.size() - digits > 18) return std::nullopt;
+  return std::stoll(stem.substr(digits));
+}
+
+// Two image lists pair by position: where both number their files, the n-th of each must be
+// the same frame, or one side lost an image and every pair after it is out of step.
+void check_lists_pair(const FrameInput& left, const FrameInput& right) {
+  const std::size_t n = std::min(left.files().size(), right.files().size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const fs::path &a = left.files()[i], &b = right.files()[i];
+    const std::optional<long long> x = frame_number(a), y = frame_number(b);
+    if (!x || !y) return;  // not numbered: nothing to check by
+    if (*x != *y)
+      throw FileError(*x < *y ? a : b, "the image lists do not pair frame by frame: the left's image " +
+                                           std::to_string(i + 1) + " is frame " + std::to_string(*x) + " (" +
+                                           a.filename().string() + "), the right's is frame " + std::to_string(*y) + " (" +
+                                           b.filename().string() + "); frame " + std::to_string(std::min(*x, *y)) +
+                                           " has no partner (a lost image? remove its partner or import the range before it)");
+  }
+}
+
 }  // namespace
 
 ImportReport import_shot(const ImportOptions& o, const fs::path& out) {
   const StereoCalibration calibration = read_stereo_calibration(o.calibration);
   FrameInput inputs[2] = {FrameInput(o.left), FrameInput(o.right)};
+  check_lists_pair(inputs[0], inputs[1]);
   cv::Mat first[2] = {inputs[0].next(), inputs[1].next()};
   for (int i = 0; i < 2; ++i) {
     if (first[i].empty()) throw FileError(inputs[i].spec(), "has no frames");

@@ -92,6 +92,23 @@ TEST(Import, DifferentLengthsAreTrimmedAndReported) {
   EXPECT_EQ(sb::open_shot(dir / "shot").frames.size(), 4u);
 }
 
+// A numbered list that lost an image pairs every later frame with the next one of the other
+// side: refused, naming the frame without a partner, and nothing is written.
+TEST(Import, NumberedListsThatDoNotPairFrameByFrameAreRefused) {
+  const fs::path dir = temp_dir("import-gap");
+  write_sequence(dir, "l", 0, 6);
+  write_sequence(dir, "r", 1, 6);
+  fs::remove(dir / ("l" + sb::frame_file_name(3)));
+  sb::ImportOptions o = options((dir / "l*.png").string(), (dir / "r*.png").string(), write_calibration(dir, kW, kH));
+  try {
+    sb::import_shot(o, dir / "shot");
+    FAIL() << "the lists were paired out of step";
+  } catch (const sb::FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 3 has no partner"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / "shot"));
+}
+
 TEST(Import, DifferentSizesOrAWrongCalibrationAreClearErrors) {
   const fs::path dir = temp_dir("import-sizes");
   write_sequence(dir, "l", 0, 2);

@@ -44,6 +44,17 @@ const CLI::Validator kFinitePositive(
     },
     "POSITIVE");
 
+// A seed: a whole number, 0 or more (CLI11 would wrap -1 round to 2^64 - 1).
+const CLI::Validator kSeed(
+    [](const std::string& text) {
+      std::uint64_t value = 0;
+      const auto [rest, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+      if (error != std::errc() || rest != text.data() + text.size())
+        return std::string("must be a whole number from 0 to 18446744073709551615, not '") + text + "'";
+      return std::string();
+    },
+    "SEED");
+
 }  // namespace
 
 void add_process_command(CLI::App& app, const std::string& device) {
@@ -88,17 +99,20 @@ void add_process_command(CLI::App& app, const std::string& device) {
                   "device is a CPU (lavapipe, where the GPU solver takes several times the CPU reference's time)")
       ->check(CLI::IsMember({"auto", "cpu", "gpu"}))
       ->capture_default_str();
+  // Past 1e10 N/m a weight outweighs the stick's own stiffness (about 1e7 N/m a tet) so far that
+  // the bend step's system is singular in double.
   cmd->add_option("--line-weight", args->weights.line,
                   "bend step: stiffness pulling each constraint-strip vertex onto the fitted curve (N/m)")
-      ->check(kFinitePositive)
+      ->check(kFinitePositive & CLI::Range(1e-3, 1e10))
       ->capture_default_str();
   cmd->add_option("--blade-weight", args->weights.blade, "bend step: stiffness holding the blade against roll (N/m)")
-      ->check(kFinitePositive)
+      ->check(kFinitePositive & CLI::Range(1e-3, 1e10))
       ->capture_default_str();
   cmd->add_flag("--no-final-alignment", args->no_final_alignment, "skip the last rigid fit of the bent shape");
   cmd->add_option("--curve-seed", args->curve_seed,
                   "seed of the shaft curve's RANSAC draws (report.json records it; another seed shows how much a "
                   "result owes to the draw)")
+      ->check(kSeed)
       ->capture_default_str();
   cmd->callback([args, &device] {
     if (args->template_dir.empty() && !args->procedural) {

@@ -39,6 +39,7 @@ ShotInfo parse_shot_json(const fs::path& path) {
   } catch (const nlohmann::json::exception& e) {
     throw FileError(path, std::string("not valid JSON: ") + e.what());
   }
+  if (!j.is_object()) throw FileError(path, "not a shot description (a JSON object with format \"stickbend-shot\")");
   try {
     if (j.value("format", "") != "stickbend-shot") {
       throw FileError(path, "'format' is not \"stickbend-shot\"");
@@ -56,18 +57,26 @@ ShotInfo parse_shot_json(const fs::path& path) {
                                 " is unknown; this stickbend reads version " +
                                 std::to_string(kShotFormatVersion));
     }
+    // A field of the given type, or an error that names it.
+    const auto field = [&]<typename T>(const char* key, const char* what) {
+      try {
+        return j.at(key).get<T>();
+      } catch (const nlohmann::json::exception&) {
+        throw FileError(path, std::string("'") + key + "' is missing or not " + what);
+      }
+    };
     ShotInfo info;
-    info.fps = j.at("fps").get<double>();
+    info.fps = field.template operator()<double>("fps", "a number (frames per second)");
     // Up to 65535 a side: the image readers' limit.
     info.width = whole("width", 1, 65535);
     info.height = whole("height", 1, 65535);
-    const std::string pf = j.at("pixel_format").get<std::string>();
+    const std::string pf = field.template operator()<std::string>("pixel_format", "a string (mono8 or rgb8)");
     if (pf == "mono8") info.pixel_format = PixelFormat::mono8;
     else if (pf == "rgb8") info.pixel_format = PixelFormat::rgb8;
     else throw FileError(path, "pixel_format '" + pf + "' is not mono8 or rgb8");
     info.frame_count = whole("frame_count", 0, std::numeric_limits<int>::max());
-    info.cameras = j.at("cameras").get<std::vector<std::string>>();
-    info.calibration = j.at("calibration").get<std::string>();
+    info.cameras = field.template operator()<std::vector<std::string>>("cameras", "a list of two folder names");
+    info.calibration = field.template operator()<std::string>("calibration", "a file name (calibration.yml)");
     if (info.fps <= 0 || info.width <= 0 || info.height <= 0 || info.frame_count < 0) {
       throw FileError(path, "fps, width and height must be positive and frame_count not negative");
     }

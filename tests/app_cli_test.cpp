@@ -197,6 +197,14 @@ TEST(AppCli, ProcessRefusesLenientNumbers) {
     EXPECT_NE(r.exit_code, 0) << weight << ": " << r.output;
     EXPECT_NE(r.output.find("finite positive"), std::string::npos) << weight << ": " << r.output;
   }
+  // A weight the bend step's system cannot hold in double (it failed as "singular" after the
+  // output was made), and a seed CLI11 would wrap round to 2^64 - 1.
+  const CommandRun heavy = run(base + " --line-weight 1e300");
+  EXPECT_NE(heavy.exit_code, 0);
+  EXPECT_NE(heavy.output.find("not in range"), std::string::npos) << heavy.output;
+  const CommandRun seed = run(base + " --curve-seed -1");
+  EXPECT_NE(seed.exit_code, 0);
+  EXPECT_NE(seed.output.find("must be a whole number"), std::string::npos) << seed.output;
   EXPECT_FALSE(fs::exists(dir / "out")) << "nothing written";
   // Issue 14.9: a 300-digit number is named by its length, not quoted whole.
   const CommandRun huge = run("synth --frames " + std::string(300, '9') + " --out " + (dir / "huge").string());

@@ -82,7 +82,8 @@ TEST(Bench, WritesTheDocumentedJsonWithMeasuredTimes) {
   }
   const json& gpu = j["backends"][1];
   EXPECT_EQ(gpu.at("backend"), "gpu");
-  EXPECT_GT(gpu["stages"]["motion_mask"].at("gpu").at("median_ms").get<double>(), 0) << "GPU timestamps";
+  // The second pruning runs on the device on every frame (the motion mask only beside the GPU SGM).
+  EXPECT_GT(gpu["stages"]["prune"].at("gpu").at("median_ms").get<double>(), 0) << "GPU timestamps";
 
   const json& icp = j.at("peers").at("icp");
   for (const char* k : {"ours_cpu", "ours_gpu", "open3d"}) {

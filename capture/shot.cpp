@@ -9,7 +9,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
-#include <iterator>
 #include <limits>
 #include <sstream>
 #include <tuple>
@@ -186,15 +185,40 @@ Shot open_shot(const fs::path& dir) {
   return shot;
 }
 
+namespace {
+
+// shot.json as ShotWriter writes it, and frames.csv: the one form of both, which a shot's
+// identity is taken of too.
+nlohmann::json shot_json(const ShotInfo& info) {
+  nlohmann::json j = info.extra;
+  j["format"] = "stickbend-shot";
+  j["version"] = kShotFormatVersion;
+  j["fps"] = info.fps;
+  j["width"] = info.width;
+  j["height"] = info.height;
+  j["pixel_format"] = pixel_format_name(info.pixel_format);
+  if (!info.labels.empty()) j["labels"] = info.labels;
+  j["frame_count"] = info.frame_count;
+  j["cameras"] = info.cameras;
+  j["calibration"] = info.calibration;
+  return j;
+}
+
+void write_frames_csv(std::ostream& out, const std::vector<FrameRecord>& frames) {
+  out << "index,t0_ns,t1_ns,dropped\n";
+  for (const FrameRecord& r : frames) out << r.index << ',' << r.t0_ns << ',' << r.t1_ns << ',' << (r.dropped ? 1 : 0) << '\n';
+}
+
+}  // namespace
+
 std::string shot_identity(const Shot& shot) {
-  std::ifstream in = open_for_reading(shot.dir / "shot.json", "missing: not a shot directory (no shot.json)");
-  // open_shot has parsed it already; a shot.json changed since is another shot's.
-  nlohmann::json info = nlohmann::json::parse(in, nullptr, false);
-  if (info.is_object()) info.erase("labels");
-  std::ifstream frames = open_for_reading(shot.dir / "frames.csv", "missing (every shot has frames.csv)");
-  const std::string bytes = info.dump() + '\n' + std::string(std::istreambuf_iterator<char>(frames), {});
+  nlohmann::json info = shot_json(shot.info);
+  info.erase("labels");
+  std::ostringstream text;
+  text << info.dump() << '\n';
+  write_frames_csv(text, shot.frames);
   std::uint64_t hash = 14695981039346656037ull;  // FNV-1a
-  for (const unsigned char c : bytes) hash = (hash ^ c) * 1099511628211ull;
+  for (const unsigned char c : text.str()) hash = (hash ^ c) * 1099511628211ull;
   char hex[17];
   std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(hash));
   return hex;
@@ -300,25 +324,10 @@ void ShotWriter::write_frame(const StereoPair& pair, std::int64_t t0_ns, std::in
 void ShotWriter::finish() {
   if (finished_) return;
   info_.frame_count = static_cast<int>(frames_.size());
-  write_file_atomically(staging_ / "frames.csv", [&](std::ostream& out) {
-    out << "index,t0_ns,t1_ns,dropped\n";
-    for (const FrameRecord& r : frames_) {
-      out << r.index << ',' << r.t0_ns << ',' << r.t1_ns << ',' << (r.dropped ? 1 : 0) << '\n';
-    }
-  }, false);
+  write_file_atomically(staging_ / "frames.csv", [&](std::ostream& out) { write_frames_csv(out, frames_); }, false);
   write_stereo_calibration(staging_ / info_.calibration, calibration_);
-  nlohmann::json j = info_.extra;
-  j["format"] = "stickbend-shot";
-  j["version"] = kShotFormatVersion;
-  j["fps"] = info_.fps;
-  j["width"] = info_.width;
-  j["height"] = info_.height;
-  j["pixel_format"] = pixel_format_name(info_.pixel_format);
-  if (!info_.labels.empty()) j["labels"] = info_.labels;
-  j["frame_count"] = info_.frame_count;
-  j["cameras"] = info_.cameras;
-  j["calibration"] = info_.calibration;
-  write_file_atomically(staging_ / "shot.json", [&](std::ostream& out) { out << j.dump(2) << '\n'; }, false);
+  write_file_atomically(staging_ / "shot.json", [&](std::ostream& out) { out << shot_json(info_).dump(2) << '\n'; },
+                        false);
   install_product_directory(staging_, dir_, shot_product(), force_);
   finished_ = true;
 }

@@ -84,9 +84,10 @@ class FrameError : public std::runtime_error {
 // listed in Shot::warnings.
 Shot open_shot(const std::filesystem::path& dir);
 
-// A fingerprint of what makes the shot this shot (16 hex digits): shot.json without its labels,
-// which may be edited after a shot is processed, and frames.csv. process records it in
-// report.json; eval refuses a result made from another shot.
+// A fingerprint of what makes the shot this shot (16 hex digits), from what is in memory (a
+// live shot is still being written while it is processed): shot.json as it is written, without
+// its labels (which may be edited after a shot is processed), and frames.csv. process records
+// it in report.json; eval refuses a result made from another shot.
 std::string shot_identity(const Shot& shot);
 
 // The template bundle shot.json names ("template", relative to the shot or absolute), if any.

@@ -438,6 +438,20 @@ std::string error_of(const std::function<void()>& f) {
   return "";
 }
 
+// A live shot is processed from memory while it is still being written: its identity in
+// report.json comes from what is in memory (it read shot.json from disk, which was not there
+// yet), and is the one the shot has once written.
+TEST(Process, AShotNotYetOnDiskIsProcessedAndKeepsItsIdentity) {
+  const TestShot& shot = tiny_shot();
+  Shot in_memory = open_shot(shot.dir);
+  const std::string id = shot_identity(in_memory);
+  in_memory.dir = scratch() / "not_written_yet";
+  const fs::path out = scratch() / "in_memory_out";
+  process_shot(in_memory, [&](int k) { return read_stereo_pair(open_shot(shot.dir), k); }, shot.stick, out, {});
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(out / "report.json"));
+  EXPECT_EQ(report.at("shot_id"), id);
+}
+
 // Issue 14.3: --resume continues exactly the run it finds, or refuses with the reason.
 TEST(Process, ResumeRefusesAnotherRangeShotTemplateOrSetting) {
   const TestShot& shot = tiny_shot();

@@ -103,19 +103,23 @@ std::optional<long long> frame_number(const fs::path& file) {
 }
 
 // Two image lists pair by position: where both number their files, the n-th of each must be
-// the same frame, or one side lost an image and every pair after it is out of step.
+// as far on from its list's first frame (the cameras may number from different starts), or one
+// side lost an image and every pair after it is out of step.
 void check_lists_pair(const FrameInput& left, const FrameInput& right) {
   const std::size_t n = std::min(left.files().size(), right.files().size());
+  std::optional<long long> left_first, right_first;
   for (std::size_t i = 0; i < n; ++i) {
     const fs::path &a = left.files()[i], &b = right.files()[i];
     const std::optional<long long> x = frame_number(a), y = frame_number(b);
     if (!x || !y) return;  // not numbered: nothing to check by
-    if (*x != *y)
-      throw FileError(*x < *y ? a : b, "the image lists do not pair frame by frame: the left's image " +
-                                           std::to_string(i + 1) + " is frame " + std::to_string(*x) + " (" +
-                                           a.filename().string() + "), the right's is frame " + std::to_string(*y) + " (" +
-                                           b.filename().string() + "); frame " + std::to_string(std::min(*x, *y)) +
-                                           " has no partner (a lost image? remove its partner or import the range before it)");
+    if (i == 0) left_first = x, right_first = y;
+    const long long x_on = *x - *left_first, y_on = *y - *right_first;
+    if (x_on != y_on)
+      throw FileError(x_on < y_on ? a : b,
+                      "the image lists do not pair frame by frame: the left's image " + std::to_string(i + 1) + " (" +
+                          a.filename().string() + ") is " + std::to_string(x_on) + " frames on from its first, the right's (" +
+                          b.filename().string() + ") " + std::to_string(y_on) + "; this one has no partner (a lost "
+                          "image? remove its partner or import the range before it)");
   }
 }
 

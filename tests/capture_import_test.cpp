@@ -104,9 +104,16 @@ TEST(Import, NumberedListsThatDoNotPairFrameByFrameAreRefused) {
     sb::import_shot(o, dir / "shot");
     FAIL() << "the lists were paired out of step";
   } catch (const sb::FileError& e) {
-    EXPECT_NE(std::string(e.what()).find("frame 3 has no partner"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("has no partner"), std::string::npos) << e.what();
+    EXPECT_EQ(e.path().filename(), "r" + sb::frame_file_name(3)) << e.what();
   }
   EXPECT_FALSE(fs::exists(dir / "shot"));
+  // Cameras that number from different starts still pair.
+  const fs::path shifted = temp_dir("import-shifted");
+  write_sequence(shifted, "l", 0, 4);
+  for (int i = 0; i < 4; ++i) cv::imwrite((shifted / ("r" + sb::frame_file_name(i + 1))).string(), frame(1, i));
+  o = options((shifted / "l*.png").string(), (shifted / "r*.png").string(), write_calibration(shifted, kW, kH));
+  EXPECT_EQ(sb::import_shot(o, shifted / "shot").frames, 4);
 }
 
 TEST(Import, DifferentSizesOrAWrongCalibrationAreClearErrors) {

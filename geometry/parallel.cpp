@@ -47,15 +47,18 @@ struct Job {
   std::exception_ptr error;   // the first a body threw (under Pool::mutex)
 
   bool open() const { return next.load() < n; }
-  // Runs blocks until none is left; returns what the body threw, if it did.
+  // Runs blocks until none is left, past a block that throws (whichever threads have joined by
+  // then, every other block runs); returns the first exception it caught, if any.
   std::exception_ptr run() {
-    try {
-      for (std::size_t begin = next.fetch_add(block); begin < n; begin = next.fetch_add(block))
+    std::exception_ptr first;
+    for (std::size_t begin = next.fetch_add(block); begin < n; begin = next.fetch_add(block)) {
+      try {
         (*body)(begin, std::min(n, begin + block));
-    } catch (...) {
-      return std::current_exception();
+      } catch (...) {
+        if (!first) first = std::current_exception();
+      }
     }
-    return nullptr;
+    return first;
   }
 };
 

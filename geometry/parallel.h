@@ -18,8 +18,9 @@ void set_worker_threads(std::size_t threads);
 // body(begin, end) over [0, n) in contiguous blocks, on at most worker_threads() threads, the
 // calling thread one of them, and at most one thread per min_chunk indices (fewer than
 // 2 min_chunk: one call, body(0, n)). Blocks go to whichever thread is free, so uneven work
-// (points near the stick and far from it) keeps every thread busy. An exception from a body
-// stops its thread; the others finish the remaining blocks, then it is rethrown here. The
+// (points near the stick and far from it) keeps every thread busy. A block whose body throws
+// does not stop the loop: every other block still runs, then the first exception is rethrown
+// here. The
 // helper threads are made once and kept for the next loops; a loop started inside a body, or
 // from several threads at once, runs on its caller with whichever helpers are free.
 void parallel_for(std::size_t n, const std::function<void(std::size_t begin, std::size_t end)>& body,

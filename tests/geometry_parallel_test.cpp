@@ -72,22 +72,29 @@ TEST(ParallelFor, UnevenWorkIsShared) {
   EXPECT_EQ(heavy_on.size(), 2u);
 }
 
+// A block that throws: the exception reaches the caller, and every other block still ran,
+// whichever thread threw and however late the helpers joined (the caller's own first block
+// throwing, before any helper has woken, left the rest undone).
 TEST(ParallelFor, AnExceptionInAChunkReachesTheCaller) {
   const Threads use(3);
-  std::atomic<std::size_t> done{0}, failed{0};
-  EXPECT_THROW(parallel_for(
-                   3000,
-                   [&](std::size_t begin, std::size_t end) {
-                     if (begin <= 2500 && 2500 < end) {
-                       failed = end - begin;
-                       throw std::runtime_error("block failed");
-                     }
-                     done += end - begin;
-                   },
-                   1000),
-               std::runtime_error);
-  EXPECT_GT(failed.load(), 0u);
-  EXPECT_EQ(done.load() + failed.load(), 3000u);  // the other threads still ran every other block
+  for (const std::size_t throwing : {0u, 2500u}) {
+    for (int round = 0; round < 20; ++round) {
+      std::atomic<std::size_t> done{0}, failed{0};
+      EXPECT_THROW(parallel_for(
+                       3000,
+                       [&](std::size_t begin, std::size_t end) {
+                         if (begin <= throwing && throwing < end) {
+                           failed = end - begin;
+                           throw std::runtime_error("block failed");
+                         }
+                         done += end - begin;
+                       },
+                       1000),
+                   std::runtime_error);
+      EXPECT_GT(failed.load(), 0u);
+      EXPECT_EQ(done.load() + failed.load(), 3000u) << "block at " << throwing << ", round " << round;
+    }
+  }
 }
 
 // The helper threads are kept between loops: a loop started inside a body, or from several

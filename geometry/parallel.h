@@ -20,9 +20,8 @@ void set_worker_threads(std::size_t threads);
 // 2 min_chunk: one call, body(0, n)). Blocks go to whichever thread is free, so uneven work
 // (points near the stick and far from it) keeps every thread busy. A block whose body throws
 // does not stop the loop: every other block still runs, then the first exception is rethrown
-// here. The
-// helper threads are made once and kept for the next loops; a loop started inside a body, or
-// from several threads at once, runs on its caller with whichever helpers are free.
+// here. The helper threads are made once and kept for the next loops; a loop started inside a
+// body, or from several threads at once, runs on its caller with whichever helpers are free.
 void parallel_for(std::size_t n, const std::function<void(std::size_t begin, std::size_t end)>& body,
                   std::size_t min_chunk = 512);
 

@@ -2,6 +2,7 @@
 
 #include "analysis/bend_angles.h"
 #include "capture/shot.h"
+#include "geometry/json_errors.h"
 #include "geometry/mesh_io.h"
 #include "geometry/stats.h"
 #include "stick_template/stick_template.h"
@@ -102,7 +103,7 @@ ShotEvaluation evaluate_reconstruction(const fs::path& out, const fs::path& shot
       e.complete = parsed.value("complete", true);
       if (!e.complete) e.end_frame = std::min(e.end_frame, last_listed + 1);
     } catch (const nlohmann::json::exception& ex) {
-      throw FileError(report_path, std::string("is not a process report: ") + ex.what());
+      throw FileError(report_path, "is not a process report: " + json_problem(ex));
     }
   }
   int good = 0;

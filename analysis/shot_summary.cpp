@@ -10,6 +10,7 @@
 
 #include "analysis/plot.h"
 #include "geometry/files.h"
+#include "geometry/json_errors.h"
 
 namespace sb {
 
@@ -101,6 +102,15 @@ std::string label_of(const ShotSummary& s, const std::string& key) {
 
 const char* const kLabelColumns[] = {"player", "stick", "preset"};
 
+// A row that cannot be trusted is shown failed with its reason, never half-read as good.
+ShotSummary failed_row(const ShotSummary& read, const std::string& why) {
+  ShotSummary s;
+  s.result = read.result;
+  s.shot = read.shot;
+  s.problem = "report.json: " + why;
+  return s;
+}
+
 }  // namespace
 
 ShotSummary summarize_result(const fs::path& result_dir) {
@@ -122,13 +132,11 @@ ShotSummary summarize_result(const fs::path& result_dir) {
     std::ifstream in = open_for_reading(report_path);
     const json report = json::parse(in);
     read_report(report, s);
+  } catch (const nlohmann::json::exception& e) {
+    s = failed_row(s, e.id >= 100 && e.id < 200 ? json_problem(e)
+                                                : "not a stickbend report, or another version's (" + json_problem(e) + ")");
   } catch (const std::exception& e) {
-    // A row that cannot be trusted is shown failed with its reason, never half-read as good.
-    const ShotSummary keep = s;
-    s = ShotSummary{};
-    s.result = keep.result;
-    s.shot = keep.shot;
-    s.problem = "report.json: " + std::string(e.what());
+    s = failed_row(s, e.what());
   }
   return s;
 }

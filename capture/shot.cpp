@@ -1,6 +1,7 @@
 #include "capture/shot.h"
 
 #include "geometry/files.h"
+#include "geometry/json_errors.h"
 #include "geometry/json_number.h"
 
 #include <opencv2/imgcodecs.hpp>
@@ -36,7 +37,7 @@ ShotInfo parse_shot_json(const fs::path& path) {
   try {
     j = nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception& e) {
-    throw FileError(path, std::string("not valid JSON: ") + e.what());
+    throw FileError(path, json_problem(e));
   }
   if (!j.is_object()) throw FileError(path, "not a shot description (a JSON object with format \"stickbend-shot\")");
   try {
@@ -93,7 +94,7 @@ ShotInfo parse_shot_json(const fs::path& path) {
     info.extra = j;
     return info;
   } catch (const nlohmann::json::exception& e) {
-    throw FileError(path, std::string("missing or mistyped field: ") + e.what());
+    throw FileError(path, "missing or mistyped field: " + json_problem(e));
   }
 }
 
@@ -154,6 +155,14 @@ std::string frame_file_name(int index, const char* extension) {
   return name + std::string(extension);
 }
 
+std::string Shot::missing_images(int index) const {
+  std::string lost;
+  for (int camera = 0; camera < 2; ++camera)
+    if (const fs::path path = image_path(camera, index); !fs::exists(path))
+      lost += (lost.empty() ? "image missing: " : " and ") + (fs::path(info.cameras[static_cast<std::size_t>(camera)]) / path.filename()).string();
+  return lost;
+}
+
 fs::path Shot::image_path(int camera, int index) const {
   return dir / info.cameras.at(static_cast<std::size_t>(camera)) / frame_file_name(index);
 }
@@ -172,14 +181,16 @@ Shot open_shot(const fs::path& dir) {
                         std::to_string(shot.info.width) + "x" + std::to_string(shot.info.height));
   }
   shot.frames = parse_frames_csv(dir / "frames.csv", shot.info.frame_count);
+  // A camera's whole folder gone is a broken copy, not frames to skip one by one.
+  for (const std::string& camera : shot.info.cameras)
+    if (!fs::is_directory(dir / camera))
+      throw FileError(dir / camera, "missing: shot.json names the cameras' folders " + shot.info.cameras[0] + " and " +
+                                        shot.info.cameras[1] + ", and this one is not there (an incomplete copy?)");
   for (FrameRecord& r : shot.frames) {
     if (r.dropped) continue;
-    for (int cam = 0; cam < 2; ++cam) {
-      if (!fs::exists(shot.image_path(cam, r.index))) r.missing = true;
-    }
-    if (r.missing) {
-      shot.warnings.push_back("frame " + std::to_string(r.index) +
-                              ": image missing; the frame will be skipped");
+    if (const std::string lost = shot.missing_images(r.index); !lost.empty()) {
+      r.missing = true;
+      shot.warnings.push_back("frame " + std::to_string(r.index) + ": " + lost + "; the frame will be skipped");
     }
   }
   return shot;

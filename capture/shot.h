@@ -60,6 +60,8 @@ struct Shot {
   std::vector<std::string> warnings;
 
   std::filesystem::path image_path(int camera, int index) const;
+  // "image missing: cam1/000003.png" (both named where both are), or empty where both exist.
+  std::string missing_images(int index) const;
 };
 
 struct StereoPair {

@@ -25,6 +25,21 @@ std::ifstream open_for_reading(const fs::path& path, const std::string& missing)
   return in;
 }
 
+void check_location_for_writing(const fs::path& path) {
+  std::error_code ec;
+  // The nearest part of the path that exists must be a directory for anything to be made
+  // under it; a file there fails deep inside std::filesystem with "Not a directory".
+  for (fs::path above = path.parent_path(); !above.empty(); above = above.parent_path()) {
+    const fs::file_status status = fs::status(above, ec);
+    if (fs::exists(status)) {
+      if (!fs::is_directory(status))
+        throw FileError(path, "cannot be made: " + above.string() + " is a file, not a directory (choose another path)");
+      return;
+    }
+    if (above == above.parent_path()) return;
+  }
+}
+
 namespace {
 fs::path sibling_temp(const fs::path& target, const char* tag) {
   fs::path t = target;
@@ -35,6 +50,8 @@ fs::path sibling_temp(const fs::path& target, const char* tag) {
 
 void write_file_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write,
                            bool binary) {
+  check_location_for_writing(path);
+  if (std::error_code ec; fs::is_directory(path, ec)) throw FileError(path, "is a directory: give the name of a file to write");
   const fs::path tmp = sibling_temp(path, "partial");
   try {
     {
@@ -55,6 +72,7 @@ void write_file_atomically(const fs::path& path, const std::function<void(std::o
 void check_product_directory(const fs::path& dir, const ProductKind& kind, bool force) {
   if (dir.empty() || dir.string().find_first_not_of(" \t\n") == std::string::npos)
     throw FileError(dir, "an empty path is no " + kind.name + " directory: give --out a directory");
+  check_location_for_writing(dir);
   std::error_code ec;
   const fs::file_status status = fs::status(dir, ec);
   if (!fs::exists(status)) return;
@@ -84,6 +102,10 @@ void install_product_directory(const fs::path& staging, const fs::path& dir, con
 }
 
 DirectoryLock::DirectoryLock(const fs::path& dir) {
+  check_location_for_writing(dir);
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw FileError(dir, "exists and is not a directory: choose another --out");
   fs::create_directories(dir);
   fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd_ < 0) throw FileError(dir, std::string("cannot be opened to lock it: ") + std::strerror(errno));

@@ -27,6 +27,10 @@ class FileError : public std::runtime_error {
 // with "basic_filebuf::underflow error") or cannot be opened.
 std::ifstream open_for_reading(const std::filesystem::path& path, const std::string& missing = "no such file");
 
+// Throws FileError naming the culprit where `path` cannot be made because a part of the path
+// above it is a file (std::filesystem would say only "Not a directory").
+void check_location_for_writing(const std::filesystem::path& path);
+
 // Writes through `write` into "<path>.partial-<pid>" and renames it onto `path` only when
 // `write` returned normally and the stream is good. On any failure the temp file is removed.
 void write_file_atomically(const std::filesystem::path& path,

@@ -15,6 +15,7 @@
 #include "analysis/bend_plot.h"
 #include "capture/shot.h"
 #include "geometry/files.h"
+#include "geometry/json_errors.h"
 #include "geometry/mesh_io.h"
 #include "geometry/stats.h"
 #include "reconstruction/stereo.h"
@@ -275,7 +276,7 @@ std::vector<MarkerFrame> read_marker_frames(const fs::path& path, std::size_t ve
   try {
     in >> j;
   } catch (const json::exception& e) {
-    throw FileError(path, std::string("is not valid JSON: ") + e.what());
+    throw FileError(path, json_problem(e));
   }
   if (!j.contains("markers") || !j["markers"].is_array() || j["markers"].size() < 3)
     throw FileError(path, "needs \"markers\": a list of at least three marker frames (A, B, C)");
@@ -330,7 +331,7 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
     try {
       old = json::parse(in);
     } catch (const json::exception& e) {
-      throw FileError(report_path, std::string("is not valid JSON (cannot resume): ") + e.what());
+      throw FileError(report_path, json_problem(e) + " (cannot resume)");
     }
   }
   int first = options.first_frame;
@@ -346,7 +347,12 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
     throw std::invalid_argument("frame range " + std::to_string(first) + ":" + std::to_string(end) +
                                 " is not within the shot's " + std::to_string(frame_count) + " frames");
   StickTemplate stick = template_in;
-  if (options.markers) stick.labels.markers = read_marker_frames(*options.markers, stick.surface.vertices.size());
+  if (options.markers) {
+    stick.labels.markers = read_marker_frames(*options.markers, stick.surface.vertices.size());
+    // The template passed its check when it was loaded: what fails now is the markers'.
+    if (const TemplateCheck check = check_template(stick); !check.ok)
+      throw FileError(*options.markers, "does not fit the template: " + check.summary());
+  }
 
   std::unique_ptr<gpu::Context> own_context;
   gpu::Context* context = options.context;
@@ -455,7 +461,10 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
     StereoPair pair;
     std::string skip;
     if (!shot.frames[static_cast<std::size_t>(k)].usable()) {
-      skip = shot.frames[static_cast<std::size_t>(k)].dropped ? "frame: dropped in capture" : "frame: images missing";
+      const std::string lost = shot.missing_images(k);
+      skip = shot.frames[static_cast<std::size_t>(k)].dropped ? "frame: dropped in capture"
+             : lost.empty()                                   ? "frame: an image was missing when the shot was opened"
+                                                              : "frame: " + lost;
     } else {
       try {
         pair = read(k);

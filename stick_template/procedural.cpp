@@ -1,6 +1,7 @@
 #include "stick_template/procedural.h"
 
 #include "geometry/files.h"
+#include "geometry/json_errors.h"
 #include "stick_template/surface.h"
 #include "stick_template/template_error.h"
 
@@ -178,7 +179,7 @@ StickParams read_stick_params(const std::filesystem::path& path) {
   try {
     return stick_params_from_json(nlohmann::json::parse(in));
   } catch (const nlohmann::json::exception& e) {
-    throw FileError(path, std::string("not valid JSON: ") + e.what());
+    throw FileError(path, json_problem(e));
   } catch (const TemplateError& e) {
     throw FileError(path, e.what());
   }

@@ -1,6 +1,7 @@
 #include "stick_template/stick_template.h"
 
 #include "geometry/files.h"
+#include "geometry/json_errors.h"
 #include "geometry/mesh_io.h"
 #include "stick_template/surface.h"
 #include "stick_template/template_error.h"
@@ -121,6 +122,12 @@ TemplateBuild build_template(const TriangleMesh& input, const TemplateOptions& o
   const TemplateCheck check = check_template(stick);
   if (!check.ok) throw TemplateError("the built template fails its own check: " + check.problems.front());
   return build;
+}
+
+std::string TemplateCheck::summary() const {
+  std::string text;
+  for (const std::string& problem : problems) text += (text.empty() ? "" : "; ") + problem;
+  return text;
 }
 
 TemplateCheck check_template(const StickTemplate& stick) {
@@ -260,7 +267,7 @@ nlohmann::json read_json(const fs::path& path) {
   try {
     return nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception& e) {
-    throw FileError(path, std::string("not valid JSON: ") + e.what());
+    throw FileError(path, json_problem(e));
   }
 }
 
@@ -294,11 +301,8 @@ StickTemplate load_template(const fs::path& dir) {
     throw FileError(dir, "files do not match the counts in " + std::string(kManifest) + " (a partial copy?)");
   // Every reader indexes the surface with the labels and the tets: an edited labels.json with an
   // index past the vertices would read past them.
-  if (const TemplateCheck check = check_template(stick); !check.ok) {
-    std::string problems;
-    for (const std::string& problem : check.problems) problems += (problems.empty() ? "" : "; ") + problem;
-    throw FileError(dir, "not a usable stick template: " + problems);
-  }
+  if (const TemplateCheck check = check_template(stick); !check.ok)
+    throw FileError(dir, "not a usable stick template: " + check.summary());
   return stick;
 }
 

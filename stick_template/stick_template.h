@@ -63,6 +63,7 @@ TemplateBuild build_template(const TriangleMesh& input, const TemplateOptions& o
 struct TemplateCheck {
   bool ok = true;
   std::vector<std::string> problems;
+  std::string summary() const;  // the problems, "; " between them
 };
 
 // Tet vertices equal the surface vertices, every tet has positive volume, every vertex is

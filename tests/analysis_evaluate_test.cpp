@@ -1,6 +1,7 @@
 #include "analysis/evaluate.h"
 
 #include "analysis/bend_plot.h"
+#include "analysis/shot_summary.h"
 #include "capture/shot.h"
 #include "geometry/files.h"
 #include "geometry/mesh_io.h"
@@ -198,6 +199,30 @@ TEST(BendPlot, DoubtfulFramesAreShaded) {
   EXPECT_EQ(amber_pixels(samples), 0);
   samples[12].doubtful = true;
   EXPECT_GT(amber_pixels(samples), 1000) << "a band the height of the plot";
+}
+
+}  // namespace
+
+namespace {
+
+// A damaged report.json is a failed row whose reason a user can read: no nlohmann tag, no
+// parser state, and where the file ends early, a word that it was cut short.
+TEST(ShotSummary, ADamagedReportIsAFailedRowInPlainWords) {
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("summary_damaged_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto problem_of = [&](const std::string& report) {
+    std::ofstream(dir / "report.json") << report;
+    const sb::ShotSummary s = sb::summarize_result(dir);
+    EXPECT_EQ(s.status, sb::ResultStatus::failed);
+    EXPECT_EQ(s.problem.find("json.exception"), std::string::npos) << s.problem;
+    return s.problem;
+  };
+  const std::string truncated = problem_of("{\"format\": \"stickbend-result\", \"frames\": [");
+  EXPECT_NE(truncated.find("not valid JSON at line 1, column 43"), std::string::npos) << truncated;
+  EXPECT_NE(truncated.find("truncated?"), std::string::npos) << truncated;
+  const std::string mistyped = problem_of("{\"format\": \"stickbend-result\", \"frames\": 5}");
+  EXPECT_NE(mistyped.find("not a stickbend report"), std::string::npos) << mistyped;
+  fs::remove_all(dir);
 }
 
 }  // namespace

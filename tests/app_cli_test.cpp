@@ -181,6 +181,24 @@ TEST(AppCli, ProcessWhereEveryFrameFailsExitsNonZero) {
   EXPECT_EQ(eval.output.find("mean RMS"), std::string::npos) << eval.output;
   const CommandRun help = run("process --help");
   EXPECT_NE(help.output.find("Exit status"), std::string::npos) << help.output;
+
+  // Markers on collinear vertices are the --markers file's fault, named before any work; an
+  // --out under a file names that file.
+  write_text(dir / "markers.json", R"({"markers": [{"name": "A", "vertices": [0, 0, 1]},
+    {"name": "B", "vertices": [5, 6, 7]}, {"name": "C", "vertices": [8, 9, 10]}]})");
+  const std::string process = "process " + shot.string() + " --template " + (shot / "truth" / "template").string();
+  const CommandRun markers = run(process + " --markers " + (dir / "markers.json").string() + " --out " +
+                                 (dir / "with_markers").string());
+  EXPECT_EQ(markers.exit_code, 1) << markers.output;
+  EXPECT_NE(markers.output.find("markers.json: does not fit the template: labels: marker frame A has collinear vertices"),
+            std::string::npos)
+      << markers.output;
+  EXPECT_FALSE(fs::exists(dir / "with_markers" / "report.json"));
+  write_text(dir / "a_file", "x");
+  const CommandRun under_file = run(process + " --out " + (dir / "a_file" / "out").string());
+  EXPECT_EQ(under_file.exit_code, 1) << under_file.output;
+  EXPECT_NE(under_file.output.find((dir / "a_file").string() + " is a file, not a directory"), std::string::npos)
+      << under_file.output;
 }
 
 // Issue 14.10: numbers on the command line mean what they say, or are errors.

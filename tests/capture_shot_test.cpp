@@ -89,9 +89,26 @@ TEST(ShotFormat, MissingFrameIsReportedAndSkipped) {
   fs::remove(dir / "cam1" / "000002.png");
   const sb::Shot shot = sb::open_shot(dir);
   ASSERT_EQ(shot.warnings.size(), 1u);
-  EXPECT_NE(shot.warnings[0].find("frame 2"), std::string::npos);
+  EXPECT_NE(shot.warnings[0].find("frame 2: image missing: cam1/000002.png"), std::string::npos) << shot.warnings[0];
+  EXPECT_EQ(shot.missing_images(2), "image missing: cam1/000002.png");
+  EXPECT_EQ(shot.missing_images(0), "");
   EXPECT_FALSE(shot.frames[2].usable());
   EXPECT_TRUE(shot.frames[0].usable());
+}
+
+// A camera's folder gone altogether is a broken shot, named, not every frame skipped.
+TEST(ShotFormat, AMissingCameraFolderIsNamed) {
+  const fs::path dir = write_small_shot("no_camera");
+  fs::remove_all(dir / "cam1");
+  try {
+    sb::open_shot(dir);
+    FAIL() << "a shot without its cam1 folder opened";
+  } catch (const sb::FileError& e) {
+    EXPECT_EQ(e.path(), dir / "cam1");
+    EXPECT_NE(std::string(e.what()).find("missing: shot.json names the cameras' folders cam0 and cam1"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(ShotFormat, CorruptAndWrongSizeImagesAreFrameErrors) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <functional>
 
 namespace fs = std::filesystem;
 
@@ -169,6 +170,34 @@ TEST(MeshIo, FailedWriteLeavesNothingBehind) {
                                               }),
                std::runtime_error);
   EXPECT_TRUE(fs::is_empty(dir));
+}
+
+// A path under a file, or a directory where a file is to be written, is refused with the
+// culprit named, not with std::filesystem's bare "Not a directory".
+TEST(MeshIo, WritingUnderAFileOrOntoADirectoryNamesTheCulprit) {
+  const fs::path dir = tmp_dir("culprit");
+  std::ofstream(dir / "afile") << "x";
+  const auto message = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const sb::FileError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no FileError");
+  };
+  const auto write_file = [](const fs::path& p) { sb::write_file_atomically(p, [](std::ostream& out) { out << "x"; }); };
+  const std::string under = message([&] { write_file(dir / "afile" / "sub" / "m.json"); });
+  EXPECT_NE(under.find((dir / "afile").string() + " is a file, not a directory"), std::string::npos) << under;
+  const std::string onto = message([&] { write_file(dir); });
+  EXPECT_NE(onto.find("is a directory"), std::string::npos) << onto;
+  const std::string lock = message([&] { const sb::DirectoryLock l(dir / "afile" / "out"); });
+  EXPECT_NE(lock.find("is a file, not a directory"), std::string::npos) << lock;
+  const std::string on_file = message([&] { const sb::DirectoryLock l(dir / "afile"); });
+  EXPECT_NE(on_file.find("not a directory"), std::string::npos) << on_file;
+  const sb::ProductKind kind{"bundle", "m.json", {"m.json"}, {}};
+  const std::string product = message([&] { sb::check_product_directory(dir / "afile" / "b", kind, false); });
+  EXPECT_NE(product.find("is a file, not a directory"), std::string::npos) << product;
+  EXPECT_EQ(std::ifstream(dir / "afile").get(), 'x');
 }
 
 // Issue 14.1: a command's --out replaces only its own kind of product; another directory is

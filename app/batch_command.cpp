@@ -124,7 +124,6 @@ void add_batch_command(CLI::App& app, const std::string& device) {
     const std::string parallel_hint = " (batch needs GNU parallel: Debian's package parallel, or scripts/install-deps.sh)";
     if (const ProgramRun check = run_program({"parallel", "--version"}, "/dev/null"); !check.succeeded())
       throw std::runtime_error(check.describe() + parallel_hint);
-    fs::create_directories(logs);
     const DirectoryLock one_batch(logs);  // a second batch into this --out would mix its jobs with ours
 
     std::ostringstream list;

@@ -157,6 +157,7 @@ void add_bench_command(CLI::App& app, const std::string& device) {
                 "also time the pipeline per template size (1k to 10k vertices) and ICP per cloud size");
   cmd->add_option("--json", args->json_path, "also write the results here (schema: benchmarks/README.md)");
   cmd->callback([args, &device] {
+    if (!args->json_path.empty()) check_file_destination(args->json_path);  // before minutes of work
     const int count = args->warmup + args->frames;
     fs::path shot_dir = args->shot;
     const bool temporary = shot_dir.empty();

@@ -79,6 +79,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
   cmd->add_option("--frames", args->frames, "frames from the start of the shot")->check(CLI::Range(2, 10000))->capture_default_str();
   cmd->add_option("--json", args->json_path, "also write the table here (schema: benchmarks/README.md)");
   cmd->callback([args, &device] {
+    if (!args->json_path.empty()) check_file_destination(args->json_path);  // before minutes of work
     fs::path shot_dir = args->shot;
     const bool temporary = shot_dir.empty();
     if (temporary) shot_dir = bench::synthesize_temporary_shot(args->frames, "compare");

@@ -20,6 +20,7 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--truth", args->truth, "the synthetic shot (holds truth/)")->required()->check(CLI::ExistingDirectory);
   cmd->add_option("--json", args->json, "also write the evaluation as JSON here");
   cmd->callback([args] {
+    if (!args->json.empty()) check_file_destination(args->json);
     const ShotEvaluation e = evaluate_reconstruction(args->out, args->truth);
     std::printf("frame  shaft rms/max mm  blade rms/max mm  A-B meas/true deg  A-C meas/true deg  quality\n");
     for (const FrameEvaluation& f : e.frames) {

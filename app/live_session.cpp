@@ -94,7 +94,7 @@ LiveSession::LiveSession(LiveSessionOptions options)
                   emit({{"event", "armed"}, {"shot", number + 1}});
                 }) {
   check_session_directory(options_.out);
-  fs::create_directories(options_.out);
+  make_directories(options_.out);
   next_number_ = first_free_number(options_.out);
   // An earlier session's rows stay in session.csv, before this run's.
   std::ifstream earlier(options_.out / "session.csv");
@@ -221,7 +221,7 @@ void LiveSession::worker() {
 void LiveSession::run_shot(RecordedShot& recorded, int number) {
   const fs::path dir = options_.out / shot_name(number);
   const fs::path shot_dir = dir / "shot", result_dir = dir / "result";
-  fs::create_directories(dir);
+  make_directories(dir);
   const auto row = [&]() -> viewer::LiveShotRow& {
     for (viewer::LiveShotRow& r : view_.session)
       if (r.number == number) return r;

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <memory>
 
+#include "geometry/files.h"
+
 namespace sb::app {
 
 namespace fs = std::filesystem;
@@ -39,7 +41,7 @@ void print_table(const std::vector<ShotSummary>& shots) {
 void report_summary(const std::vector<ShotSummary>& shots, const fs::path& out, const std::string& group_by) {
   print_table(shots);
   if (!out.empty()) {
-    fs::create_directories(out);
+    make_directories(out);
     write_summary_csv(out / "summary.csv", shots);
     write_summary_json(out / "summary.json", shots);
     write_summary_plot(out / "summary.png", shots, group_by);

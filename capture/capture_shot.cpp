@@ -43,7 +43,7 @@ class DiskReserve {
 class Spool {
  public:
   Spool(fs::path dir, const ShotInfo& info) : dir_(std::move(dir)) {
-    fs::create_directories(dir_);
+    make_directories(dir_);
     type_ = info.pixel_format == PixelFormat::mono8 ? CV_8UC1 : CV_8UC3;
     size_ = cv::Size(info.width, info.height);
     bytes_ =

@@ -40,6 +40,19 @@ void check_location_for_writing(const fs::path& path) {
   }
 }
 
+void check_file_destination(const fs::path& path) {
+  check_location_for_writing(path);
+  if (std::error_code ec; fs::is_directory(path, ec)) throw FileError(path, "is a directory: give the name of a file to write");
+}
+
+void make_directories(const fs::path& dir) {
+  check_location_for_writing(dir);
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw FileError(dir, "exists and is not a directory: choose another --out");
+  fs::create_directories(dir);
+}
+
 namespace {
 fs::path sibling_temp(const fs::path& target, const char* tag) {
   fs::path t = target;
@@ -50,8 +63,7 @@ fs::path sibling_temp(const fs::path& target, const char* tag) {
 
 void write_file_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write,
                            bool binary) {
-  check_location_for_writing(path);
-  if (std::error_code ec; fs::is_directory(path, ec)) throw FileError(path, "is a directory: give the name of a file to write");
+  check_file_destination(path);
   const fs::path tmp = sibling_temp(path, "partial");
   try {
     {
@@ -86,7 +98,7 @@ void check_product_directory(const fs::path& dir, const ProductKind& kind, bool 
 void install_product_directory(const fs::path& staging, const fs::path& dir, const ProductKind& kind, bool force) {
   check_product_directory(dir, kind, force);
   if (!fs::exists(dir)) {
-    if (dir.has_parent_path()) fs::create_directories(dir.parent_path());
+    if (dir.has_parent_path()) make_directories(dir.parent_path());
     fs::rename(staging, dir);
     return;
   }
@@ -102,11 +114,7 @@ void install_product_directory(const fs::path& staging, const fs::path& dir, con
 }
 
 DirectoryLock::DirectoryLock(const fs::path& dir) {
-  check_location_for_writing(dir);
-  std::error_code ec;
-  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-    throw FileError(dir, "exists and is not a directory: choose another --out");
-  fs::create_directories(dir);
+  make_directories(dir);
   fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd_ < 0) throw FileError(dir, std::string("cannot be opened to lock it: ") + std::strerror(errno));
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
@@ -130,7 +138,7 @@ void write_directory_atomically(const fs::path& dir, const ProductKind& kind, bo
   std::error_code ec;
   fs::remove_all(tmp, ec);
   try {
-    fs::create_directories(tmp);
+    make_directories(tmp);
     fill(tmp);
     install_product_directory(tmp, dir, kind, force);
   } catch (...) {

@@ -31,6 +31,14 @@ std::ifstream open_for_reading(const std::filesystem::path& path, const std::str
 // above it is a file (std::filesystem would say only "Not a directory").
 void check_location_for_writing(const std::filesystem::path& path);
 
+// check_location_for_writing, and a directory at `path` refused: for a file a command writes
+// at the end of its work, checked before the work.
+void check_file_destination(const std::filesystem::path& path);
+
+// std::filesystem::create_directories with the culprit named where a part of the path, or the
+// path itself, is a file.
+void make_directories(const std::filesystem::path& dir);
+
 // Writes through `write` into "<path>.partial-<pid>" and renames it onto `path` only when
 // `write` returned normally and the stream is good. On any failure the temp file is removed.
 void write_file_atomically(const std::filesystem::path& path,

@@ -197,6 +197,14 @@ TEST(MeshIo, WritingUnderAFileOrOntoADirectoryNamesTheCulprit) {
   const sb::ProductKind kind{"bundle", "m.json", {"m.json"}, {}};
   const std::string product = message([&] { sb::check_product_directory(dir / "afile" / "b", kind, false); });
   EXPECT_NE(product.find("is a file, not a directory"), std::string::npos) << product;
+  const std::string made = message([&] { sb::make_directories(dir / "afile" / "out" / "logs"); });
+  EXPECT_NE(made.find("afile is a file, not a directory"), std::string::npos) << made;
+  const std::string made_on_file = message([&] { sb::make_directories(dir / "afile"); });
+  EXPECT_NE(made_on_file.find("exists and is not a directory"), std::string::npos) << made_on_file;
+  const std::string destination = message([&] { sb::check_file_destination(dir); });
+  EXPECT_NE(destination.find("is a directory"), std::string::npos) << destination;
+  EXPECT_NO_THROW(sb::check_file_destination(dir / "new" / "report.json")) << "a directory yet to be made is fine";
+  EXPECT_FALSE(fs::exists(dir / "new")) << "checking makes nothing";
   EXPECT_EQ(std::ifstream(dir / "afile").get(), 'x');
 }
 

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "analysis/bend_peak.h"
 #include "analysis/plot.h"
 #include "geometry/files.h"
 #include "geometry/json_errors.h"
@@ -48,6 +49,7 @@ void read_report(const json& report, ShotSummary& s) {
   std::string first_failure;
   int graded = 0, doubtful = 0, ms_frames = 0;
   double ms_sum = 0;
+  BendPeakWatch peak;
   for (const json& f : frames) {
     ++s.frames;
     if (const auto q = f.find("quality"); q != f.end()) {
@@ -62,6 +64,7 @@ void read_report(const json& report, ShotSummary& s) {
       ++s.failed_frames;
       if (first_failure.empty())
         first_failure = "frame " + std::to_string(f.at("frame").get<int>()) + ": " + f.value("failure", "");
+      peak.add_failed(f.at("frame").get<int>());
       continue;
     }
     keep_peak(s.max_ab_deg, f, "angle_ab_deg");
@@ -69,7 +72,9 @@ void read_report(const json& report, ShotSummary& s) {
     keep_peak(s.tip_deflection_mm, f, "tip_deflection_mm");
     s.track.push_back({f.at("frame").get<int>(), f.at("time_s").get<double>(), f.at("angle_ab_deg").get<double>(),
                        f.at("angle_ac_deg").get<double>()});
+    peak.add(s.track.back().frame, s.track.back().angle_ab_deg, s.track.back().angle_ac_deg);
   }
+  s.peak_may_be_in_failed_frames = peak.failed_frames_that_may_hold_the_peak();
   if (graded > 0) s.doubtful_frames = doubtful;
   if (ms_frames > 0) s.mean_ms_per_frame = ms_sum / ms_frames;
   if (!report.value("complete", false)) {
@@ -146,7 +151,7 @@ void write_summary_csv(const fs::path& path, const std::vector<ShotSummary>& sho
   out.precision(10);
   out << "shot,player,stick,preset,status,frames,failed_frames,doubtful_frames,max_ab_deg,max_ab_frame,max_ab_time_s,"
          "max_ac_deg,max_ac_frame,max_ac_time_s,peak_tip_deflection_mm,peak_tip_frame,mean_ms_per_frame,backend,result,"
-         "problem\n";
+         "problem,peak_may_be_in_failed_frames\n";
   const auto peak = [&](const std::optional<ShotPeak>& p, bool with_time) {
     if (!p) {
       out << (with_time ? ",,," : ",,");
@@ -165,7 +170,8 @@ void write_summary_csv(const fs::path& path, const std::vector<ShotSummary>& sho
     peak(s.max_ac_deg, true);
     peak(s.tip_deflection_mm, false);
     if (s.mean_ms_per_frame) out << *s.mean_ms_per_frame;
-    out << ',' << csv_cell(s.backend) << ',' << csv_cell(s.result.string()) << ',' << csv_cell(s.problem) << '\n';
+    out << ',' << csv_cell(s.backend) << ',' << csv_cell(s.result.string()) << ',' << csv_cell(s.problem) << ','
+        << s.peak_may_be_in_failed_frames.size() << '\n';
   }
   write_file_atomically(path, [&](std::ostream& file) { file << out.str(); }, false);
 }
@@ -187,6 +193,7 @@ void write_summary_json(const fs::path& path, const std::vector<ShotSummary>& sh
                     {"doubtful_frames", s.doubtful_frames ? json(*s.doubtful_frames) : json(nullptr)},
                     {"max_ab_deg", peak(s.max_ab_deg)},
                     {"max_ac_deg", peak(s.max_ac_deg)},
+                    {"peak_may_be_in_failed_frames", s.peak_may_be_in_failed_frames},
                     {"peak_tip_deflection_mm", peak(s.tip_deflection_mm)},
                     {"mean_ms_per_frame", s.mean_ms_per_frame ? json(*s.mean_ms_per_frame) : json(nullptr)}});
   const json summary = {{"format", "stickbend-summary"}, {"version", 1}, {"shots", rows}};

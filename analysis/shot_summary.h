@@ -37,6 +37,8 @@ struct ShotSummary {
   int failed_frames = 0;
   std::optional<int> doubtful_frames;  // absent where the report grades no frame
   std::optional<ShotPeak> max_ab_deg, max_ac_deg, tip_deflection_mm;
+  // Failed frames where the bend may have peaked above the maxima (BendPeakWatch's rule).
+  std::vector<int> peak_may_be_in_failed_frames;
   std::optional<double> mean_ms_per_frame;  // wall time of every processed frame, failed ones too
   std::vector<BendSample> track;            // the reconstructed frames, for the plot
 };

@@ -343,6 +343,7 @@ void LiveSession::run_shot(RecordedShot& recorded, int number) {
     done = full_event;
     done["frames"] = s.frames;
     done["failed_frames"] = s.failed_frames;
+    done["peak_may_be_in_failed_frames"] = s.peak_may_be_in_failed_frames;
     done["preview_angle_ab_deg"] = watch.peak().angle_ab_deg;
     done["preview_angle_ac_deg"] = watch.peak().angle_ac_deg;
     std::lock_guard lock(mutex_);

@@ -55,6 +55,18 @@ const CLI::Validator kSeed(
     },
     "SEED");
 
+// "0-6, 12, 20-21" from frame numbers in increasing order.
+std::string frame_ranges(const std::vector<int>& frames) {
+  std::string out;
+  for (std::size_t i = 0; i < frames.size();) {
+    std::size_t j = i;
+    while (j + 1 < frames.size() && frames[j + 1] == frames[j] + 1) ++j;
+    out += (out.empty() ? "" : ", ") + std::to_string(frames[i]) + (j > i ? "-" + std::to_string(frames[j]) : "");
+    i = j + 1;
+  }
+  return out;
+}
+
 }  // namespace
 
 void add_process_command(CLI::App& app, const std::string& device) {
@@ -163,6 +175,10 @@ void print_process_summary(const ProcessSummary& s, const std::string& out) {
   std::printf("maximum bend A-B %.2f deg (frame %d%s), A-C %.2f deg (frame %d%s)\n", s.max_angle_ab_deg,
               s.max_angle_ab_frame, doubtful(s.max_angle_ab_frame), s.max_angle_ac_deg, s.max_angle_ac_frame,
               doubtful(s.max_angle_ac_frame));
+  if (!s.peak_may_be_in_failed_frames.empty())
+    std::printf("  of the frames reconstructed: the bend may have peaked in frames %s, which failed (at an end of\n"
+                "  the shot or beside frames near the maximum; report.json: peak_may_be_in_failed_frames)\n",
+                frame_ranges(s.peak_may_be_in_failed_frames).c_str());
   std::printf("median ms per frame:");
   for (const auto& [stage, ms] : s.median_ms) std::printf(" %s %.1f", stage.c_str(), ms);
   std::printf("\nwrote %s (meshes/, angles.csv, markers.csv, strain/, report.json, bend.png)\n", out.c_str());

@@ -34,6 +34,10 @@ void print_table(const std::vector<ShotSummary>& shots) {
   }
   for (const ShotSummary& s : shots)
     if (!s.problem.empty()) std::printf("  %s (%s): %s\n", s.shot.c_str(), s.result.string().c_str(), s.problem.c_str());
+  for (const ShotSummary& s : shots)
+    if (!s.peak_may_be_in_failed_frames.empty())
+      std::printf("  %s: maxima of the frames reconstructed; the bend may have peaked in %zu failed frames (from frame %d)\n",
+                  s.shot.c_str(), s.peak_may_be_in_failed_frames.size(), s.peak_may_be_in_failed_frames.front());
 }
 
 }  // namespace
@@ -59,7 +63,9 @@ void add_summary_command(CLI::App& app) {
   cmd->footer(
       "Columns: shot, its labels (player, stick, preset: shot.json's \"labels\"), status, frames, failed and\n"
       "doubtful frames, the maxima of A-B and A-C with their frames and times, the peak tip deflection, mean\n"
-      "wall ms a frame and the backend. A result that is incomplete or failed is listed as such.\n"
+      "wall ms a frame and the backend. A result that is incomplete or failed is listed as such; a shot whose\n"
+      "bend may have peaked in frames that failed (at an end of the shot, or beside frames near its maximum)\n"
+      "is named under the table, and peak_may_be_in_failed_frames counts those frames (CSV; JSON: lists them).\n"
       "Exit status: 0 when every result is complete; 3 when any is incomplete or failed (listed with why);\n"
       "1 on an error in the options; 100 and up for a command line CLI11 rejects.");
   cmd->add_option("RESULT", args->results, "result directories ('stickbend process --out')")->required();

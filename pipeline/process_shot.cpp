@@ -108,6 +108,7 @@ void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& r
     if (!f.at("ok").get<bool>()) {
       ++summary.failed_frames;
       summary.failures.push_back("frame " + std::to_string(k) + ": " + f.at("failure").get<std::string>());
+      maxima.add_failed(k);
       continue;
     }
     if (f.value("quality", "unchecked") == "doubtful") {
@@ -124,6 +125,7 @@ void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& r
   summary.max_angle_ac_deg = peak.angle_ac_deg;
   summary.max_angle_ab_frame = peak.frame_ab;
   summary.max_angle_ac_frame = peak.frame_ac;
+  summary.peak_may_be_in_failed_frames = maxima.failed_frames_that_may_hold_the_peak();
   summary.median_ms.clear();
   json median_ms = json::object(), median_gpu_ms = json::object();
   for (const auto& [stage, values] : ms) median_ms[stage] = summary.median_ms[stage] = median(values);
@@ -137,6 +139,7 @@ void summarize(const std::vector<json>& frames, ProcessSummary& summary, json& r
   report["max_angle_ab_frame"] = summary.max_angle_ab_frame;
   report["max_angle_ac_deg"] = summary.max_angle_ac_deg;
   report["max_angle_ac_frame"] = summary.max_angle_ac_frame;
+  report["peak_may_be_in_failed_frames"] = summary.peak_may_be_in_failed_frames;
 }
 
 // `assessment`: a good frame's rating (a failed frame's is failed, its reason its failure).

@@ -59,6 +59,9 @@ struct ProcessSummary {
   int frames = 0, failed_frames = 0, resumed_frames = 0;
   double max_angle_ab_deg = 0, max_angle_ac_deg = 0;
   int max_angle_ab_frame = -1, max_angle_ac_frame = -1;
+  // Failed frames that may hold a larger bend than the maxima (BendPeakWatch): the maxima are
+  // of the frames reconstructed, and these were not.
+  std::vector<int> peak_may_be_in_failed_frames;
   std::map<std::string, double> median_ms;  // per stage, over the frames processed in this run
   double seconds = 0;
   std::vector<std::string> failures;        // "frame N: stage: why"

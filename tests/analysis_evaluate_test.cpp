@@ -225,4 +225,32 @@ TEST(ShotSummary, ADamagedReportIsAFailedRowInPlainWords) {
   fs::remove_all(dir);
 }
 
+// A shot whose first frames failed (recorded from its peak) has maxima only of the rest: the
+// row says which failed frames may hold the peak, in both files.
+TEST(ShotSummary, FailedFramesThatMayHoldThePeakAreCounted) {
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("summary_peak_lost_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "result");
+  nlohmann::json frames = nlohmann::json::array();
+  frames.push_back({{"frame", 0}, {"ok", false}, {"failure", "global alignment: ICP fitness 0.19"}, {"time_s", 0.0}});
+  frames.push_back({{"frame", 1}, {"ok", false}, {"failure", "global alignment: ICP fitness 0.21"}, {"time_s", 0.004}});
+  for (int k = 2; k < 6; ++k)
+    frames.push_back({{"frame", k}, {"ok", true}, {"time_s", k / 275.0}, {"angle_ab_deg", 6.0 - k}, {"angle_ac_deg", 9.0 - k}});
+  std::ofstream(dir / "result" / "report.json")
+      << nlohmann::json{{"format", "stickbend-result"}, {"complete", true}, {"frames", frames}}.dump();
+  const sb::ShotSummary s = sb::summarize_result(dir / "result");
+  EXPECT_EQ(s.status, sb::ResultStatus::complete);
+  EXPECT_EQ(s.peak_may_be_in_failed_frames, (std::vector<int>{0, 1}));
+  sb::write_summary_csv(dir / "summary.csv", {s});
+  sb::write_summary_json(dir / "summary.json", {s});
+  std::ifstream csv(dir / "summary.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  EXPECT_EQ(header.substr(header.rfind(',') + 1), "peak_may_be_in_failed_frames");
+  EXPECT_EQ(row.substr(row.rfind(',') + 1), "2") << row;
+  const nlohmann::json summary = nlohmann::json::parse(std::ifstream(dir / "summary.json"));
+  EXPECT_EQ(summary["shots"][0]["peak_may_be_in_failed_frames"], nlohmann::json::array({0, 1}));
+  fs::remove_all(dir);
+}
+
 }  // namespace

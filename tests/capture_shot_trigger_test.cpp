@@ -129,5 +129,31 @@ TEST(BendPeakWatch, ASmallWobbleIsNoPeak) {
   EXPECT_FALSE(watch.passed());
 }
 
+TEST(BendPeakWatch, FailedFramesAtTheEndsOrBesideThePeakMayHoldIt) {
+  BendPeakWatch watch;
+  // -1: the frame failed. A-C twice A-B, so that both maxima are at frame 5 (15 and 30 degrees).
+  const double ab[] = {-1, 1, 5, 12, -1, 15, 9, -1, 4, -1};
+  for (int k = 0; k < 10; ++k) {
+    if (ab[k] < 0)
+      watch.add_failed(k);
+    else
+      watch.add(k, ab[k], 2 * ab[k]);
+  }
+  // 0: the start; 4: beside 12 and 15 (80% of 15 is 12); 9: the end. Not 7, between 9 and 4.
+  EXPECT_EQ(watch.failed_frames_that_may_hold_the_peak(), (std::vector<int>{0, 4, 9}));
+
+  BendPeakWatch by_a_c;  // beside a frame whose A-B is far below its maximum, A-C within 80% of its own
+  by_a_c.add(0, 1, 1);
+  by_a_c.add(1, 10, 20);
+  by_a_c.add(2, 2, 17);
+  by_a_c.add_failed(3);
+  by_a_c.add(4, 1, 1);
+  EXPECT_EQ(by_a_c.failed_frames_that_may_hold_the_peak(), (std::vector<int>{3}));
+
+  BendPeakWatch none_good;  // no maximum to doubt
+  for (int k = 0; k < 3; ++k) none_good.add_failed(k);
+  EXPECT_TRUE(none_good.failed_frames_that_may_hold_the_peak().empty());
+}
+
 }  // namespace
 }  // namespace sb

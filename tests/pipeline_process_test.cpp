@@ -312,6 +312,22 @@ TEST(Process, UnreadableFramesAreSkippedAndReported) {
   EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000000.ply"));
   EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000002.ply"));
   EXPECT_TRUE(fs::exists(scratch() / "damaged_out" / "meshes" / "000009.ply"));
+  for (const int k : s.peak_may_be_in_failed_frames) EXPECT_TRUE(k == 1 || k == 3 || k == 7) << "not a failed frame: " << k;
+}
+
+TEST(Process, AFailedFirstFrameMayHoldThePeakAndIsNamed) {
+  // A shot recorded from its peak (synth --peak-frame 0) fails its first frames: the maximum
+  // of the rest is not the shot's, and the result says so.
+  const fs::path shot = scratch() / "first_lost";
+  fs::copy(short_shot().dir, shot, fs::copy_options::recursive);
+  { std::ofstream(shot / "cam0" / "000000.png", std::ios::trunc) << "not a png"; }
+  const ProcessSummary s = process_shot(shot, short_shot().stick, scratch() / "first_lost_out", {});
+  ASSERT_FALSE(s.failures.empty());
+  EXPECT_NE(s.failures[0].find("frame 0"), std::string::npos) << s.failures[0];
+  ASSERT_FALSE(s.peak_may_be_in_failed_frames.empty());
+  EXPECT_EQ(s.peak_may_be_in_failed_frames[0], 0);
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(scratch() / "first_lost_out" / "report.json"));
+  EXPECT_EQ(report.at("peak_may_be_in_failed_frames").get<std::vector<int>>(), s.peak_may_be_in_failed_frames);
 }
 
 TEST(Process, CalibrationOfAnotherImageSizeIsAnError) {

@@ -32,6 +32,15 @@ TriangleMesh with_positions(const TriangleMesh& surface, const std::vector<Vec3>
   return {positions, surface.triangles};
 }
 
+// Of `vertices` of `shape` facing the cameras, the share within 5 mm of a cloud point; `none`
+// where none faces them.
+double facing_share_covered(const StickTemplate& stick, const CloudCoverage& coverage, const std::vector<Vec3>& shape,
+                            const std::vector<std::int32_t>& vertices, double none) {
+  const std::vector<std::int32_t> facing = camera_facing(stick, shape, vertices);
+  if (facing.empty()) return none;
+  return static_cast<double>(coverage.covered(shape, facing, 0.005)) / static_cast<double>(facing.size());
+}
+
 }  // namespace
 
 struct FramePipeline::Stages {
@@ -134,9 +143,7 @@ void FramePipeline::measure_checks(FrameResult& r, const Track& track) const {
     const std::size_t covered = coverage.covered(r.positions, thirds[t], 0.005);
     c.shaft_thirds_covered[t] = static_cast<double>(covered) / static_cast<double>(thirds[t].size());
   }
-  if (const std::vector<std::int32_t> blade = camera_facing(stick_, r.positions, stick_.labels.blade_vertices);
-      !blade.empty())
-    c.blade_covered = static_cast<double>(coverage.covered(r.positions, blade, 0.005)) / static_cast<double>(blade.size());
+  c.blade_covered = facing_share_covered(stick_, coverage, r.positions, stick_.labels.blade_vertices, 1);
   double jump_sum = 0;
   for (const std::int32_t v : stick_.labels.shaft_vertices) {
     const auto i = static_cast<std::size_t>(v);
@@ -255,14 +262,22 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   // better.
   std::vector<Vec3> predicted;
   if (track.shape.empty()) {
+    const auto align_start = Clock::now();
     const GlobalAlignmentResult g = align_global(stick_.surface, s.axis, moving.cloud, options_.global);
-    r.ms["global_alignment"] = g.wall_ms;
-    if (!g.ok) return fail("global alignment", g.failure);
+    predicted.reserve(stick_.surface.vertices.size());
+    for (const Vec3& x : stick_.surface.vertices) predicted.push_back(g.pose.apply(x));
+    const PipelineOptions::CoveredStart& covered = options_.covered_start;
+    if (!g.ok && g.refined && covered.enabled && g.fitness >= covered.min_fitness) {
+      const CloudCoverage coverage(moving.cloud.points);
+      if (facing_share_covered(stick_, coverage, predicted, stick_.labels.blade_vertices, 0) >= covered.min_blade_covered &&
+          facing_share_covered(stick_, coverage, predicted, stick_.labels.shaft_vertices, 0) >= covered.min_shaft_covered)
+        r.checks.covered_start_fitness = g.fitness;
+    }
+    r.ms["global_alignment"] = ms_since(align_start);  // with the coverage's
+    if (!g.ok && r.checks.covered_start_fitness == 0) return fail("global alignment", g.failure);
     r.global_alignment = true;
     r.icp_fitness = g.fitness;
     r.icp_rmse = g.rmse;
-    predicted.reserve(stick_.surface.vertices.size());
-    for (const Vec3& x : stick_.surface.vertices) predicted.push_back(g.pose.apply(x));
   } else {
     s.icp->set_surface(with_positions(stick_.surface, track.shape));
     const IcpResult icp = s.icp->run(moving.cloud.points, track.motion, s.moving_points.get());

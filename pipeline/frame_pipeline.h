@@ -70,6 +70,17 @@ struct PipelineOptions {
   StereoRegionOptions stereo_region;
   MotionMaskOptions motion;
   GlobalAlignmentOptions global;
+  // A first pose under the global alignment's fitness bound, taken where the stick's own
+  // vertices show it on the stick. At a shot's peak the moving cloud is mostly the player: the
+  // true pose scored 0.22 to 0.29 there, wrong ones as much, but the right poses covered 0.54 to
+  // 0.98 of their camera-facing blade and the wrong ones none (README, "Frame quality"). Such a
+  // frame is rated doubtful.
+  struct CoveredStart {
+    bool enabled = true;
+    double min_fitness = 0.2;
+    double min_blade_covered = 0.8;   // of the blade's camera-facing vertices, within 5 mm of a point
+    double min_shaft_covered = 0.25;  // of the shaft's
+  } covered_start;
   // Frame to frame on the moving cloud, which holds the player too: the true pose leaves
   // 75 to 85% of it unmatched on a slap shot, so only a very low fitness means lost.
   IcpOptions icp{.min_fitness = 0.08};

@@ -55,6 +55,13 @@ FrameAssessment assess_frame(const FrameChecks& c, const FrameQualityOptions& o)
   if (c.blade_covered < o.min_blade_covered)
     r.push_back(reason("blade off the cloud: covered", c.blade_covered, " of its vertices facing the camera", "at least",
                        o.min_blade_covered));
+  if (c.covered_start_fitness > 0) {
+    // Not wrong as far as the checks see, but started on less than the usual evidence.
+    char text[160];
+    std::snprintf(text, sizeof text, "track started on the stick's coverage at ICP fitness %.3g, under the global alignment's bound",
+                  c.covered_start_fitness);
+    r.push_back(text);
+  }
   a.quality = r.empty() ? FrameQuality::ok : FrameQuality::doubtful;
   return a;
 }

@@ -33,6 +33,9 @@ struct FrameChecks {
   // (1 where none faces it: nothing to judge).
   double blade_covered = 1;
   double bend_rate_deg_s = 0;      // the larger of |change of A-B| and |of A-C| since the last good frame, per second
+  // Where the track started on the stick's coverage under the global alignment's fitness bound
+  // (PipelineOptions::covered_start): that fitness; 0 elsewhere.
+  double covered_start_fitness = 0;
 };
 
 // The bounds. Each is set from the six clean 60-frame shots of the README's table (their worst

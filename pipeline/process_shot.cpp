@@ -180,7 +180,8 @@ json frame_json(int frame, double time_s, const FrameResult& r, const FrameAsses
               {"pose_jump_mm", r.checks.pose_jump_mm},
               {"shaft_thirds_covered", r.checks.shaft_thirds_covered},
               {"blade_covered", r.checks.blade_covered},
-              {"bend_rate_deg_s", r.checks.bend_rate_deg_s}}},
+              {"bend_rate_deg_s", r.checks.bend_rate_deg_s},
+              {"covered_start_fitness", r.checks.covered_start_fitness}}},
             {"ms", r.ms},
             {"gpu_ms", r.gpu_ms},
             {"gpu_counters", r.gpu_counters}};

@@ -224,7 +224,10 @@ GlobalAlignmentResult align_global(const TriangleMesh& template_surface, const S
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return candidates[a].coarse_fitness > candidates[b].coarse_fitness;
   });
-  CpuIcp icp(o.icp);
+  // The bound is applied below, to the best; here every refinement keeps its pose.
+  IcpOptions refine_options = o.icp;
+  refine_options.min_fitness = 0;
+  CpuIcp icp(refine_options);
   icp.set_surface(template_surface);
   IcpResult best;
   best.fitness = -1;
@@ -240,12 +243,13 @@ GlobalAlignmentResult align_global(const TriangleMesh& template_surface, const S
   result.icp_ms = ms_since(icp_start);
   if (best.fitness < 0) return fail("RANSAC found no consistent correspondences and no shaft line was found");
   result.pose = best.ok ? best.pose : result.ransac_pose;
+  result.refined = best.ok;
   result.fitness = best.fitness;
   result.rmse = best.rmse;
-  if (best.fitness < o.min_fitness) {
-    return fail("ICP fitness " + std::to_string(best.fitness) + " below " + std::to_string(o.min_fitness) +
+  if (best.fitness < std::max(o.min_fitness, o.icp.min_fitness))
+    return fail("ICP fitness " + std::to_string(best.fitness) + " below " +
+                std::to_string(std::max(o.min_fitness, o.icp.min_fitness)) +
                 (best.failure.empty() ? "" : " (" + best.failure + ")"));
-  }
   result.ok = true;
   result.wall_ms = ms_since(start);
   return result;

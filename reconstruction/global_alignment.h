@@ -65,6 +65,9 @@ struct GlobalAlignmentResult {
   std::size_t ransac_correspondences = 0;
   int ransac_n_used = 0;               // 4, or the fallback
   double fitness = 0, rmse = 0;        // of the kept ICP
+  // `pose` is ICP's refinement of the best candidate, also where the fitness bound refused it
+  // (then `ok` is false): a caller that knows the stick can judge that pose by other means.
+  bool refined = false;
   std::string method;                  // "fpfh" or "shaft line": where the kept pose came from
   bool flipped = false;                // the 180-degree turn of the FPFH pose won
   double fitness_direct = 0, fitness_flipped = 0;  // theirs in the coarse ranking

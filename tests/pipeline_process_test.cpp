@@ -330,6 +330,41 @@ TEST(Process, AFailedFirstFrameMayHoldThePeakAndIsNamed) {
   EXPECT_EQ(report.at("peak_may_be_in_failed_frames").get<std::vector<int>>(), s.peak_may_be_in_failed_frames);
 }
 
+// A shot recorded from its peak: the moving cloud is mostly the player there, so even right
+// poses score under the global alignment's fitness bound. Where the stick's blade and shaft
+// lie on the cloud the track starts anyway, that frame rated doubtful, and what it then
+// reconstructs answers to the truth.
+TEST(Process, AShotFromItsPeakStartsOnTheSticksCoverageFlagged) {
+  const TestShot shot = make_shot("from_peak", 6, 0);
+  ProcessOptions off;
+  off.pipeline.covered_start.enabled = false;
+  const ProcessSummary before = process_shot(shot.dir, shot.stick, scratch() / "from_peak_off", off);
+  const ProcessSummary after = process_shot(shot.dir, shot.stick, scratch() / "from_peak_on", {});
+  EXPECT_LT(after.failed_frames, before.failed_frames) << ::testing::PrintToString(after.failures);
+  const nlohmann::json report = read_json(scratch() / "from_peak_on" / "report.json");
+  const nlohmann::json* start = nullptr;
+  for (const nlohmann::json& f : report.at("frames"))
+    if (f.at("ok").get<bool>()) {
+      start = &f;
+      break;
+    }
+  ASSERT_NE(start, nullptr);
+  EXPECT_EQ(start->at("quality"), "doubtful");
+  EXPECT_NE(start->at("quality_reasons").dump().find("started on the stick's coverage"), std::string::npos)
+      << start->at("quality_reasons");
+  EXPECT_GT(start->at("checks").at("covered_start_fitness").get<double>(), 0);
+  // The frames it then tracks are rated on their own checks; none rated ok may be wrong (more
+  // than 2 degrees off, the README's "Frame quality" bar; the start itself was 1.9 off here).
+  const ShotEvaluation e = evaluate_reconstruction(scratch() / "from_peak_on", shot.dir);
+  int rated_ok = 0;
+  for (const FrameEvaluation& f : e.frames)
+    if (!f.failed && f.quality == "ok") {
+      ++rated_ok;
+      EXPECT_LT(std::max(std::abs(f.angle_ab_error_deg), std::abs(f.angle_ac_error_deg)), 2.0) << "frame " << f.frame;
+    }
+  EXPECT_GT(rated_ok, 0);
+}
+
 TEST(Process, CalibrationOfAnotherImageSizeIsAnError) {
   const fs::path shot = scratch() / "wrong_calibration";
   fs::copy(short_shot().dir, shot, fs::copy_options::recursive);

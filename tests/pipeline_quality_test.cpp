@@ -64,6 +64,7 @@ TEST(FrameQuality, CleanChecksAreOkAndEachFailingCheckSaysWhy) {
   doubtful_by([&](FrameChecks& c) { c.shaft_thirds_covered[0] = o.min_shaft_third_covered - 0.01; }, "butt third");
   doubtful_by([&](FrameChecks& c) { c.shaft_thirds_covered[2] = 0; }, "hosel third");
   doubtful_by([&](FrameChecks& c) { c.blade_covered = 0; }, "blade off the cloud");
+  doubtful_by([&](FrameChecks& c) { c.covered_start_fitness = 0.23; }, "started on the stick's coverage at ICP fitness 0.23");
   EXPECT_STREQ(to_string(FrameQuality::doubtful), "doubtful");
 }
 

@@ -21,6 +21,7 @@ void BendPeakWatch::add_failed(int frame) { seen_.push_back({frame, false, 0, 0}
 
 std::vector<int> BendPeakWatch::failed_frames_that_may_hold_the_peak() const {
   std::vector<int> out;
+  if (peak_.frame_ab < 0) return out;  // no reconstructed frame at all: no maximum to doubt
   const auto near_peak = [&](const Seen& f) {
     return f.angle_ab_deg >= options_.fall_fraction * peak_.angle_ab_deg ||
            f.angle_ac_deg >= options_.fall_fraction * peak_.angle_ac_deg;
@@ -32,10 +33,8 @@ std::vector<int> BendPeakWatch::failed_frames_that_may_hold_the_peak() const {
     }
     std::size_t end = begin;
     while (end < seen_.size() && !seen_[end].ok) ++end;
-    // No reconstructed frame at all: there is no maximum to doubt.
-    const bool any_good = peak_.frame_ab >= 0;
     const bool at_an_end = begin == 0 || end == seen_.size();
-    if (any_good && (at_an_end || near_peak(seen_[begin - 1]) || near_peak(seen_[end])))
+    if (at_an_end || near_peak(seen_[begin - 1]) || near_peak(seen_[end]))
       for (std::size_t i = begin; i < end; ++i) out.push_back(seen_[i].frame);
     begin = end;
   }

@@ -138,7 +138,7 @@ ShotSummary summarize_result(const fs::path& result_dir) {
     const json report = json::parse(in);
     read_report(report, s);
   } catch (const nlohmann::json::exception& e) {
-    s = failed_row(s, e.id >= 100 && e.id < 200 ? json_problem(e)
+    s = failed_row(s, is_json_parse_error(e) ? json_problem(e)
                                                 : "not a stickbend report, or another version's (" + json_problem(e) + ")");
   } catch (const std::exception& e) {
     s = failed_row(s, e.what());

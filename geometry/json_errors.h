@@ -8,6 +8,10 @@
 
 namespace sb {
 
+// A parse error (the text is not JSON), as against a valid document of the wrong shape:
+// nlohmann numbers parse errors 1xx.
+inline bool is_json_parse_error(const nlohmann::json::exception& e) { return e.id >= 100 && e.id < 200; }
+
 // "not valid JSON at line 2, column 1: unexpected end of input (the file ends early: truncated?)"
 // for a parse error; the message without its tag otherwise ("key 'frames' not found", "type must
 // be number, but is string").
@@ -15,7 +19,7 @@ inline std::string json_problem(const nlohmann::json::exception& e) {
   std::string text = e.what();
   if (text.rfind("[json.exception.", 0) == 0)
     if (const auto close = text.find("] "); close != std::string::npos) text.erase(0, close + 2);
-  if (e.id < 100 || e.id >= 200) return text;  // not a parse error (nlohmann numbers them 1xx)
+  if (!is_json_parse_error(e)) return text;
   std::string where;
   if (text.rfind("parse error at ", 0) == 0) {
     const auto colon = text.find(": ");

@@ -246,9 +246,9 @@ GlobalAlignmentResult align_global(const TriangleMesh& template_surface, const S
   result.refined = best.ok;
   result.fitness = best.fitness;
   result.rmse = best.rmse;
-  if (best.fitness < std::max(o.min_fitness, o.icp.min_fitness))
-    return fail("ICP fitness " + std::to_string(best.fitness) + " below " +
-                std::to_string(std::max(o.min_fitness, o.icp.min_fitness)) +
+  const double bound = std::max(o.min_fitness, o.icp.min_fitness);
+  if (best.fitness < bound)
+    return fail("ICP fitness " + std::to_string(best.fitness) + " below " + std::to_string(bound) +
                 (best.failure.empty() ? "" : " (" + best.failure + ")"));
   result.ok = true;
   result.wall_ms = ms_since(start);

@@ -99,7 +99,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     StageDifference stereo{parity::kStereoDisparity}, stereo_points{parity::kStereoPoints}, mask{parity::kMotionMask},
         prune{parity::kClosestPoint}, medial{parity::kMedialAxis}, icp_t{parity::kIcpTranslation},
         icp_r{parity::kIcpRotation}, curve{parity::kCurveInliers}, bend{parity::kFemPositions},
-        angles{parity::kBendAngles}, shape{parity::kShape};
+        search_score{parity::kBendSearchScore}, search_shape{parity::kBendSearchShape}, angles{parity::kBendAngles}, shape{parity::kShape};
     BendAngles max_cpu, max_gpu;             // each backend's maxima over the frames both kept
     double frame_angles_apart = 0;           // the most one frame's angle differs
     std::vector<double> frame_shape_rms_mm;  // per frame both kept, the RMS between their shapes
@@ -119,6 +119,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     CpuMedialAxis cpu_medial(medial_shape, options.prune, options.medial);
     CpuIcp cpu_icp(options.icp);
     GpuIcp gpu_icp(*context, options.icp);
+    GpuBendSearch gpu_search(*context, stick, options.bend_search);
     CpuCurveRansac cpu_curve(options.curve);
     GpuCurveRansac gpu_curve(*context, options.curve, /*read_back_scores=*/true);  // every score compared
     // The gpu backend's way: the curve's RANSAC in the medial axis's submission.
@@ -211,6 +212,16 @@ void add_compare_command(CLI::App& app, const std::string& device) {
           const IcpResult ib = gpu_icp.run(a.cloud.points, track_cpu.motion);
           icp_t.add(0, 1000 * (ia.pose.translation - ib.pose.translation).norm());
           icp_r.add(0, rotation_between_deg(ia.pose, ib.pose));
+          // The bend search from the CPU's ICP pose, on the kept cloud (the pipeline's runs on
+          // the moving one); a candidate chosen on one side only puts the shape row out.
+          std::vector<Vec3> posed;
+          for (const Vec3& x : track_cpu.shape) posed.push_back(ia.pose.apply(x));
+          const BendSearchResult search_cpu = search_bend(stick, posed, a.cloud.points, options.bend_search);
+          const BendSearchResult search_gpu = gpu_search.run(track_cpu.shape, ia.pose, a.cloud.points);
+          for (std::size_t c = 0; c < search_cpu.candidate_scores.size() && c < search_gpu.candidate_scores.size(); ++c)
+            search_score.add(search_cpu.candidate_scores[c], search_gpu.candidate_scores[c]);
+          search_shape.add(0, search_cpu.scale == search_gpu.scale ? 1000 * largest_distance(search_cpu.shape, search_gpu.shape)
+                                                   : std::numeric_limits<double>::infinity());
         }
         // The bend step: the CPU's curve with the offsets and the blade of the previous CPU shape
         // moved by this frame's ICP, from there, as a pass of the pipeline poses it.
@@ -269,7 +280,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     std::printf("%-16s %6s %12s %12s %12s %13s %8s  %s\n", "stage", "unit", "max", "rms", "tolerance", "within", "", "why");
     json rows = json::array();
     bool all_ok = true;
-    for (const StageDifference* d : {&stereo, &stereo_points, &mask, &prune, &medial, &icp_t, &icp_r, &curve, &bend, &angles, &shape}) {
+    for (const StageDifference* d : {&stereo, &stereo_points, &mask, &prune, &medial, &icp_t, &icp_r, &search_score, &search_shape, &curve, &bend, &angles, &shape}) {
       const std::string within = std::to_string(d->within) + "/" + std::to_string(d->count);
       const parity::Tolerance& t = d->tolerance;
       std::printf("%-16s %6s %12.4g %12.4g %12.4g %13s %8s  %s\n", std::string(t.name).c_str(), std::string(t.unit).c_str(),

@@ -10,6 +10,9 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
     medial_curve_input.comp
     icp.comp
     icp_update.comp
+    bend_grid.comp
+    bend_search.comp
+    bend_search_fit.comp
     curve_ransac.comp
     curve_ransac_draw.comp
     curve_ransac_select.comp

@@ -14,7 +14,9 @@ layout(std430, binding = ICP_BINDING_PARTIALS) writeonly buffer Partials { doubl
 
 double pose_value(uint i) { return state[ICP_STATE_POSE + i]; }
 
-#include "icp_reduce.glsl"
+#define WORKGROUP_SUMS_TERMS ICP_TERMS
+#define WORKGROUP_SUMS_LANES ICP_WORKGROUP
+#include "workgroup_sums.glsl"
 #include "surface_search.glsl"
 
 void main() {

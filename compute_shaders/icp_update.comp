@@ -8,7 +8,9 @@
 layout(std430, binding = 0) buffer State { double state[]; };
 layout(std430, binding = 1) readonly buffer Partials { double partials[]; };
 
-#include "icp_reduce.glsl"
+#define WORKGROUP_SUMS_TERMS ICP_TERMS
+#define WORKGROUP_SUMS_LANES ICP_WORKGROUP
+#include "workgroup_sums.glsl"
 
 // sin and 1 - cos by their series (GLSL has no double trigonometry): to double rounding for the
 // updates ICP takes (well under 0.5 rad), within 1e-10 up to pi.

@@ -63,6 +63,7 @@ BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>
       1);
   out.covered = fits[0].covered;
   out.score = fits[0].score;
+  for (const CloudCoverage::Fit& fit : fits) out.candidate_scores.push_back(fit.score);
   for (std::size_t k = 0; k < options.scales.size(); ++k) {
     const double scale = options.scales[k];
     const CloudCoverage::Fit& fit = fits[k + 1];

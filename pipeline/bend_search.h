@@ -5,13 +5,19 @@
 // Each candidate scales the shape's bend (about the straight template posed as the shape is)
 // and is moved rigidly to where the cloud covers its shaft best; the one covering the most
 // shaft vertices starts the frame. Coverage (the shape's vertices near the cloud), not ICP's fitness (the cloud's
-// points near the shape): the player's points do not raise it. CPU on both backends, so both
-// choose alike: a few thousand queries of one k-d tree per candidate.
+// points near the shape): the player's points do not raise it. search_bend is the reference (a
+// k-d tree of the cloud, a few thousand queries per candidate); GpuBendSearch does the same on
+// the device, in ICP's submission (compute_shaders/bend_search.h).
 #pragma once
 
+#include <cstdint>
+#include <memory>
+#include <optional>
 #include <vector>
 
 #include "geometry/types.h"
+#include "reconstruction/icp.h"
+#include "runtime/pipeline.h"
 #include "stick_template/stick_template.h"
 
 namespace sb {
@@ -33,7 +39,14 @@ struct BendSearchResult {
   std::size_t covered = 0;  // its shaft vertices within the last reach of a cloud point
   double score = 0;         // CloudCoverage::Fit::score, what chose it
   std::size_t seen_vertices = 0;  // of the shaft vertices facing the cameras, which can be
-  double wall_ms = 0;
+  // Each candidate's score: the shape as it is, then the scales in order (0 for a scale of 1).
+  std::vector<double> candidate_scores;
+  // GPU only: coverage-fit rounds whose cross-covariance the polar iteration could not take
+  // (near singular, or a reflection); such a round leaves the candidate's pose as it was where
+  // the CPU reference takes the SVD's rotation. Never seen on a stick's cloud.
+  std::size_t unsolved_rounds = 0;
+  double wall_ms = 0;              // on the host (GPU: recording and choosing, not the wait)
+  std::optional<double> gpu_ms;
 };
 
 // Those of `vertices` of `shape` (camera 0's frame, the camera at the origin) whose normals face
@@ -45,5 +58,40 @@ std::vector<std::int32_t> camera_facing(const StickTemplate& stick, const std::v
 // both in camera 0's frame (the camera at the origin).
 BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>& shape, const std::vector<Vec3>& cloud,
                              const BendSearchOptions& options = {});
+
+// search_bend on the device. `shape` is the track's shape before ICP's pose, `pose` that pose:
+// search_bend(stick, pose applied to shape, cloud, options), to rounding, the nearest cloud
+// points of a hashed grid in double and the same rigid fits.
+class GpuBendSearch final : public IcpFollower {
+ public:
+  GpuBendSearch(gpu::Context& context, const StickTemplate& stick, BendSearchOptions options = {});
+  ~GpuBendSearch() override;
+
+  // One submission of its own (the parity tests, compare).
+  BendSearchResult run(const std::vector<Vec3>& shape, const RigidPose& pose, const std::vector<Vec3>& cloud);
+
+  // Inside GpuIcp's submission (GpuIcp::run_followed): the frame's shape before ICP's pose, and
+  // the cloud on the device, set before ICP runs; then result() for the pose ICP ended on.
+  void follow(const std::vector<Vec3>& shape, DeviceCloud& cloud);
+  void record_after_icp(gpu::Batch& batch, GpuSurface& shape, gpu::Buffer& state, std::uint32_t pose_offset) override;
+  void ran(const gpu::BatchTimings& timings) override;
+  BendSearchResult result(const RigidPose& pose);
+
+ private:
+  struct Buffers;
+  gpu::Context& context_;
+  const StickTemplate& stick_;
+  BendSearchOptions options_;
+  gpu::ComputePipeline grid_, search_, fit_;
+  std::unique_ptr<Buffers> buffers_;
+  // The frame followed: its shape, the straight template onto it, the candidates' fits as read back.
+  const std::vector<Vec3>* shape_ = nullptr;
+  DeviceCloud* cloud_ = nullptr;
+  RigidPose straight_pose_;
+  std::vector<double> fits_;
+  bool recorded_ = false, done_ = false;
+  double host_ms_ = 0;
+  std::optional<double> gpu_ms_;
+};
 
 }  // namespace sb

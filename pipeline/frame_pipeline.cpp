@@ -51,6 +51,9 @@ struct FramePipeline::Stages {
   std::unique_ptr<StereoStage> stereo;
   std::unique_ptr<MotionMaskStage> motion;
   std::unique_ptr<IcpStage> icp;
+  GpuIcp* gpu_icp = nullptr;
+  // The gpu backend's bend search, in ICP's submission (from the pose ICP ends on, on the device).
+  std::unique_ptr<GpuBendSearch> gpu_bend_search;
   std::unique_ptr<MedialAxisStage> medial;  // the second pruning and the medial axis
   std::unique_ptr<CurveRansacStage> curve;
   std::unique_ptr<fem::BendSolver> bend;
@@ -97,7 +100,10 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
   }
   if (backend == Backend::gpu) {
     s.moving_points = std::make_unique<DeviceCloud>(*context);
-    s.icp = std::make_unique<GpuIcp>(*context, options_.icp);
+    auto icp = std::make_unique<GpuIcp>(*context, options_.icp);
+    s.gpu_icp = icp.get();
+    s.icp = std::move(icp);
+    s.gpu_bend_search = std::make_unique<GpuBendSearch>(*context, stick, options_.bend_search);
     // The curve's RANSAC scored in the same submission as the medial axis; s.curve then refits.
     auto curve = std::make_unique<GpuCurveRansac>(*context, options_.curve);
     s.medial = std::make_unique<GpuMedialAxis>(*context, MedialShape{s.axial.s, s.axis.length}, options_.prune,
@@ -280,7 +286,11 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.icp_rmse = g.rmse;
   } else {
     s.icp->set_surface(with_positions(stick_.surface, track.shape));
-    const IcpResult icp = s.icp->run(moving.cloud.points, track.motion, s.moving_points.get());
+    if (s.gpu_bend_search) s.gpu_bend_search->follow(track.shape, *s.moving_points);
+    // On the gpu backend ICP's wall time holds the bend search's device work too (one submission).
+    const IcpResult icp = s.gpu_bend_search ? s.gpu_icp->run_followed(moving.cloud.points, track.motion,
+                                                                      s.moving_points.get(), s.gpu_bend_search.get())
+                                            : s.icp->run(moving.cloud.points, track.motion, s.moving_points.get());
     r.ms["icp"] = icp.wall_ms;
     gpu_time("icp", icp.gpu_ms);
     r.icp_fitness = icp.fitness;
@@ -290,8 +300,11 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.motion = icp.pose;
     predicted.reserve(track.shape.size());
     for (const Vec3& x : track.shape) predicted.push_back(icp.pose.apply(x));
-    BendSearchResult searched = search_bend(stick_, predicted, moving.cloud.points, options_.bend_search);
+    BendSearchResult searched = s.gpu_bend_search
+                                    ? s.gpu_bend_search->result(icp.pose)
+                                    : search_bend(stick_, predicted, moving.cloud.points, options_.bend_search);
     r.ms["bend_search"] = searched.wall_ms;
+    gpu_time("bend_search", searched.gpu_ms);
     r.bend_scale = searched.scale;
     r.shaft_covered = searched.covered;
     predicted = std::move(searched.shape);

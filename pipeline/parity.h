@@ -69,6 +69,16 @@ inline constexpr Tolerance kCurveInliers{"curve_inliers", "points", 0, 0,
 inline constexpr Tolerance kFemPositions{"fem_positions", "mm", 0.1, 0,
                                          "a tenth of a millimetre, a thirtieth of the shaft RMS error against the truth"};
 
+// The bend search: the same pairs in double (nearest cloud points of a hashed grid against a k-d
+// tree, ties to the lower index on the device), the rigid fits' sums in another fixed order and
+// about another point. A candidate's score sums 1 - (d/r)^2 over its covered vertices. Measured
+// 1.3e-10 for both on compare's shot and the parity tests; a pair that went the other way at a
+// reach's edge would move a score by up to one vertex's share.
+inline constexpr Tolerance kBendSearchScore{"bend_search_score", "vertices", 1e-6, 0,
+                                            "the same pairs, rounding only: a millionth of a vertex's share (1.3e-10 measured)"};
+inline constexpr Tolerance kBendSearchShape{"bend_search_shape", "mm", 1e-6, 0,
+                                            "the same rigid fits to rounding: a nanometre (1.3e-10 mm measured)"};
+
 // End to end, each backend on its own track (issue 15's parity): identical tracks are not asked
 // for, and single frames part where RANSAC's near-equal consensus sets or a near-tie in a search
 // go another way (up to 5.5 degrees at the demo shot's spring-back). So the shot's maximum A-B

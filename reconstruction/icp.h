@@ -22,6 +22,12 @@ namespace sb {
 
 class DeviceCloud;
 
+namespace gpu {
+class Batch;
+class Buffer;
+struct BatchTimings;
+}  // namespace gpu
+
 struct IcpOptions {
   int max_iterations = 30;
   double max_distance = 0.02;            // Tukey cut-off and inlier distance (m)
@@ -49,7 +55,7 @@ struct IcpResult {
   int iterations = 0;
   bool converged = false;
   double wall_ms = 0;
-  std::optional<double> gpu_ms;  // all dispatches
+  std::optional<double> gpu_ms;  // its dispatches (not an IcpFollower's)
 };
 
 class IcpStage {
@@ -93,11 +99,27 @@ class CpuIcp final : public IcpStage {
   CpuSurfaceCorrespondence closest_;
 };
 
+// A GPU stage that goes on from the pose ICP ends on, recorded into GpuIcp's submission after
+// its iterations, so that the pose need not come back to the host in between.
+class IcpFollower {
+ public:
+  virtual ~IcpFollower() = default;
+  // `shape`: the surface ICP moved, before its pose; `state`: the pose as POSE_DOUBLES
+  // (compute_shaders/surface_search.h) from double `pose_offset` on.
+  virtual void record_after_icp(gpu::Batch& batch, GpuSurface& shape, gpu::Buffer& state, std::uint32_t pose_offset) = 0;
+  // Once the submission ran: its dispatches' timings (the follower's by its own labels).
+  virtual void ran(const gpu::BatchTimings& timings) = 0;
+};
+
 class GpuIcp final : public IcpStage {
  public:
   explicit GpuIcp(gpu::Context& context, IcpOptions options = {});
   void set_surface(const TriangleMesh& surface) override { surface_.set(surface); }
   IcpResult run(const std::vector<Vec3>& cloud, const RigidPose& initial, DeviceCloud* resident = nullptr) override;
+  // run(), with `follower` recorded after the iterations in the same submission (also where
+  // ICP fails: the follower's result is then for a pose the caller does not use).
+  IcpResult run_followed(const std::vector<Vec3>& cloud, const RigidPose& initial, DeviceCloud* resident,
+                         IcpFollower* follower);
 
  private:
   gpu::Context& context_;

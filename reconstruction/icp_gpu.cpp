@@ -21,6 +21,11 @@ GpuIcp::GpuIcp(gpu::Context& context, IcpOptions options)
       surface_(context) {}
 
 IcpResult GpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial, DeviceCloud* resident) {
+  return run_followed(input, initial, resident, nullptr);
+}
+
+IcpResult GpuIcp::run_followed(const std::vector<Vec3>& input, const RigidPose& initial, DeviceCloud* resident,
+                               IcpFollower* follower) {
   const auto start = Clock::now();
   detail::IcpStart started = detail::icp_start(input, initial, options(), start);
   if (!started.result.failure.empty()) return started.result;
@@ -67,8 +72,12 @@ IcpResult GpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial, 
   step(ICP_MODE_CENTRE, "icp_centre");
   for (int it = 0; it < o.max_iterations; ++it) step(ICP_MODE_ITERATE, "icp_iteration");
   step(ICP_MODE_FINAL, "icp_final");
+  if (follower) follower->record_after_icp(batch, surface_, state_buffer, ICP_STATE_POSE);
   const gpu::BatchTimings timings = batch.download(state_buffer, state).submit();
-  if (timings.gpu_timestamps) result.gpu_ms = timings.total_gpu_ms();
+  if (timings.gpu_timestamps)
+    for (const gpu::DispatchTiming& d : timings.dispatches)
+      if (d.label.rfind("icp_", 0) == 0) result.gpu_ms = result.gpu_ms.value_or(0) + d.gpu_ms();
+  if (follower) follower->ran(timings);
 
   result.iterations = static_cast<int>(state[ICP_STATE_ITERATIONS]);
   const auto status = static_cast<std::uint32_t>(state[ICP_STATE_STATUS]);

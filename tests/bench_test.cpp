@@ -121,6 +121,7 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
       {"stereo_disparity", sb::parity::kStereoDisparity}, {"stereo_points", sb::parity::kStereoPoints},
       {"motion_mask", sb::parity::kMotionMask}, {"prune_distance", sb::parity::kClosestPoint},
       {"medial_axis", sb::parity::kMedialAxis}, {"icp_translation", sb::parity::kIcpTranslation}, {"icp_rotation", sb::parity::kIcpRotation},
+      {"bend_search_score", sb::parity::kBendSearchScore}, {"bend_search_shape", sb::parity::kBendSearchShape},
       {"curve_inliers", sb::parity::kCurveInliers}, {"fem_positions", sb::parity::kFemPositions},
       {"bend_angles", sb::parity::kBendAngles}, {"shape", sb::parity::kShape}};
   for (const json& row : j.at("stages")) {
@@ -138,7 +139,8 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
         << name << ": every difference is within a tolerance its maximum is";
   }
   EXPECT_EQ(names, (std::set<std::string>{"stereo_disparity", "stereo_points", "motion_mask", "prune_distance",
-                                          "medial_axis", "icp_translation", "icp_rotation", "curve_inliers", "fem_positions",
+                                          "medial_axis", "icp_translation", "icp_rotation", "bend_search_score", "bend_search_shape",
+                                          "curve_inliers", "fem_positions",
                                           "bend_angles", "shape"}));
 }
 

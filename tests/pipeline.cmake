@@ -21,8 +21,8 @@ stickbend_add_test(pipeline_track_tests
   LABELS cpu pipeline)
 stickbend_add_test(pipeline_bend_search_tests
   SOURCES pipeline_bend_search_test.cpp
-  LIBS stickbend_pipeline stickbend_synth stickbend_analysis
-  LABELS cpu pipeline)
+  LIBS stickbend_pipeline stickbend_synth stickbend_analysis stickbend_shaders
+  LABELS gpu pipeline)
 stickbend_add_test(pipeline_quality_tests
   SOURCES pipeline_quality_test.cpp
   LIBS stickbend_pipeline stickbend_synth

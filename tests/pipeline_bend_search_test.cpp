@@ -1,6 +1,7 @@
 // The bend search after ICP: a stick springing back between frames is found by how much of its
 // shaft the cloud covers, with the player's gloves in the cloud; a shape that is right stays
-// as it is. And the coverage fit it rests on. CPU only, no shot.
+// as it is. And the coverage fit it rests on. Then the GPU search against it on the same input
+// (lavapipe in CI). No shot.
 #include "pipeline/bend_search.h"
 
 #include <gtest/gtest.h>
@@ -11,8 +12,13 @@
 
 #include "analysis/bend_angles.h"
 #include "geometry/rigid_fit.h"
+#include "compute_shaders/bend_search.h"
+#include "pipeline/parity.h"
 #include "reconstruction/coverage.h"
+#include "reconstruction/device_cloud.h"
+#include "reconstruction/icp.h"
 #include "reconstruction_support.h"
+#include "runtime_gpu_test.h"
 #include "synth/stick_motion.h"
 
 namespace {
@@ -141,6 +147,100 @@ TEST(CloudCoverage, FitMovesAShapeOntoTheCloudThatCoversIt) {
   const sb::CloudCoverage::Fit none = far.fit(shape, all, {0.02, 0.01});
   EXPECT_EQ(none.covered, 0u);
   EXPECT_TRUE(none.pose.translation.isZero());
+}
+
+using BendSearchGpu = sb::gpu::testing::GpuTest;
+
+// Each candidate's score and the chosen shape of the GPU search against search_bend on the same
+// input (parity.h's kBendSearchScore and kBendSearchShape), in one submission that reads back
+// only the candidates' fits.
+void expect_same_search(sb::gpu::Context& context, const std::vector<Vec3>& shape, const RigidPose& pose,
+                        const std::vector<Vec3>& cloud, const sb::BendSearchOptions& options = {}) {
+  const sb::StickTemplate& stick = procedural_template();
+  const BendSearchResult cpu = sb::search_bend(stick, posed(shape, pose), cloud, options);
+  sb::GpuBendSearch search(context, stick, options);
+  const sb::gpu::GpuCounters before = context.counters();
+  const BendSearchResult gpu = search.run(shape, pose, cloud);
+  const sb::gpu::GpuCounters one = context.counters() - before;
+  EXPECT_EQ(one.submissions, 1u);
+  EXPECT_LE(one.bytes_down, (options.scales.size() + 1) * BEND_FIT_DOUBLES * sizeof(double));
+  EXPECT_EQ(gpu.unsolved_rounds, 0u);
+  EXPECT_EQ(gpu.scale, cpu.scale);
+  EXPECT_EQ(gpu.seen_vertices, cpu.seen_vertices);
+  EXPECT_EQ(gpu.covered, cpu.covered);
+  ASSERT_EQ(gpu.candidate_scores.size(), cpu.candidate_scores.size());
+  double worst_score = 0, worst_mm = 0;
+  for (std::size_t k = 0; k < cpu.candidate_scores.size(); ++k) {
+    worst_score = std::max(worst_score, std::abs(gpu.candidate_scores[k] - cpu.candidate_scores[k]));
+    EXPECT_TRUE(sb::parity::kBendSearchScore.within(cpu.candidate_scores[k], gpu.candidate_scores[k]))
+        << "candidate " << k << ": cpu " << cpu.candidate_scores[k] << ", gpu " << gpu.candidate_scores[k];
+  }
+  ASSERT_EQ(gpu.shape.size(), cpu.shape.size());
+  for (std::size_t i = 0; i < cpu.shape.size(); ++i)
+    worst_mm = std::max(worst_mm, 1000 * (gpu.shape[i] - cpu.shape[i]).norm());
+  EXPECT_TRUE(sb::parity::kBendSearchShape.within(0, worst_mm)) << worst_mm << " mm";
+  std::cout << "bend search, gpu against cpu: scale " << gpu.scale << " / " << cpu.scale << ", scores within "
+            << worst_score << ", shape within " << worst_mm << " mm\n";
+  // Atomic slots put a bucket's points in another order each run; the search ties to the
+  // lowest index, so the answer does not move.
+  const BendSearchResult again = search.run(shape, pose, cloud);
+  EXPECT_EQ(again.shape, gpu.shape);
+  EXPECT_EQ(again.candidate_scores, gpu.candidate_scores);
+}
+
+TEST_F(BendSearchGpu, MatchesTheReferenceOnTheStickSpringingBack) {
+  const std::vector<Vec3> truth = bent_in_view(19.3);
+  const std::vector<Vec3> last = bent_in_view(26.2);
+  const RigidPose icp = sb::fit_rigid(last, truth);
+  expect_same_search(context(), last, icp, cloud_with_gloves(truth));
+  // And where the shape is right, turned a little off by ICP's pose.
+  RigidPose off;
+  off.rotation = Eigen::AngleAxisd(0.3 * kDeg, Vec3(0, 0, 1)).toRotationMatrix();
+  off.translation = Vec3(0.002, -0.001, 0.003);
+  expect_same_search(context(), truth, off, cloud_with_gloves(truth));
+}
+
+// The gpu backend's way: recorded after ICP's iterations in its submission, from the pose ICP
+// ends on as the device has it. Against the reference at the pose ICP hands back.
+TEST_F(BendSearchGpu, InIcpsSubmissionStartsFromTheDevicesPose) {
+  const sb::StickTemplate& stick = procedural_template();
+  const std::vector<Vec3> truth = bent_in_view(19.3), last = bent_in_view(26.2);
+  const std::vector<Vec3> cloud = cloud_with_gloves(truth);
+  sb::GpuIcp icp(context());
+  icp.set_surface({last, stick.surface.triangles});
+  sb::DeviceCloud on_device(context());
+  on_device.set(cloud);
+  sb::GpuBendSearch search(context(), stick);
+  search.follow(last, on_device);
+  const sb::gpu::GpuCounters before = context().counters();
+  const sb::IcpResult moved = icp.run_followed(cloud, RigidPose{}, &on_device, &search);
+  EXPECT_EQ((context().counters() - before).submissions, 1u);
+  ASSERT_TRUE(moved.ok) << moved.failure;
+  const BendSearchResult gpu = search.result(moved.pose);
+  const BendSearchResult cpu = sb::search_bend(stick, posed(last, moved.pose), cloud);
+  EXPECT_EQ(gpu.scale, cpu.scale);
+  EXPECT_LT(gpu.scale, 1.0) << "ICP moved the stick rigidly: the search bends it back";
+  ASSERT_EQ(gpu.candidate_scores.size(), cpu.candidate_scores.size());
+  for (std::size_t k = 0; k < cpu.candidate_scores.size(); ++k)
+    EXPECT_TRUE(sb::parity::kBendSearchScore.within(cpu.candidate_scores[k], gpu.candidate_scores[k])) << k;
+  double worst_mm = 0;
+  for (std::size_t i = 0; i < cpu.shape.size(); ++i) worst_mm = std::max(worst_mm, 1000 * (gpu.shape[i] - cpu.shape[i]).norm());
+  EXPECT_TRUE(sb::parity::kBendSearchShape.within(0, worst_mm)) << worst_mm << " mm";
+}
+
+TEST_F(BendSearchGpu, NoScalesOrACloudOfNothingLeaveTheShape) {
+  const std::vector<Vec3> truth = bent_in_view(10.0);
+  sb::BendSearchOptions off;
+  off.scales.clear();
+  sb::GpuBendSearch no_scales(context(), procedural_template(), off);
+  EXPECT_EQ(no_scales.run(truth, RigidPose{}, cloud_with_gloves(truth)).shape, truth);
+  expect_same_search(context(), truth, RigidPose{}, {});
+}
+
+TEST_F(BendSearchGpu, RefusesOptionsItCannotRun) {
+  sb::BendSearchOptions growing;
+  growing.reaches = {0.01, 0.02};
+  EXPECT_THROW(sb::GpuBendSearch(context(), procedural_template(), growing), std::invalid_argument);
 }
 
 }  // namespace

@@ -19,6 +19,11 @@ void add_synth_command(CLI::App& app) {
   cmd->add_option("--preset", options->preset, "slapshot or wristshot")
       ->check(CLI::IsMember({"slapshot", "wristshot"}))
       ->capture_default_str();
+  auto bend_model = std::make_shared<std::string>();
+  cmd->add_option("--bend-model", *bend_model,
+                  "how the shaft bends: three-point (the presets': held at the top hand and the blade, pushed at the "
+                  "bottom hand) or cantilever (clamped at the top hand, loaded at the blade)")
+      ->check(CLI::IsMember({"three-point", "cantilever"}));
   cmd->add_option("--frames", options->frames, "frame pairs to render")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--peak-frame", options->peak_frame,
                   "frame where the bend peaks (default: 45% into a slap shot); past the last frame: the rise alone, "
@@ -37,8 +42,9 @@ void add_synth_command(CLI::App& app) {
   cmd->add_option("--out", *out, "shot directory to write: new, empty, or a shot (replaced)")->required();
   add_label_option(cmd, options->labels);
   cmd->add_flag("--force", options->force, "write into an --out that holds other files, replacing only a shot's files");
-  cmd->callback([options, out, rig_file, template_dir] {
+  cmd->callback([options, out, rig_file, template_dir, bend_model] {
     if (!rig_file->empty()) options->rig = synth::read_rig_params(*rig_file);
+    if (!bend_model->empty()) options->bend_model = synth::bend_model_from_string(*bend_model);
     if (!template_dir->empty()) options->template_dir = *template_dir;
     ProgressLine progress("synth " + options->preset);
     options->progress = [&progress](int done, int total) { progress.update(done, total); };

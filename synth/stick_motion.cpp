@@ -20,19 +20,31 @@ double three_point_slope(double L, double a, double x) {
   return -a * (L * L - a * a - 3 * xr * xr) / (6 * L);
 }
 
+// Slope of a cantilever of length L clamped at 0 with a unit load at L, at x, for unit EI: flat
+// before the clamp, straight past the end.
+double cantilever_slope(double L, double x) {
+  x = std::clamp(x, 0.0, L);
+  return L * x - 0.5 * x * x;
+}
+
 // The shaft's tangent angle field for a given A-C angle: theta(s) = k * g(s).
 struct BendField {
+  BendModel model;
   double support_top;  // s of the top hand
   double span;         // top hand to the end of the shaft (the blade on the ice)
   double load;         // bottom hand, from the top hand
   double scale;        // k
 
-  double theta(double s) const { return scale * three_point_slope(span, load, s - support_top); }
+  double theta(double s) const {
+    const double x = s - support_top;
+    return scale * (model == BendModel::cantilever ? cantilever_slope(span, x) : three_point_slope(span, load, x));
+  }
 };
 
 BendField bend_field(const TemplateLabels& labels, const ShotPreset& preset, double angle_ac_rad) {
   if (labels.markers.size() < 3) throw std::invalid_argument("bend: the template needs marker frames A, B and C");
   BendField f;
+  f.model = preset.bend_model;
   f.support_top = preset.top_hand * labels.shaft_length;
   f.span = labels.shaft_length - f.support_top;
   f.load = preset.bottom_hand * labels.shaft_length - f.support_top;
@@ -68,6 +80,14 @@ struct CentreLine {
 };
 
 }  // namespace
+
+BendModel bend_model_from_string(const std::string& name) {
+  if (name == "three-point") return BendModel::three_point;
+  if (name == "cantilever") return BendModel::cantilever;
+  throw std::invalid_argument("unknown bend model '" + name + "' (use three-point or cantilever)");
+}
+
+const char* to_string(BendModel model) { return model == BendModel::cantilever ? "cantilever" : "three-point"; }
 
 ShotPreset shot_preset(const std::string& name) {
   ShotPreset p;

@@ -15,8 +15,18 @@
 namespace sb::synth {
 
 // Times are seconds relative to the peak of the bend.
+// How the shaft bends. three_point: supported at the top hand and at the blade on the ice, pushed
+// at the bottom hand (the curvature peaks there, both ends straight); cantilever: clamped at the
+// top hand, loaded at the blade (the curvature largest at the top hand, falling to none at the
+// blade), a bend the pipeline was not tuned on.
+enum class BendModel { three_point, cantilever };
+// "three-point" or "cantilever"; throws std::invalid_argument naming both otherwise.
+BendModel bend_model_from_string(const std::string& name);
+const char* to_string(BendModel model);
+
 struct ShotPreset {
   std::string name;
+  BendModel bend_model = BendModel::three_point;
   double peak_bend_ac_deg = 26.5;  // largest angle between marker frames A and C
   double peak_at = 0.45;           // where the peak falls, as a share of the shot's frames
   double rise_s = 0.058;           // blade on the ice to the peak of the bend

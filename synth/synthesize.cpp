@@ -61,7 +61,8 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
   }
   if (options.peak_frame && std::abs(*options.peak_frame) > 200000)
     throw std::invalid_argument("synth: the peak frame must be within 200000 frames of the shot's first");
-  const ShotPreset preset = shot_preset(options.preset);
+  ShotPreset preset = shot_preset(options.preset);
+  if (options.bend_model) preset.bend_model = *options.bend_model;
   const StickTemplate stick = load_or_build_template(options);
   const RinkScene scene(stick, preset);
   const StereoRig rig = make_stereo_rig(options.rig, scene.aim_point());
@@ -75,7 +76,7 @@ SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {
   info.labels = options.labels;
   info.labels.emplace("preset", options.preset);
   info.extra["template"] = "truth/template";
-  info.extra["synthetic"] = {{"preset", options.preset}, {"seed", options.seed},
+  info.extra["synthetic"] = {{"preset", options.preset}, {"bend_model", to_string(preset.bend_model)}, {"seed", options.seed},
                              {"noise_sigma", options.noise_sigma},
                              {"samples_per_pixel", options.samples_per_pixel}, {"exposure_s", options.exposure_s},
                              {"peak_frame", peak_frame(options)},

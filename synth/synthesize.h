@@ -16,6 +16,7 @@ namespace sb::synth {
 
 struct SynthOptions {
   std::string preset = "slapshot";
+  std::optional<BendModel> bend_model;  // unset: the preset's (three-point)
   int frames = 40;
   // The frame where the bend peaks; unset: at the preset's peak_at of the shot. One past the last
   // frame gives a shot of the rise alone: the first frames of a longer shot, image for image

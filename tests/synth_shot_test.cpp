@@ -2,6 +2,8 @@
 // (truth vertices project onto stick pixels in both views), and the bend follows the preset.
 #include "capture/shot.h"
 #include "geometry/mesh_io.h"
+#include "stick_template/procedural.h"
+#include "stick_template/stick_template.h"
 #include "synth/synthesize.h"
 
 #include <gtest/gtest.h>
@@ -169,4 +171,36 @@ TEST(SynthShot, PeakPastTheEndIsThePrefixOfTheLongerShot) {
   far.peak_frame = 300000;
   EXPECT_THROW(sb::synth::synthesize_shot(far, dir / "far"), std::invalid_argument);
   fs::remove_all(dir);
+}
+
+// The two bend models along the shaft, from the bent centre line's tangent: both reach the A-C
+// angle asked for; three-point's curvature peaks at the bottom hand and is gone at both ends,
+// the cantilever's is largest just past the top hand (straight above it) and falls toward the
+// blade.
+TEST(BendModel, CantileverCurvesMostAtTheTopHandThreePointAtTheBottomHand) {
+  const sb::StickTemplate stick = sb::build_template(sb::make_procedural_stick(sb::StickParams{})).stick;
+  const sb::TemplateLabels& labels = stick.labels;
+  const double length = labels.shaft_length, angle = 26.5 * M_PI / 180;
+  for (const sb::synth::BendModel model : {sb::synth::BendModel::three_point, sb::synth::BendModel::cantilever}) {
+    sb::synth::ShotPreset preset = sb::synth::shot_preset("slapshot");
+    preset.bend_model = model;
+    const auto tangent = [&](double s) { return sb::synth::bent_shaft_frame(labels, preset, angle, s).rotation.col(0); };
+    const auto turn = [&](double s0, double s1) {
+      return std::acos(std::clamp(tangent(s0).dot(tangent(s1)), -1.0, 1.0));
+    };
+    const auto curvature = [&](double s) { return turn(s - 0.01, s + 0.01) / 0.02; };
+    SCOPED_TRACE(sb::synth::to_string(model));
+    EXPECT_NEAR(turn(labels.markers[0].fraction * length, labels.markers[2].fraction * length), angle, 1e-6);
+    const double top = preset.top_hand * length, bottom = preset.bottom_hand * length;
+    if (model == sb::synth::BendModel::cantilever) {
+      EXPECT_LT(turn(0.0, top - 0.01), 1e-9) << "clamped: straight above the top hand";
+      EXPECT_GT(curvature(top + 0.02), 1.2 * curvature(bottom));
+      EXPECT_GT(curvature(bottom), 1.2 * curvature(length - 0.1));
+    } else {
+      EXPECT_GT(curvature(bottom), 1.5 * curvature(top + 0.05));
+      EXPECT_GT(curvature(bottom), 1.5 * curvature(length - 0.1));
+    }
+  }
+  EXPECT_EQ(sb::synth::bend_model_from_string("cantilever"), sb::synth::BendModel::cantilever);
+  EXPECT_THROW(sb::synth::bend_model_from_string("four-point"), std::invalid_argument);
 }

@@ -138,6 +138,11 @@ ShotEvaluation evaluate_reconstruction(const fs::path& out, const fs::path& shot
       e.max_vertex_error_mm = std::max({e.max_vertex_error_mm, fe.shaft_max_mm, fe.blade_max_mm});
       e.max_angle_ab_deg = std::max(e.max_angle_ab_deg, a.ab_deg);
       e.max_angle_ac_deg = std::max(e.max_angle_ac_deg, a.ac_deg);
+      if (fe.truth_angle_ac_deg < ShotEvaluation::kStraightDeg) {
+        ++e.straight_frames;
+        e.straight_mean_angle_ab_deg += a.ab_deg;
+        e.straight_mean_angle_ac_deg += a.ac_deg;
+      }
       const auto rated = quality.find(f);
       fe.quality = rated == quality.end() ? "unchecked" : rated->second;
       const double worst = std::max(std::abs(fe.angle_ab_error_deg), std::abs(fe.angle_ac_error_deg));
@@ -161,6 +166,12 @@ ShotEvaluation evaluate_reconstruction(const fs::path& out, const fs::path& shot
   } else {  // nothing measured: no number that could pass for a measurement (null in JSON)
     e.mean_shaft_rms_mm = e.mean_blade_rms_mm = e.max_vertex_error_mm = std::nan("");
     e.max_angle_ab_deg = e.max_angle_ac_deg = std::nan("");
+  }
+  if (e.straight_frames > 0) {
+    e.straight_mean_angle_ab_deg /= e.straight_frames;
+    e.straight_mean_angle_ac_deg /= e.straight_frames;
+  } else {
+    e.straight_mean_angle_ab_deg = e.straight_mean_angle_ac_deg = std::nan("");
   }
   e.max_angle_ab_error_deg = e.max_angle_ab_deg - e.truth_max_angle_ab_deg;
   e.max_angle_ac_error_deg = e.max_angle_ac_deg - e.truth_max_angle_ac_deg;
@@ -197,6 +208,9 @@ nlohmann::json to_json(const ShotEvaluation& e) {
           {"max_angle_ac_deg", e.max_angle_ac_deg},
           {"truth_max_angle_ac_deg", e.truth_max_angle_ac_deg},
           {"max_angle_ac_error_deg", e.max_angle_ac_error_deg},
+          {"straight_frames", e.straight_frames},
+          {"straight_mean_angle_ab_deg", e.straight_mean_angle_ab_deg},
+          {"straight_mean_angle_ac_deg", e.straight_mean_angle_ac_deg},
           {"frames", frames}};
 }
 

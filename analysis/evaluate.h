@@ -38,6 +38,12 @@ struct ShotEvaluation {
   // The headline figure: error of the maximum bend angle over the shot (measured max - true max).
   double max_angle_ab_deg = 0, truth_max_angle_ab_deg = 0, max_angle_ab_error_deg = 0;
   double max_angle_ac_deg = 0, truth_max_angle_ac_deg = 0, max_angle_ac_error_deg = 0;
+  // The frames reconstructed whose true A-C is under kStraightDeg, and the mean angles measured
+  // on them: what a straight stick reads. An angle is a magnitude, so noise in the shape reads
+  // as bend there; NaN where no such frame was reconstructed.
+  static constexpr double kStraightDeg = 0.1;
+  int straight_frames = 0;
+  double straight_mean_angle_ab_deg = 0, straight_mean_angle_ac_deg = 0;
 };
 
 // Compares OUT/meshes/NNNNNN.ply with SHOT/truth/meshes/NNNNNN.ply frame by frame, using the

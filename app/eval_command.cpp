@@ -49,6 +49,9 @@ void add_eval_command(CLI::App& app) {
                 e.truth_max_angle_ac_deg, e.max_angle_ac_error_deg);
     std::printf("largest angle error of a frame: %.2f deg rated ok, %.2f deg rated doubtful\n",
                 e.worst_ok_angle_error_deg, e.worst_doubtful_angle_error_deg);
+    if (e.straight_frames > 0)
+      std::printf("a straight stick reads (%d frames with a true A-C under %.1f deg): A-B %.2f, A-C %.2f deg on average\n",
+                  e.straight_frames, ShotEvaluation::kStraightDeg, e.straight_mean_angle_ab_deg, e.straight_mean_angle_ac_deg);
     if (!args->json.empty()) {
       write_file_atomically(args->json, [&](std::ostream& out) { out << to_json(e).dump(2) << '\n'; }, false);
       std::printf("wrote %s\n", args->json.c_str());

@@ -14,18 +14,21 @@
 
 #include <cstdio>
 #include <fstream>
+#include <optional>
 #include <unistd.h>
 
 namespace fs = std::filesystem;
 
 namespace {
 
-// One tiny shot per test process (ctest runs each test in its own process).
-fs::path tiny_shot() {
-  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("eval_shot_" + std::to_string(::getpid()));
+// One tiny shot per test process (ctest runs each test in its own process); `peak_frame` as
+// synth's (unset: the preset's, so that the 4 frames bend).
+fs::path tiny_shot(const std::string& name = "eval_shot_", std::optional<int> peak_frame = std::nullopt) {
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / (name + std::to_string(::getpid()));
   if (!fs::exists(dir)) {
     sb::synth::SynthOptions o;
     o.frames = 4;
+    o.peak_frame = peak_frame;
     o.samples_per_pixel = 1;
     o.rig.width = 96;
     o.rig.height = 80;
@@ -254,3 +257,35 @@ TEST(ShotSummary, FailedFramesThatMayHoldThePeakAreCounted) {
 }
 
 }  // namespace
+
+// What a straight stick reads: on a shot whose frames are all straight (its peak far past the
+// end), the truth reads 0 on every frame; one frame kinked 2 degrees halfway between marker frames
+// B and C makes the mean A-C over the four frames a quarter of that, and leaves A-B alone.
+TEST(Evaluate, StraightFramesGiveWhatAStraightStickReads) {
+  const fs::path shot = tiny_shot("eval_straight_shot_", 100);
+  const sb::StickTemplate stick = sb::load_template(shot / "truth" / "template");
+  const sb::TemplateLabels& labels = stick.labels;
+  const sb::ShotEvaluation same = sb::evaluate_reconstruction(output_from_truth(shot, "same", [](int, sb::TriangleMesh&) {}), shot);
+  EXPECT_EQ(same.straight_frames, 4);
+  EXPECT_NEAR(same.straight_mean_angle_ac_deg, 0.0, 1e-6);
+  const auto marker_centre = [&](const sb::TriangleMesh& m, std::size_t k) {
+    sb::Vec3 c = sb::Vec3::Zero();
+    for (const std::int32_t v : labels.markers[k].vertices) c += m.vertices[static_cast<std::size_t>(v)];
+    return sb::Vec3(c / static_cast<double>(labels.markers[k].vertices.size()));
+  };
+  const double s_kink = 0.5 * (labels.markers[1].fraction + labels.markers[2].fraction) * labels.shaft_length;
+  const fs::path kinked = output_from_truth(shot, "kinked", [&](int f, sb::TriangleMesh& m) {
+    if (f != 1) return;
+    // Every vertex past the kink turned 2 degrees about an axis across the shaft there.
+    const sb::Vec3 pivot = 0.5 * (marker_centre(m, 1) + marker_centre(m, 2));
+    const sb::Vec3 along = (marker_centre(m, 2) - marker_centre(m, 0)).normalized();
+    const Eigen::Matrix3d turn = Eigen::AngleAxisd(2 * M_PI / 180, along.unitOrthogonal()).toRotationMatrix();
+    for (std::size_t v = 0; v < m.vertices.size(); ++v)
+      if ((stick.surface.vertices[v] - labels.butt_end).dot(labels.axis_direction.normalized()) > s_kink)
+        m.vertices[v] = pivot + turn * (m.vertices[v] - pivot);
+  });
+  const sb::ShotEvaluation e = sb::evaluate_reconstruction(kinked, shot);
+  EXPECT_EQ(e.straight_frames, 4);
+  EXPECT_NEAR(e.straight_mean_angle_ac_deg, 0.5, 1e-3);
+  EXPECT_NEAR(e.straight_mean_angle_ab_deg, 0.0, 1e-3);
+}

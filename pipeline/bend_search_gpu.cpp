@@ -8,6 +8,7 @@
 #include "geometry/stats.h"
 #include "pipeline/bend_search.h"
 #include "reconstruction/device_cloud.h"
+#include "reconstruction/device_layout.h"
 #include "runtime/batch.h"
 #include "runtime/buffer.h"
 
@@ -17,27 +18,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::vector<double> dvec4s(const std::vector<Vec3>& points) {
-  std::vector<double> out(4 * points.size(), 0.0);
-  for (std::size_t i = 0; i < points.size(); ++i)
-    for (int k = 0; k < 3; ++k) out[4 * i + static_cast<std::size_t>(k)] = points[i][k];
-  return out;
-}
-
+// A pose's POSE_DOUBLES into `out` from `first` on.
 void put_pose(std::vector<double>& out, std::size_t first, const RigidPose& pose) {
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) out[first + static_cast<std::size_t>(3 * r + c)] = pose.rotation(r, c);
-    out[first + 9 + static_cast<std::size_t>(r)] = pose.translation[r];
-  }
-}
-
-RigidPose get_pose(const std::vector<double>& in, std::size_t first) {
-  RigidPose pose;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) pose.rotation(r, c) = in[first + static_cast<std::size_t>(3 * r + c)];
-    pose.translation[r] = in[first + 9 + static_cast<std::size_t>(r)];
-  }
-  return pose;
+  const std::vector<double> values = detail::pose_doubles(pose);
+  std::copy(values.begin(), values.end(), out.begin() + static_cast<std::ptrdiff_t>(first));
 }
 
 // The candidates' scales: the shape as it is first, then the options' scales.
@@ -80,7 +64,7 @@ GpuBendSearch::GpuBendSearch(gpu::Context& context, const StickTemplate& stick, 
   for (std::size_t k = 1; k < options_.reaches.size(); ++k)
     if (!(options_.reaches[k] > 0) || options_.reaches[k] > options_.reaches[0])
       throw std::invalid_argument("bend search on the GPU: the reaches must be positive and none above the first");
-  if (!stick.surface.vertices.empty()) buffers_->straight.upload<double>(dvec4s(stick.surface.vertices));
+  if (!stick.surface.vertices.empty()) buffers_->straight.upload<double>(detail::to_dvec4s(stick.surface.vertices));
   std::vector<std::uint32_t> shaft;
   for (const std::int32_t v : stick.labels.shaft_vertices) shaft.push_back(static_cast<std::uint32_t>(v));
   if (!shaft.empty()) buffers_->shaft.upload<std::uint32_t>(shaft);
@@ -213,7 +197,7 @@ BendSearchResult GpuBendSearch::result(const RigidPose& pose) {
     }
     if (best != 0) {
       const RigidPose straight = pose * straight_pose_;
-      const RigidPose moved = get_pose(fits_, best * BEND_FIT_DOUBLES + BEND_FIT_POSE);
+      const RigidPose moved = detail::pose_from_doubles(fits_, best * BEND_FIT_DOUBLES + BEND_FIT_POSE);
       for (std::size_t i = 0; i < shape.size(); ++i) {
         const Vec3 unbent = straight.apply(stick_.surface.vertices[i]);
         out.shape[i] = moved.apply(unbent + out.scale * (out.shape[i] - unbent));
@@ -235,8 +219,7 @@ BendSearchResult GpuBendSearch::run(const std::vector<Vec3>& shape, const RigidP
   gpu::Batch batch(context_);
   if (shape.size() == stick_.surface.vertices.size()) {
     b.surface->set({shape, stick_.surface.triangles});
-    std::vector<double> pose_values(12, 0.0);
-    put_pose(pose_values, 0, pose);
+    const std::vector<double> pose_values = detail::pose_doubles(pose);
     gpu::Buffer& pose_buffer = gpu::ensure_capacity(context_, b.pose, pose_values.size() * sizeof(double));
     batch.upload<double>(pose_buffer, pose_values);
     record_after_icp(batch, *b.surface, pose_buffer, 0);

@@ -298,11 +298,16 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.icp_iterations = icp.iterations;
     if (!icp.ok) return fail("icp", icp.failure);
     r.motion = icp.pose;
-    predicted.reserve(track.shape.size());
-    for (const Vec3& x : track.shape) predicted.push_back(icp.pose.apply(x));
+    // The GPU search poses the shape itself (result()); the reference takes it posed.
+    const auto posed_by_icp = [&] {
+      std::vector<Vec3> posed;
+      posed.reserve(track.shape.size());
+      for (const Vec3& x : track.shape) posed.push_back(icp.pose.apply(x));
+      return posed;
+    };
     BendSearchResult searched = s.gpu_bend_search
                                     ? s.gpu_bend_search->result(icp.pose)
-                                    : search_bend(stick_, predicted, moving.cloud.points, options_.bend_search);
+                                    : search_bend(stick_, posed_by_icp(), moving.cloud.points, options_.bend_search);
     r.ms["bend_search"] = searched.wall_ms;
     gpu_time("bend_search", searched.gpu_ms);
     r.bend_scale = searched.scale;

@@ -86,9 +86,7 @@ IcpResult GpuIcp::run_followed(const std::vector<Vec3>& input, const RigidPose& 
                               start);
   if (status == ICP_FAILED_DEGENERATE) return detail::icp_failed(result, initial, "degenerate normal equations", start);
   result.converged = status == ICP_CONVERGED;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) result.pose.rotation(r, c) = state[ICP_STATE_POSE + static_cast<std::size_t>(3 * r + c)];
-  for (int k = 0; k < 3; ++k) result.pose.translation[k] = state[ICP_STATE_POSE + 9 + static_cast<std::size_t>(k)];
+  result.pose = detail::pose_from_doubles(state, ICP_STATE_POSE);
   IcpSums sums;
   sums.weight = state[ICP_STATE_SUMS + ICP_TERM_WEIGHT];
   sums.inliers = state[ICP_STATE_SUMS + ICP_TERM_INLIERS];

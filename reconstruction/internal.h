@@ -8,6 +8,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "geometry/types.h"
+#include "reconstruction/device_layout.h"
 #include "reconstruction/icp.h"
 #include "reconstruction/medial_axis.h"
 #include "reconstruction/motion_mask.h"
@@ -21,12 +22,6 @@ namespace sb::detail {
 // What the stages time with (sb::ms_since in geometry/stats.h measures from its time points).
 using Clock = std::chrono::steady_clock;
 
-// std430 vec4 per position (xyz, w unused): vec3 arrays would have the same 16-byte stride.
-std::vector<float> to_vec4s(const std::vector<Vec3>& positions);
-// The same in double (dvec4).
-std::vector<double> to_dvec4s(const std::vector<Vec3>& positions);
-// A pose as compute_shaders/surface_search.h's POSE_DOUBLES: R row-major, then t.
-std::vector<double> pose_doubles(const RigidPose& pose);
 // Throws std::runtime_error naming `stage` where the device lacks shaderFloat64.
 void require_float64(const gpu::Context& context, const char* stage);
 

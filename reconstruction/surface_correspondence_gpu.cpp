@@ -38,6 +38,14 @@ std::vector<double> pose_doubles(const RigidPose& pose) {
   return out;
 }
 
+RigidPose pose_from_doubles(const std::vector<double>& values, std::size_t first) {
+  RigidPose pose;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) pose.rotation(r, c) = values[first + static_cast<std::size_t>(3 * r + c)];
+  for (int k = 0; k < 3; ++k) pose.translation[k] = values[first + 9 + static_cast<std::size_t>(k)];
+  return pose;
+}
+
 void require_float64(const gpu::Context& context, const char* stage) {
   if (!context.device().shader_float64)
     throw std::runtime_error(std::string(stage) + " on the GPU needs doubles in shaders (shaderFloat64), which '" +

@@ -18,6 +18,7 @@
 #include "pipeline/frame_pipeline.h"
 #include "pipeline/parity.h"
 #include "pipeline/shaft_offsets.h"
+#include "pipeline/shaft_offsets_gpu.h"
 #include "runtime/context.h"
 
 namespace sb::app {
@@ -99,7 +100,8 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     StageDifference stereo{parity::kStereoDisparity}, stereo_points{parity::kStereoPoints}, mask{parity::kMotionMask},
         prune{parity::kClosestPoint}, medial{parity::kMedialAxis}, icp_t{parity::kIcpTranslation},
         icp_r{parity::kIcpRotation}, curve{parity::kCurveInliers}, bend{parity::kFemPositions},
-        search_score{parity::kBendSearchScore}, search_shape{parity::kBendSearchShape}, angles{parity::kBendAngles}, shape{parity::kShape};
+        search_score{parity::kBendSearchScore}, search_shape{parity::kBendSearchShape}, shaft_offsets{parity::kShaftOffsets}, angles{parity::kBendAngles},
+        shape{parity::kShape};
     BendAngles max_cpu, max_gpu;             // each backend's maxima over the frames both kept
     double frame_angles_apart = 0;           // the most one frame's angle differs
     std::vector<double> frame_shape_rms_mm;  // per frame both kept, the RMS between their shapes
@@ -120,6 +122,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     CpuIcp cpu_icp(options.icp);
     GpuIcp gpu_icp(*context, options.icp);
     GpuBendSearch gpu_search(*context, stick, options.bend_search);
+    GpuShaftOffsets gpu_offsets(*context, stick.volume, axial, stick.labels.axis_direction, stick.labels.constraint_line);
     CpuCurveRansac cpu_curve(options.curve);
     GpuCurveRansac gpu_curve(*context, options.curve, /*read_back_scores=*/true);  // every score compared
     // The gpu backend's way: the curve's RANSAC in the medial axis's submission.
@@ -220,8 +223,11 @@ void add_compare_command(CLI::App& app, const std::string& device) {
           const BendSearchResult search_gpu = gpu_search.run(track_cpu.shape, ia.pose, a.cloud.points);
           for (std::size_t c = 0; c < search_cpu.candidate_scores.size() && c < search_gpu.candidate_scores.size(); ++c)
             search_score.add(search_cpu.candidate_scores[c], search_gpu.candidate_scores[c]);
-          search_shape.add(0, search_cpu.scale == search_gpu.scale ? 1000 * largest_distance(search_cpu.shape, search_gpu.shape)
-                                                   : std::numeric_limits<double>::infinity());
+          // The shape on the host and as the device makes it for the first pass (bend_shape.comp).
+          search_shape.add(0, search_cpu.scale == search_gpu.scale
+                                  ? 1000 * std::max(largest_distance(search_cpu.shape, search_gpu.shape),
+                                                    largest_distance(search_cpu.shape, gpu_search.device_shape()))
+                                  : std::numeric_limits<double>::infinity());
         }
         // The bend step: the CPU's curve with the offsets and the blade of the previous CPU shape
         // moved by this frame's ICP, from there, as a pass of the pipeline poses it.
@@ -230,6 +236,10 @@ void add_compare_command(CLI::App& app, const std::string& device) {
           for (const Vec3& x : track_cpu.shape) start.push_back(a.motion.apply(x));
           const std::vector<Vec3> start_offsets =
               deformed_offsets(axial, swing_rotations(stick.volume, start, stick.labels.axis_direction));
+          // The same offsets made on the device (the gpu backend's, for a pass after another stage).
+          const std::optional<std::vector<Vec3>> device_offsets = gpu_offsets.run(start);
+          shaft_offsets.add(0, device_offsets ? 1000 * largest_distance(start_offsets, *device_offsets)
+                                              : std::numeric_limits<double>::infinity());
           const std::vector<fem::PositionConstraint> constraints = fem::make_stick_constraints(
               stick_targets(a.curve, axial, start_offsets, stick.labels.constraint_line, blade_held, start), options.weights);
           const fem::SolveResult fa = cpu_bend.solve(constraints, start), fb = gpu_bend.solve(constraints, start);
@@ -280,7 +290,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     std::printf("%-16s %6s %12s %12s %12s %13s %8s  %s\n", "stage", "unit", "max", "rms", "tolerance", "within", "", "why");
     json rows = json::array();
     bool all_ok = true;
-    for (const StageDifference* d : {&stereo, &stereo_points, &mask, &prune, &medial, &icp_t, &icp_r, &search_score, &search_shape, &curve, &bend, &angles, &shape}) {
+    for (const StageDifference* d : {&stereo, &stereo_points, &mask, &prune, &medial, &icp_t, &icp_r, &search_score, &search_shape, &shaft_offsets, &curve, &bend, &angles, &shape}) {
       const std::string within = std::to_string(d->within) + "/" + std::to_string(d->count);
       const parity::Tolerance& t = d->tolerance;
       std::printf("%-16s %6s %12.4g %12.4g %12.4g %13s %8s  %s\n", std::string(t.name).c_str(), std::string(t.unit).c_str(),

@@ -13,6 +13,7 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
     bend_grid.comp
     bend_search.comp
     bend_search_fit.comp
+    bend_shape.comp
     curve_ransac.comp
     curve_ransac_draw.comp
     curve_ransac_select.comp
@@ -22,6 +23,8 @@ stickbend_embed_shaders(TARGET stickbend_shaders INCLUDE_DIR ${CMAKE_CURRENT_SOU
     fem_vertex.comp
     fem_coarse.comp
     fem_reduce.comp
+    fem_positions.comp
+    shaft_offsets.comp
     sgm_image.comp
     sgm_aggregate.comp
     sgm_disparity.comp

@@ -89,6 +89,17 @@ SB_CONSTANT(BEND_FIT_FACING, 15)
 SB_CONSTANT(BEND_FIT_UNSOLVED, 16)
 SB_CONSTANT(BEND_FIT_DOUBLES, 17)
 
+// bend_shape.comp, an invocation per vertex: the shape the search chose (GpuBendSearch::result's),
+// into a buffer of the stage that follows in the same submission. candidate_count 0: the search
+// did not run, the shape is the one ICP moved, as it is.
+SB_CONSTANT(BEND_SHAPE_BINDING_SHAPE, 0)       // dvec4 per vertex: the shape before ICP's pose
+SB_CONSTANT(BEND_SHAPE_BINDING_STRAIGHT, 1)    // dvec4 per vertex: the template, rest shape
+SB_CONSTANT(BEND_SHAPE_BINDING_PARAMETERS, 2)  // as bend_search.comp's
+SB_CONSTANT(BEND_SHAPE_BINDING_POSE, 3)        // ICP's pose at pose_offset
+SB_CONSTANT(BEND_SHAPE_BINDING_FITS, 4)        // the candidates' fits
+SB_CONSTANT(BEND_SHAPE_BINDING_CHOSEN, 5)      // dvec4 per vertex: the shape chosen, w 0
+SB_CONSTANT(BEND_SHAPE_BINDING_COUNT, 6)
+
 SB_PUSH_CONSTANTS_BEGIN(BendSearchPush)
   uint mode;
   uint point_count;       // of the cloud

@@ -61,6 +61,13 @@ SB_CONSTANT(FEM_STAGE_UPDATE, 4)          // vertex: u += alpha p
 SB_CONSTANT(FEM_STAGE_COARSE_RESTRICT, 5) // coarse: Q^T Z^T r_new per aggregate
 SB_CONSTANT(FEM_STAGE_COARSE_SOLVE, 6)    // coarse: C^-1 (Q^T Z^T r_new) per row block
 
+// fem_positions.comp (FemPush's vertex_count): x_ref + u as dvec4 per vertex (w 0), into a
+// buffer of the stage that follows the solve on the device.
+SB_CONSTANT(FEM_POSITIONS_BINDING_X_REF, 0)
+SB_CONSTANT(FEM_POSITIONS_BINDING_U, 1)
+SB_CONSTANT(FEM_POSITIONS_BINDING_SOLVED, 2)
+SB_CONSTANT(FEM_POSITIONS_BUFFER_COUNT, 3)
+
 SB_PUSH_CONSTANTS_BEGIN(FemPush)
   uint tet_count;
   uint vertex_count;

@@ -159,8 +159,11 @@ void GpuCorotationalSolver::upload_start(gpu::Batch& batch, std::span<const Vec3
   std::vector<std::array<Vec4f, 4>> packed(n);
   reference_.resize(n);
   for (std::size_t v = 0; v < n; ++v) {
-    reference[v] = vec4(positions[v]);
-    reference_[v] = Vec3(reference[v][0], reference[v][1], reference[v][2]);
+    // Rounded by Eigen's cast, not read back from `reference`: GCC 12.2 dropped the rounding of
+    // x and y on that store and load (fem_gpu/README.md), and the host's x_ref + u then differed
+    // from the device's by up to half a float's step.
+    reference_[v] = positions[v].cast<float>().cast<double>();
+    reference[v] = vec4(reference_[v]);
     correction[v] = vec4(positions[v] - reference_[v]);  // what float rounding cut off x_ref
     const Eigen::Matrix3d& w = constraint_matrix_[v];
     packed[v] = {vec4(w.col(0)), vec4(w.col(1)), vec4(w.col(2)), vec4(load_[v] - w * reference_[v])};
@@ -273,6 +276,32 @@ void GpuCorotationalSolver::record_iterations(gpu::Batch& batch, bool start, int
 
 SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> constraints,
                                          std::span<const Vec3> warm_start, std::span<const NodalForce> forces) {
+  return run_solve(constraints, warm_start, forces, nullptr);
+}
+
+SolveResult GpuCorotationalSolver::solve_followed(std::span<const PositionConstraint> constraints,
+                                                  std::span<const Vec3> warm_start, SolveFollower* follower) {
+  return run_solve(constraints, warm_start, {}, follower);
+}
+
+void GpuCorotationalSolver::record_follower(gpu::Batch& batch, SolveFollower& follower) {
+  if (!positions_kernel_)
+    positions_kernel_ = std::make_unique<gpu::ComputePipeline>(
+        context_, gpu::PipelineDesc{shaders::fem_positions(), FEM_POSITIONS_BUFFER_COUNT, sizeof(FemPush),
+                                    options_.workgroup_size});
+  FemPush push{};
+  push.vertex_count = static_cast<std::uint32_t>(mesh_.vertices.size());
+  if (follower.solved_positions().size_bytes() < 4 * sizeof(double) * push.vertex_count)
+    throw std::logic_error("fem gpu: the follower's buffer holds fewer than the mesh's vertices");
+  batch.dispatch_1d(*positions_kernel_,
+                    {buffers_[FEM_BINDING_X_REF], buffers_[FEM_BINDING_U], follower.solved_positions()}, push,
+                    push.vertex_count, "fem_positions");
+  follower.record_after_solve(batch);
+}
+
+SolveResult GpuCorotationalSolver::run_solve(std::span<const PositionConstraint> constraints,
+                                             std::span<const Vec3> warm_start, std::span<const NodalForce> forces,
+                                             SolveFollower* follower) {
   const auto start = std::chrono::steady_clock::now();
   const std::size_t n = mesh_.vertices.size();
   if (const auto problems = validate(mesh_, constraints, forces); !problems.empty()) {
@@ -289,7 +318,8 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
   double gpu_ms = 0.0;
   std::array<std::uint32_t, FEM_STATE_WORDS> state{};
   std::vector<Vec4f> correction(n);
-  int plan = last_iterations_ > 0 ? last_iterations_ + last_iterations_ / 4 + 8 : 64;
+  const int recent = std::max(recent_iterations_[0], recent_iterations_[1]);
+  int plan = recent > 0 ? recent + recent / 4 + 8 : 64;
   for (int planned = 0; state[FEM_STATE_DONE] == FEM_DONE_NOT; plan = std::min(2 * plan, options_.iterations_per_submit)) {
     gpu::Batch batch(context_);
     const bool first = result.outer_iterations == 0;
@@ -308,14 +338,18 @@ SolveResult GpuCorotationalSolver::solve(std::span<const PositionConstraint> con
     planned += iterations;
     batch.download(buffers_[FEM_BINDING_STATE], std::as_writable_bytes(std::span(state)));
     batch.download(buffers_[FEM_BINDING_U], correction);
-    gpu_ms += batch.submit().total_gpu_ms();
+    if (follower) record_follower(batch, *follower);
+    const gpu::BatchTimings timings = batch.submit();
+    for (const gpu::DispatchTiming& d : timings.dispatches)
+      if (d.label.rfind("fem_", 0) == 0) gpu_ms += d.gpu_ms();
+    if (follower) follower->ran(timings);
     ++result.outer_iterations;
     if (state[FEM_STATE_DONE] == FEM_DONE_NOT && planned >= options_.max_iterations) {
       throw std::logic_error("fem gpu: the device did not stop at the iteration cap");
     }
   }
   result.linear_iterations = static_cast<int>(state[FEM_STATE_ITERATIONS]);
-  last_iterations_ = result.linear_iterations;
+  recent_iterations_ = {recent_iterations_[1], result.linear_iterations};
   result.relative_residual = std::sqrt(double{state_float(state, FEM_STATE_RR)}) / load_norm_;
   switch (state[FEM_STATE_DONE]) {
     case FEM_DONE_RESIDUAL:

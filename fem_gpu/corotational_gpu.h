@@ -23,6 +23,7 @@
 
 namespace sb::gpu {
 class Batch;
+struct BatchTimings;
 class Context;
 }  // namespace sb::gpu
 
@@ -37,9 +38,9 @@ struct GpuSolveOptions {
   // 5e-5 up to 0.021 mm, 2e-5 0.015 mm; fem_gpu/README.md, "GPU solver").
   double tolerance = 5e-5;
   // Most iterations recorded in one submission; the host submits again only while the device has
-  // not stopped. The first submission plans for the last solve's count and a quarter more (64
-  // for a solver's first solve), each further one twice the one before: the steps after the
-  // stop return at once, but each still costs a dispatch.
+  // not stopped. The first submission plans for the larger of the last two solves' counts and a
+  // quarter more (64 for a solver's first solve), each further one twice the one before: the
+  // steps after the stop return at once, but each still costs a dispatch.
   int iterations_per_submit = 256;
   // The block-Jacobi blocks are rebuilt from the rotations of the moment every this many
   // iterations (the rotations are refreshed every iteration).
@@ -72,6 +73,19 @@ struct GpuSolveOptions {
   int stall_iterations = 4;
 };
 
+// A stage recorded after the solve's iterations in each of its submissions, reading the shape
+// the device reached there (the last submission's is the solve's result): the solve and what
+// follows it make one submission, not two.
+class SolveFollower {
+ public:
+  virtual ~SolveFollower() = default;
+  // Where the solve writes its shape for the follower: dvec4 per vertex (w 0), x_ref + u.
+  virtual gpu::Buffer& solved_positions() = 0;
+  virtual void record_after_solve(gpu::Batch& batch) = 0;
+  // Once each submission ran: its dispatches' timings (the follower's by its own labels).
+  virtual void ran(const gpu::BatchTimings& timings) = 0;
+};
+
 class GpuCorotationalSolver final : public BendSolver {
  public:
   // Uploads the mesh's rest data once. Throws FemError if validate(mesh) reports problems, or
@@ -84,6 +98,10 @@ class GpuCorotationalSolver final : public BendSolver {
   // `linear_iterations` the PCG iterations.
   SolveResult solve(std::span<const PositionConstraint> constraints, std::span<const Vec3> warm_start = {},
                     std::span<const NodalForce> forces = {}) override;
+  // solve(), with `follower` recorded after the iterations of each submission. gpu_milliseconds
+  // holds the solve's dispatches only.
+  SolveResult solve_followed(std::span<const PositionConstraint> constraints, std::span<const Vec3> warm_start,
+                             SolveFollower* follower);
   std::string name() const override;
 
   const GpuSolveOptions& options() const { return options_; }
@@ -104,6 +122,10 @@ class GpuCorotationalSolver final : public BendSolver {
   void upload_coarse(gpu::Batch& batch, std::span<const Vec3> positions);
   // x_ref + u, in double.
   std::vector<Vec3> positions_of(std::span<const std::array<float, 4>> correction) const;
+  SolveResult run_solve(std::span<const PositionConstraint> constraints, std::span<const Vec3> warm_start,
+                        std::span<const NodalForce> forces, SolveFollower* follower);
+  // The shape into the follower's buffer, then the follower's own work.
+  void record_follower(gpu::Batch& batch, SolveFollower& follower);
   // `iterations` PCG iterations (after the warm start's residual when `start`).
   void record_iterations(gpu::Batch& batch, bool start, int first_iteration, int iterations);
 
@@ -116,7 +138,9 @@ class GpuCorotationalSolver final : public BendSolver {
   std::vector<Eigen::Matrix3d> constraint_matrix_;  // W per vertex, current solve
   std::vector<Vec3> load_;                          // W t + f per vertex
   std::vector<Vec3> reference_;                     // x_ref as uploaded (float values)
-  int last_iterations_ = 0;                         // the last solve's, to plan the next
+  // The last two solves' iterations, to plan the next: the pipeline's passes alternate, the
+  // first needing more than the second.
+  std::array<int, 2> recent_iterations_{};
   Eigen::Quaterniond start_rotation_ = Eigen::Quaterniond::Identity();  // the warm start's rigid rotation
   CoarseLevel coarse_;  // empty: block Jacobi alone
   std::vector<Vec3> coarse_positions_;              // the shape of its last factorization
@@ -126,6 +150,8 @@ class GpuCorotationalSolver final : public BendSolver {
   // fem_vertex, fem_coarse, fem_reduce.
   struct Kernels;
   std::unique_ptr<Kernels> kernels_;
+  // fem_positions, made at the first followed solve (it needs shaderFloat64).
+  std::unique_ptr<gpu::ComputePipeline> positions_kernel_;
   // In FEM_BINDING_* order (compute_shaders/fem.h).
   std::vector<gpu::Buffer> buffers_;
 };

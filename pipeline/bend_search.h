@@ -76,19 +76,29 @@ class GpuBendSearch final : public IcpFollower {
   void record_after_icp(gpu::Batch& batch, GpuSurface& shape, gpu::Buffer& state, std::uint32_t pose_offset) override;
   void ran(const gpu::BatchTimings& timings) override;
   BendSearchResult result(const RigidPose& pose);
+  // After record_after_icp, into the same batch: the shape result() will give, dvec4 per vertex
+  // (w 0) into `chosen`, for a stage that goes on from it on the device.
+  void record_shape(gpu::Batch& batch, gpu::Buffer& chosen);
+  // run()'s shape as record_shape made it on the device (the parity tests).
+  const std::vector<Vec3>& device_shape() const { return device_shape_; }
 
  private:
   struct Buffers;
   gpu::Context& context_;
   const StickTemplate& stick_;
   BendSearchOptions options_;
-  gpu::ComputePipeline grid_, search_, fit_;
+  gpu::ComputePipeline grid_, search_, fit_, shape_kernel_;
   std::unique_ptr<Buffers> buffers_;
   // The frame followed: its shape, the straight template onto it, the candidates' fits as read back.
   const std::vector<Vec3>* shape_ = nullptr;
   DeviceCloud* cloud_ = nullptr;
   RigidPose straight_pose_;
   std::vector<double> fits_;
+  // ICP's shape and pose on the device, as record_after_icp was given them.
+  GpuSurface* shape_on_device_ = nullptr;
+  gpu::Buffer* pose_on_device_ = nullptr;
+  std::uint32_t pose_offset_ = 0;
+  std::vector<Vec3> device_shape_;
   bool recorded_ = false, done_ = false;
   double host_ms_ = 0;
   std::optional<double> gpu_ms_;

@@ -42,7 +42,7 @@ struct GpuBendSearch::Buffers {
   std::optional<gpu::Buffer> parameters, cursors, starts, bucket_points, prepared, fits, partials;
   // run()'s own shape, pose and cloud on the device
   std::optional<GpuSurface> surface;
-  std::optional<gpu::Buffer> pose;
+  std::optional<gpu::Buffer> pose, chosen;
   std::optional<DeviceCloud> cloud;
   Buffers(gpu::Context& context, const StickTemplate& stick)
       : straight(context, std::max<std::size_t>(1, stick.surface.vertices.size()) * 4 * sizeof(double)),
@@ -56,6 +56,7 @@ GpuBendSearch::GpuBendSearch(gpu::Context& context, const StickTemplate& stick, 
       grid_(context, {shaders::bend_grid(), 5, sizeof(BendSearchPush), BEND_WORKGROUP}),
       search_(context, {shaders::bend_search(), 14, sizeof(BendSearchPush), BEND_WORKGROUP}),
       fit_(context, {shaders::bend_search_fit(), 3, sizeof(BendSearchPush), BEND_WORKGROUP}),
+      shape_kernel_(context, {shaders::bend_shape(), BEND_SHAPE_BINDING_COUNT, sizeof(BendSearchPush), BEND_WORKGROUP}),
       buffers_(std::make_unique<Buffers>(context, stick)) {
   if (options_.scales.size() + 1 > BEND_MAX_CANDIDATES)
     throw std::invalid_argument("bend search on the GPU: at most " + std::to_string(BEND_MAX_CANDIDATES - 1) + " scales");
@@ -75,6 +76,8 @@ GpuBendSearch::~GpuBendSearch() = default;
 void GpuBendSearch::follow(const std::vector<Vec3>& shape, DeviceCloud& cloud) {
   shape_ = &shape;
   cloud_ = &cloud;
+  shape_on_device_ = nullptr;
+  pose_on_device_ = nullptr;
   recorded_ = done_ = false;
 }
 
@@ -83,6 +86,9 @@ void GpuBendSearch::record_after_icp(gpu::Batch& batch, GpuSurface& shape_on_dev
   const auto start = Clock::now();
   if (!shape_ || !cloud_) throw std::logic_error("GpuBendSearch: follow() a frame first");
   recorded_ = false;
+  shape_on_device_ = &shape_on_device;
+  pose_on_device_ = &pose;
+  pose_offset_ = pose_offset;
   const std::vector<Vec3>& shape = *shape_;
   const std::size_t shaft_count = stick_.labels.shaft_vertices.size();
   if (options_.scales.empty() || options_.reaches.empty() || shape.size() != stick_.surface.vertices.size() ||
@@ -209,6 +215,21 @@ BendSearchResult GpuBendSearch::result(const RigidPose& pose) {
   return out;
 }
 
+void GpuBendSearch::record_shape(gpu::Batch& batch, gpu::Buffer& chosen) {
+  if (!shape_on_device_ || !pose_on_device_) throw std::logic_error("GpuBendSearch: record_shape() before record_after_icp()");
+  const std::size_t n = shape_on_device_->vertex_count();
+  if (chosen.size_bytes() < 4 * n * sizeof(double)) throw std::logic_error("GpuBendSearch: the chosen shape's buffer is too small");
+  Buffers& b = *buffers_;
+  BendSearchPush push{};
+  push.vertex_count = static_cast<std::uint32_t>(n);
+  push.candidate_count = recorded_ ? static_cast<std::uint32_t>(candidate_scales(options_).size()) : 0u;
+  push.pose_offset = pose_offset_;
+  gpu::Buffer& parameters = gpu::ensure_capacity(context_, b.parameters, BEND_PARAMETER_DOUBLES * sizeof(double));
+  gpu::Buffer& fits = gpu::ensure_capacity(context_, b.fits, BEND_FIT_DOUBLES * sizeof(double));
+  batch.dispatch_1d(shape_kernel_, {shape_on_device_->vertices(), b.straight, parameters, *pose_on_device_, fits, chosen},
+                    push, push.vertex_count, "bend_shape");
+}
+
 BendSearchResult GpuBendSearch::run(const std::vector<Vec3>& shape, const RigidPose& pose, const std::vector<Vec3>& cloud) {
   const auto start = Clock::now();
   Buffers& b = *buffers_;
@@ -224,7 +245,15 @@ BendSearchResult GpuBendSearch::run(const std::vector<Vec3>& shape, const RigidP
     batch.upload<double>(pose_buffer, pose_values);
     record_after_icp(batch, *b.surface, pose_buffer, 0);
   }
+  std::vector<double> chosen(4 * shape.size());
+  if (shape_on_device_ == &*b.surface && !shape.empty()) {
+    gpu::Buffer& chosen_buffer = gpu::ensure_capacity(context_, b.chosen, chosen.size() * sizeof(double));
+    record_shape(batch, chosen_buffer);
+    batch.download(chosen_buffer, chosen);
+  }
   ran(batch.submit());
+  device_shape_.clear();
+  for (std::size_t i = 0; i + 3 < chosen.size(); i += 4) device_shape_.emplace_back(chosen[i], chosen[i + 1], chosen[i + 2]);
   BendSearchResult out = result(pose);
   out.wall_ms = ms_since(start);
   return out;

@@ -10,8 +10,10 @@
 #include "fem_gpu/corotational_gpu.h"
 #include "geometry/stats.h"
 #include "pipeline/shaft_offsets.h"
+#include "pipeline/shaft_offsets_gpu.h"
 #include "reconstruction/coverage.h"
 #include "reconstruction/device_cloud.h"
+#include "runtime/batch.h"
 #include "runtime/context.h"
 
 namespace sb {
@@ -41,6 +43,127 @@ double facing_share_covered(const StickTemplate& stick, const CloudCoverage& cov
   return static_cast<double>(coverage.covered(shape, facing, 0.005)) / static_cast<double>(facing.size());
 }
 
+// The final alignment recorded after the GPU bend step's iterations, in its submission: ICP of
+// the shape the bend step leaves on the device, written straight into ICP's surface, onto the
+// kept cloud. The shape is the one the solve returns (x_ref + u in double, as the host sums it),
+// so the result is what ICP would give on it in a submission of its own.
+class FinalAlignmentAfterBend final : public fem::SolveFollower {
+ public:
+  FinalAlignmentAfterBend(GpuIcp& icp, const TriangleMesh& surface, const std::vector<Vec3>& cloud)
+      : icp_(icp), cloud_(cloud) {
+    icp_.surface().set_topology(surface);
+  }
+  gpu::Buffer& solved_positions() override { return icp_.surface().vertices(); }
+  void record_after_solve(gpu::Batch& batch) override {
+    const auto start = Clock::now();
+    recorded_ = icp_.record(batch, cloud_, RigidPose{}, nullptr);
+    host_ms_ += ms_since(start);
+  }
+  void ran(const gpu::BatchTimings& timings) override {
+    const auto start = Clock::now();
+    result_ = icp_.finish(recorded_, timings);
+    host_ms_ += ms_since(start);
+  }
+  // After the last submission: ICP on the solve's shape, its wall time the host's here (its
+  // device time is in the bend step's wall time).
+  IcpResult result() const {
+    IcpResult r = result_;
+    r.wall_ms = host_ms_;
+    return r;
+  }
+
+ private:
+  GpuIcp& icp_;
+  const std::vector<Vec3>& cloud_;
+  GpuIcp::Recorded recorded_;
+  IcpResult result_;
+  double host_ms_ = 0;
+};
+
+// A pass's second pruning, medial axis and curve RANSAC recorded into another stage's
+// submission, on the shape that stage leaves in the medial stage's surface (shape()), with the
+// shaft offsets made there from it (GpuShaftOffsets).
+class PassOnDevice {
+ public:
+  // What the pass gives the frame: the line's offsets (zero off it, what stick_targets reads)
+  // and the stage's result, its pruning's wall time the host's here.
+  using Made = std::pair<std::vector<Vec3>, MedialStageResult>;
+
+  PassOnDevice(GpuMedialAxis& medial, GpuShaftOffsets& offsets, const TriangleMesh& surface, const PointCloud& cloud,
+               DeviceCloud* resident)
+      : medial_(medial), offsets_(offsets), cloud_(cloud), resident_(resident) {
+    medial_.set_shape_on_device(surface);
+  }
+  gpu::Buffer& shape() { return medial_.shape_positions(); }
+  void record(gpu::Batch& batch) {
+    const auto start = Clock::now();
+    offsets_.record(batch, medial_.shape_positions(), medial_.shape_offsets());
+    recorded_ = medial_.record(batch, cloud_, resident_);
+    host_ms_ += ms_since(start);
+  }
+  void ran(const gpu::BatchTimings& timings) {
+    const auto start = Clock::now();
+    result_ = medial_.finish(recorded_, timings);
+    for (const gpu::DispatchTiming& d : timings.dispatches)  // the offsets are the medial axis's
+      if (timings.gpu_timestamps && d.label.rfind("shaft_offsets", 0) == 0)
+        result_.medial_gpu_ms = result_.medial_gpu_ms.value_or(0) + d.gpu_ms();
+    line_offsets_ = offsets_.line_offsets();
+    host_ms_ += ms_since(start);
+  }
+  // After the last submission; nullopt where the device left offsets to the host.
+  std::optional<Made> made() const {
+    if (!line_offsets_) return std::nullopt;
+    MedialStageResult r = result_;
+    r.prune.wall_ms = host_ms_;
+    return std::make_pair(*line_offsets_, std::move(r));
+  }
+
+ private:
+  GpuMedialAxis& medial_;
+  GpuShaftOffsets& offsets_;
+  const PointCloud& cloud_;
+  DeviceCloud* resident_;
+  GpuMedialAxis::Recorded recorded_;
+  MedialStageResult result_;
+  std::optional<std::vector<Vec3>> line_offsets_;
+  double host_ms_ = 0;
+};
+
+// The first pass after ICP and its bend search, in ICP's submission: the shape the search
+// chose, written into the medial stage's surface (bend_shape.comp).
+class FirstPassAfterIcp final : public IcpFollower {
+ public:
+  FirstPassAfterIcp(GpuBendSearch& search, PassOnDevice pass) : search_(search), pass_(std::move(pass)) {}
+  void record_after_icp(gpu::Batch& batch, GpuSurface& shape, gpu::Buffer& state, std::uint32_t pose_offset) override {
+    search_.record_after_icp(batch, shape, state, pose_offset);
+    search_.record_shape(batch, pass_.shape());
+    pass_.record(batch);
+  }
+  void ran(const gpu::BatchTimings& timings) override {
+    search_.ran(timings);
+    pass_.ran(timings);
+  }
+  std::optional<PassOnDevice::Made> made() const { return pass_.made(); }
+
+ private:
+  GpuBendSearch& search_;
+  PassOnDevice pass_;
+};
+
+// The next pass after the GPU bend step's iterations, in its submission: the bent shape
+// written straight into the medial stage's surface (fem_positions.comp).
+class NextPassAfterBend final : public fem::SolveFollower {
+ public:
+  explicit NextPassAfterBend(PassOnDevice pass) : pass_(std::move(pass)) {}
+  gpu::Buffer& solved_positions() override { return pass_.shape(); }
+  void record_after_solve(gpu::Batch& batch) override { pass_.record(batch); }
+  void ran(const gpu::BatchTimings& timings) override { pass_.ran(timings); }
+  std::optional<PassOnDevice::Made> made() const { return pass_.made(); }
+
+ private:
+  PassOnDevice pass_;
+};
+
 }  // namespace
 
 struct FramePipeline::Stages {
@@ -55,9 +178,13 @@ struct FramePipeline::Stages {
   // The gpu backend's bend search, in ICP's submission (from the pose ICP ends on, on the device).
   std::unique_ptr<GpuBendSearch> gpu_bend_search;
   std::unique_ptr<MedialAxisStage> medial;  // the second pruning and the medial axis
+  GpuMedialAxis* gpu_medial = nullptr;
+  // A pass's offsets made in the submission before it (ICP's, the GPU bend step's).
+  std::unique_ptr<GpuShaftOffsets> gpu_offsets;
   std::unique_ptr<CurveRansacStage> curve;
   std::unique_ptr<fem::BendSolver> bend;
   std::unique_ptr<fem::BendSolver> bend_fallback;  // the CPU reference, behind the GPU solver
+  fem::GpuCorotationalSolver* gpu_bend = nullptr;   // bend, where it is the GPU solver
   // The gpu backend's moving cloud on the device, which ICP and the second prunings read; the
   // GPU SGM writes it there, gated by the GPU motion mask (then both are set here too).
   std::unique_ptr<DeviceCloud> moving_points;
@@ -106,8 +233,12 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
     s.gpu_bend_search = std::make_unique<GpuBendSearch>(*context, stick, options_.bend_search);
     // The curve's RANSAC scored in the same submission as the medial axis; s.curve then refits.
     auto curve = std::make_unique<GpuCurveRansac>(*context, options_.curve);
-    s.medial = std::make_unique<GpuMedialAxis>(*context, MedialShape{s.axial.s, s.axis.length}, options_.prune,
-                                               options_.medial, curve.get());
+    auto medial = std::make_unique<GpuMedialAxis>(*context, MedialShape{s.axial.s, s.axis.length}, options_.prune,
+                                                  options_.medial, curve.get());
+    s.gpu_medial = medial.get();
+    s.medial = std::move(medial);
+    s.gpu_offsets = std::make_unique<GpuShaftOffsets>(*context, stick.volume, s.axial, s.axis.direction,
+                                                      stick.labels.constraint_line);
     s.curve = std::move(curve);
   } else {
     s.icp = std::make_unique<CpuIcp>(options_.icp);
@@ -122,7 +253,9 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
                                                      context->device().type != "cpu"));
   auto cpu_bend = std::make_unique<fem::CpuBendSolver>(stick.volume, options_.material, options_.fem);
   if (gpu_bend) {
-    s.bend = std::make_unique<fem::GpuCorotationalSolver>(*context, stick.volume, options_.material, options_.gpu_fem);
+    auto bend = std::make_unique<fem::GpuCorotationalSolver>(*context, stick.volume, options_.material, options_.gpu_fem);
+    s.gpu_bend = bend.get();
+    s.bend = std::move(bend);
     s.bend_fallback = std::move(cpu_bend);
   } else {
     s.bend = std::move(cpu_bend);
@@ -267,6 +400,8 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   // moved rigidly onto this frame's cloud, then bent more or less where the cloud covers that
   // better.
   std::vector<Vec3> predicted;
+  // The next pass's pruning to curve where a stage before it recorded it in its submission.
+  std::optional<PassOnDevice::Made> made_on_device;
   if (track.shape.empty()) {
     const auto align_start = Clock::now();
     const GlobalAlignmentResult g = align_global(stick_.surface, s.axis, moving.cloud, options_.global);
@@ -286,11 +421,18 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.icp_rmse = g.rmse;
   } else {
     s.icp->set_surface(with_positions(stick_.surface, track.shape));
-    if (s.gpu_bend_search) s.gpu_bend_search->follow(track.shape, *s.moving_points);
-    // On the gpu backend ICP's wall time holds the bend search's device work too (one submission).
-    const IcpResult icp = s.gpu_bend_search ? s.gpu_icp->run_followed(moving.cloud.points, track.motion,
-                                                                      s.moving_points.get(), s.gpu_bend_search.get())
-                                            : s.icp->run(moving.cloud.points, track.motion, s.moving_points.get());
+    // On the gpu backend ICP's submission holds the bend search and the first pass's pruning to
+    // curve too (its wall time their device work).
+    std::optional<FirstPassAfterIcp> first_pass;
+    IcpFollower* follower = nullptr;
+    if (s.gpu_bend_search) {
+      s.gpu_bend_search->follow(track.shape, *s.moving_points);
+      follower = &first_pass.emplace(*s.gpu_bend_search, PassOnDevice(*s.gpu_medial, *s.gpu_offsets, stick_.surface,
+                                                                      moving.cloud, s.moving_points.get()));
+    }
+    const IcpResult icp = follower ? s.gpu_icp->run_followed(moving.cloud.points, track.motion, s.moving_points.get(), follower)
+                                   : s.icp->run(moving.cloud.points, track.motion, s.moving_points.get());
+    if (first_pass) made_on_device = first_pass->made();
     r.ms["icp"] = icp.wall_ms;
     gpu_time("icp", icp.gpu_ms);
     r.icp_fitness = icp.fitness;
@@ -316,17 +458,29 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
   }
 
   std::vector<Vec3> before_last_pass;
-  for (int pass = 0; pass < std::max(1, options_.passes); ++pass) {
+  // With the GPU bend step the final alignment follows the last pass's bend in its submission.
+  std::optional<FinalAlignmentAfterBend> aligned_after_bend;
+  // And each pass before the last, the next pass's pruning to curve in its submission.
+  std::optional<NextPassAfterBend> next_pass;
+  const int passes = std::max(1, options_.passes);
+  for (int pass = 0; pass < passes; ++pass) {
     before_last_pass = predicted;
     // Second pruning: keep what lies on the predicted shape (drops gloves, arms, puck). Then the
     // medial axis: each kept point's plane through the axis, from its surface point's normal and
     // offset on the predicted shape, and the slices' points of those planes.
-    const auto offsets_start = Clock::now();
-    const std::vector<Vec3> offsets =
-        deformed_offsets(s.axial, swing_rotations(stick_.volume, predicted, s.axis.direction));
-    r.ms["medial_axis"] += ms_since(offsets_start);
-    s.medial->set_shape(with_positions(stick_.surface, predicted), offsets);
-    MedialStageResult near = s.medial->run(moving.cloud, s.moving_points.get());
+    std::vector<Vec3> offsets;  // per vertex; made on the device, only the line's
+    MedialStageResult near;
+    if (made_on_device) {
+      offsets = std::move(made_on_device->first);
+      near = std::move(made_on_device->second);
+    } else {
+      const auto offsets_start = Clock::now();
+      offsets = deformed_offsets(s.axial, swing_rotations(stick_.volume, predicted, s.axis.direction));
+      r.ms["medial_axis"] += ms_since(offsets_start);
+      s.medial->set_shape(with_positions(stick_.surface, predicted), offsets);
+      near = s.medial->run(moving.cloud, s.moving_points.get());
+    }
+    made_on_device.reset();
     r.ms["prune"] += near.prune.wall_ms;
     gpu_time("prune", near.prune.gpu_ms);
     r.kept_points = near.prune.cloud.size();
@@ -350,12 +504,21 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     const fem::StickTargets targets = stick_targets(r.curve, s.axial, offsets, stick_.labels.constraint_line,
                                                     s.blade_constraint_vertices, predicted);
     const std::vector<fem::PositionConstraint> constraints = fem::make_stick_constraints(targets, options_.weights);
-    fem::SolveResult bent = s.bend->solve(constraints, predicted);
+    fem::SolveFollower* follower = nullptr;
+    if (pass + 1 < passes && s.gpu_bend && s.gpu_medial && s.gpu_offsets)
+      follower = &next_pass.emplace(
+          PassOnDevice(*s.gpu_medial, *s.gpu_offsets, stick_.surface, moving.cloud, s.moving_points.get()));
+    else if (pass + 1 == passes && options_.final_alignment && s.gpu_bend && s.gpu_icp)
+      follower = &aligned_after_bend.emplace(*s.gpu_icp, stick_.surface, near.prune.cloud.points);
+    fem::SolveResult bent = follower ? s.gpu_bend->solve_followed(constraints, predicted, follower)
+                                     : s.bend->solve(constraints, predicted);
     r.ms["fem"] += bent.milliseconds;
     gpu_time("fem", bent.gpu_milliseconds);
     r.fem_iterations += bent.outer_iterations;
     r.fem_linear_iterations += bent.linear_iterations;
     if (!bent.converged && s.bend_fallback) {
+      aligned_after_bend.reset();  // they followed the shape the fallback replaces
+      next_pass.reset();
       bent = s.bend_fallback->solve(constraints, predicted);
       r.ms["fem"] += bent.milliseconds;
       ++r.fem_cpu_fallbacks;
@@ -363,6 +526,8 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.fem_residual = bent.gpu_milliseconds ? bent.relative_residual : bent.last_update_m;
     r.fem_converged = bent.converged;
     if (!bent.converged) return fail("fem", bent.message);
+    if (next_pass) made_on_device = next_pass->made();
+    next_pass.reset();
     double line_sum = 0;  // the line's constraints come first, in its order
     for (std::size_t i = 0; i < targets.line_vertices.size(); ++i)
       line_sum += (bent.positions[static_cast<std::size_t>(constraints[i].vertex)] - constraints[i].target).squaredNorm();
@@ -378,8 +543,8 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
 
   // Final alignment: the bent shape moved rigidly onto the kept cloud.
   if (options_.final_alignment) {
-    s.icp->set_surface(with_positions(stick_.surface, r.positions));
-    const IcpResult fin = s.icp->run(r.cloud.points, RigidPose{});
+    if (!aligned_after_bend) s.icp->set_surface(with_positions(stick_.surface, r.positions));
+    const IcpResult fin = aligned_after_bend ? aligned_after_bend->result() : s.icp->run(r.cloud.points, RigidPose{});
     r.ms["final_alignment"] = fin.wall_ms;
     gpu_time("final_alignment", fin.gpu_ms);
     r.final_fitness = fin.fitness;

@@ -79,6 +79,12 @@ inline constexpr Tolerance kBendSearchScore{"bend_search_score", "vertices", 1e-
 inline constexpr Tolerance kBendSearchShape{"bend_search_shape", "mm", 1e-6, 0,
                                             "the same rigid fits to rounding: a nanometre (1.3e-10 mm measured)"};
 
+// The shaft offsets of a bent shape (swing rotations, then the rest offsets turned): the same
+// sums in the same order and the same Newton polar iteration in double; fused multiply-adds on
+// the device round otherwise. A nanometre on offsets of about 15 mm.
+inline constexpr Tolerance kShaftOffsets{"shaft_offsets", "mm", 1e-6, 0,
+                                         "the same sums, order and polar iteration in double: a nanometre"};
+
 // End to end, each backend on its own track (issue 15's parity): identical tracks are not asked
 // for, and single frames part where RANSAC's near-equal consensus sets or a near-tie in a search
 // go another way (up to 5.5 degrees at the demo shot's spring-back). So the shot's maximum A-B

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -120,6 +121,22 @@ class GpuIcp final : public IcpStage {
   // ICP fails: the follower's result is then for a pose the caller does not use).
   IcpResult run_followed(const std::vector<Vec3>& cloud, const RigidPose& initial, DeviceCloud* resident,
                          IcpFollower* follower);
+
+  // ICP recorded into a submission that another stage makes (record), and its result once that
+  // submission ran (finish): run_followed() is the two around a batch of its own.
+  struct Recorded {
+    IcpResult result;           // final already where nothing was recorded (the input failed)
+    bool recorded = false;
+    std::vector<double> state;  // ICP_STATE_DOUBLES, filled when the batch ran
+    RigidPose initial;
+    std::chrono::steady_clock::time_point start;  // wall_ms counts from here
+  };
+  Recorded record(gpu::Batch& batch, const std::vector<Vec3>& cloud, const RigidPose& initial, DeviceCloud* resident,
+                  IcpFollower* follower = nullptr);
+  IcpResult finish(Recorded& recorded, const gpu::BatchTimings& timings, IcpFollower* follower = nullptr);
+  // The surface ICP matches against (set_surface's), e.g. for positions another stage writes on
+  // the device (GpuSurface::set_topology).
+  GpuSurface& surface() { return surface_; }
 
  private:
   gpu::Context& context_;

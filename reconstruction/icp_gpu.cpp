@@ -26,11 +26,22 @@ IcpResult GpuIcp::run(const std::vector<Vec3>& input, const RigidPose& initial, 
 
 IcpResult GpuIcp::run_followed(const std::vector<Vec3>& input, const RigidPose& initial, DeviceCloud* resident,
                                IcpFollower* follower) {
-  const auto start = Clock::now();
-  detail::IcpStart started = detail::icp_start(input, initial, options(), start);
-  if (!started.result.failure.empty()) return started.result;
+  gpu::Batch batch(context_);
+  Recorded recorded = record(batch, input, initial, resident, follower);
+  if (!recorded.recorded) return recorded.result;
+  const gpu::BatchTimings timings = batch.submit();
+  return finish(recorded, timings, follower);
+}
+
+GpuIcp::Recorded GpuIcp::record(gpu::Batch& batch, const std::vector<Vec3>& input, const RigidPose& initial,
+                                DeviceCloud* resident, IcpFollower* follower) {
+  Recorded recorded;
+  recorded.start = Clock::now();
+  recorded.initial = initial;
+  detail::IcpStart started = detail::icp_start(input, initial, options(), recorded.start);
+  recorded.result = std::move(started.result);
+  if (!recorded.result.failure.empty()) return recorded;
   const std::vector<Vec3>& cloud = started.cloud;
-  IcpResult& result = started.result;
   if (surface_.vertex_count() == 0) throw std::logic_error("GpuIcp: set_surface first");
   const IcpOptions& o = options();
   if (cloud.size() >= std::numeric_limits<std::int32_t>::max() / 2) throw std::invalid_argument("gpu icp: too many points");
@@ -38,7 +49,8 @@ IcpResult GpuIcp::run_followed(const std::vector<Vec3>& input, const RigidPose& 
   // The resident copy holds every input point: it is this cloud only where none was left out.
   if (resident && resident->size() != input.size()) throw std::logic_error("GpuIcp: the resident cloud is another cloud");
   const bool bind_resident = resident && cloud.size() == input.size();
-  std::vector<double> state(ICP_STATE_DOUBLES, 0.0);
+  std::vector<double>& state = recorded.state;
+  state.assign(ICP_STATE_DOUBLES, 0.0);
   const std::vector<double> pose = detail::pose_doubles(initial);
   std::copy(pose.begin(), pose.end(), state.begin() + ICP_STATE_POSE);
   state[ICP_STATE_STATUS] = ICP_RUNNING;
@@ -52,7 +64,6 @@ IcpResult GpuIcp::run_followed(const std::vector<Vec3>& input, const RigidPose& 
   gpu::Buffer& partial_buffer = gpu::ensure_capacity(context_, partials_, std::size_t{groups} * ICP_TERMS * sizeof(double));
 
   // Every iteration recorded; those after convergence (or a failure) leave the state as it is.
-  gpu::Batch batch(context_);
   surface_.upload_positions(batch);
   if (bind_resident)
     resident->upload(batch);
@@ -73,25 +84,35 @@ IcpResult GpuIcp::run_followed(const std::vector<Vec3>& input, const RigidPose& 
   for (int it = 0; it < o.max_iterations; ++it) step(ICP_MODE_ITERATE, "icp_iteration");
   step(ICP_MODE_FINAL, "icp_final");
   if (follower) follower->record_after_icp(batch, surface_, state_buffer, ICP_STATE_POSE);
-  const gpu::BatchTimings timings = batch.download(state_buffer, state).submit();
+  batch.download(state_buffer, state);
+  recorded.recorded = true;
+  return recorded;
+}
+
+IcpResult GpuIcp::finish(Recorded& recorded, const gpu::BatchTimings& timings, IcpFollower* follower) {
+  if (!recorded.recorded) return recorded.result;
+  IcpResult result = recorded.result;
+  const std::vector<double>& state = recorded.state;
   if (timings.gpu_timestamps)
     for (const gpu::DispatchTiming& d : timings.dispatches)
       if (d.label.rfind("icp_", 0) == 0) result.gpu_ms = result.gpu_ms.value_or(0) + d.gpu_ms();
   if (follower) follower->ran(timings);
 
+  const RigidPose& initial = recorded.initial;
   result.iterations = static_cast<int>(state[ICP_STATE_ITERATIONS]);
   const auto status = static_cast<std::uint32_t>(state[ICP_STATE_STATUS]);
   if (status == ICP_FAILED_FEW_INLIERS)
-    return detail::icp_failed(result, initial, "no correspondences within " + std::to_string(o.max_distance) + " m",
-                              start);
-  if (status == ICP_FAILED_DEGENERATE) return detail::icp_failed(result, initial, "degenerate normal equations", start);
+    return detail::icp_failed(result, initial, "no correspondences within " + std::to_string(options().max_distance) + " m",
+                              recorded.start);
+  if (status == ICP_FAILED_DEGENERATE)
+    return detail::icp_failed(result, initial, "degenerate normal equations", recorded.start);
   result.converged = status == ICP_CONVERGED;
   result.pose = detail::pose_from_doubles(state, ICP_STATE_POSE);
   IcpSums sums;
   sums.weight = state[ICP_STATE_SUMS + ICP_TERM_WEIGHT];
   sums.inliers = state[ICP_STATE_SUMS + ICP_TERM_INLIERS];
   sums.inlier_squared = state[ICP_STATE_SUMS + ICP_TERM_INLIER_SQUARED];
-  return detail::icp_finished(result, sums, o, initial, start);
+  return detail::icp_finished(result, sums, options(), initial, recorded.start);
 }
 
 }  // namespace sb

@@ -9,6 +9,7 @@
 // wide a spread of plane residuals (a glove, a stray blob) are dropped.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <optional>
 #include <string>
@@ -23,8 +24,10 @@
 namespace sb {
 
 namespace gpu {
+class Batch;
+struct BatchTimings;
 class Context;
-}
+}  // namespace gpu
 
 // The shaft axis in the template frame (from TemplateLabels: butt_end, axis_direction,
 // shaft_length).
@@ -161,12 +164,32 @@ class GpuMedialAxis final : public MedialAxisStage {
   void set_shape(const TriangleMesh& shape, const std::vector<Vec3>& offsets) override;
   MedialStageResult run(const PointCloud& cloud, DeviceCloud* resident = nullptr) override;
 
+  // The shape's topology only: its positions (shape_positions()) and offsets (shape_offsets(),
+  // dvec4 per vertex: offset, axial s) are written on the device, by a stage recorded before
+  // this one in the same submission (the bend step, then GpuShaftOffsets).
+  void set_shape_on_device(const TriangleMesh& topology);
+  gpu::Buffer& shape_positions();
+  gpu::Buffer& shape_offsets();
+
+  // run() recorded into a submission that another stage makes, and its result once that ran.
+  struct Recorded {
+    const PointCloud* cloud = nullptr;
+    std::size_t slices = 0;
+    std::vector<std::uint32_t> kept_bits, curve_words;
+    std::vector<double> slice_data;
+    std::optional<MedialStageResult> finished;  // where nothing was recorded (an empty cloud)
+    std::chrono::steady_clock::time_point start;
+  };
+  Recorded record(gpu::Batch& batch, const PointCloud& cloud, DeviceCloud* resident);
+  MedialStageResult finish(Recorded& recorded, const gpu::BatchTimings& timings);
+
  private:
   gpu::Context& context_;
   GpuSurfaceCorrespondence closest_;
   gpu::ComputePipeline sample_, slice_, curve_input_;
   GpuCurveRansac* curve_;
   std::vector<double> offsets_;  // dvec4 per vertex: offset, axial s
+  bool offsets_on_device_ = false;
   std::optional<gpu::Buffer> points_, offsets_buffer_, parameters_, samples_, slice_of_, counts_, members_,
       residuals_, slices_, kept_, curve_points_, curve_count_;
 };

@@ -25,20 +25,47 @@ void GpuMedialAxis::set_shape(const TriangleMesh& shape, const std::vector<Vec3>
   closest_.set_surface(shape);
   offsets_ = detail::to_dvec4s(offsets);
   for (std::size_t v = 0; v < shape_.axial_s.size(); ++v) offsets_[4 * v + 3] = shape_.axial_s[v];
+  offsets_on_device_ = false;
+}
+
+void GpuMedialAxis::set_shape_on_device(const TriangleMesh& topology) {
+  check_shape(topology, topology.vertices);  // no offsets from the host: the sizes only
+  closest_.surface().set_topology(topology);
+  offsets_on_device_ = true;
+}
+
+gpu::Buffer& GpuMedialAxis::shape_positions() {
+  if (closest_.surface().vertex_count() == 0) throw std::logic_error("GpuMedialAxis: set a shape first");
+  return closest_.surface().vertices();
+}
+
+gpu::Buffer& GpuMedialAxis::shape_offsets() {
+  return gpu::ensure_capacity(context_, offsets_buffer_, 4 * shape_.axial_s.size() * sizeof(double));
 }
 
 MedialStageResult GpuMedialAxis::run(const PointCloud& cloud, DeviceCloud* resident) {
-  const auto start = Clock::now();
-  MedialStageResult result;
-  SurfacePruneResult& prune = result.prune;
+  gpu::Batch batch(context_);
+  Recorded recorded = record(batch, cloud, resident);
+  if (recorded.finished) return *recorded.finished;
+  const gpu::BatchTimings timings = batch.submit();
+  return finish(recorded, timings);
+}
+
+GpuMedialAxis::Recorded GpuMedialAxis::record(gpu::Batch& batch, const PointCloud& cloud, DeviceCloud* resident) {
+  Recorded recorded;
+  recorded.start = Clock::now();
+  recorded.cloud = &cloud;
   const std::size_t n = cloud.points.size();
-  if (n == 0 || offsets_.empty()) {
-    if (offsets_.empty()) throw std::logic_error("GpuMedialAxis: set_shape first");
-    prune.failure = prune_failure(0, 0, prune_);
-    prune.wall_ms = ms_since(start);
-    return result;
+  if (!offsets_on_device_ && offsets_.empty()) throw std::logic_error("GpuMedialAxis: set_shape first");
+  if (n == 0) {
+    MedialStageResult result;
+    result.prune.failure = prune_failure(0, 0, prune_);
+    result.prune.wall_ms = ms_since(recorded.start);
+    recorded.finished = std::move(result);
+    return recorded;
   }
   const detail::SliceRange range = detail::slice_range(shape_.shaft_length, medial_);
+  recorded.slices = range.count;
   const MedialPush push{static_cast<std::uint32_t>(n), static_cast<std::uint32_t>(range.count),
                         static_cast<std::uint32_t>((n + 31) / 32)};
   std::vector<double> parameters(MEDIAL_PARAMETER_COUNT);
@@ -51,20 +78,19 @@ MedialStageResult GpuMedialAxis::run(const PointCloud& cloud, DeviceCloud* resid
   parameters[MEDIAL_MAX_SLICE_SPREAD] = medial_.max_slice_spread;
   parameters[MEDIAL_CURVE_HALF_LENGTH_MIN] = kCurveMinHalfLength;
   const std::vector<std::uint32_t> zero_counts(range.count, 0u);
-  std::vector<std::uint32_t> kept_bits(push.word_count);
-  std::vector<double> slice_data(8 * range.count);
+  recorded.kept_bits.resize(push.word_count);
+  recorded.slice_data.resize(8 * range.count);
 
   const auto buffer = [&](std::optional<gpu::Buffer>& b, std::size_t bytes) -> gpu::Buffer& {
     return gpu::ensure_capacity(context_, b, bytes);
   };
-  gpu::Batch batch(context_);
   const GpuSurfaceCorrespondence::Recorded closest = closest_.record(batch, cloud.points, RigidPose{}, resident);
   GpuSurface& surface = closest_.surface();
-  gpu::Buffer& offsets = buffer(offsets_buffer_, offsets_.size() * sizeof(double));
+  gpu::Buffer& offsets = shape_offsets();
   gpu::Buffer& parameter_buffer = buffer(parameters_, parameters.size() * sizeof(double));
   gpu::Buffer& counts = buffer(counts_, zero_counts.size() * sizeof(std::uint32_t));
-  gpu::Buffer& slices = buffer(slices_, slice_data.size() * sizeof(double));
-  gpu::Buffer& kept = buffer(kept_, kept_bits.size() * sizeof(std::uint32_t));
+  gpu::Buffer& slices = buffer(slices_, recorded.slice_data.size() * sizeof(double));
+  gpu::Buffer& kept = buffer(kept_, recorded.kept_bits.size() * sizeof(std::uint32_t));
   gpu::Buffer& curve_points = buffer(curve_points_, range.count * 4 * sizeof(float));
   gpu::Buffer& curve_count = buffer(curve_count_, sizeof(std::uint32_t));
   const std::initializer_list<std::reference_wrapper<gpu::Buffer>> bindings = {
@@ -72,28 +98,38 @@ MedialStageResult GpuMedialAxis::run(const PointCloud& cloud, DeviceCloud* resid
       buffer(samples_, 12 * n * sizeof(double)), buffer(slice_of_, n * sizeof(std::uint32_t)), counts,
       buffer(members_, n * sizeof(std::uint32_t)), buffer(residuals_, n * sizeof(double)), slices, kept,
       curve_points, curve_count};
-  batch.upload<double>(offsets, offsets_)
-      .upload<double>(parameter_buffer, parameters)
+  if (!offsets_on_device_) batch.upload<double>(offsets, offsets_);
+  batch.upload<double>(parameter_buffer, parameters)
       .upload<std::uint32_t>(counts, zero_counts)
       .dispatch_1d(sample_, bindings, push, push.point_count, "medial_sample")
       .dispatch_1d(slice_, bindings, push, (push.slice_count + 1) * MEDIAL_WORKGROUP, "medial_slice")
-      .download(kept, kept_bits)
-      .download(slices, slice_data);
-  std::vector<std::uint32_t> curve_words(CURVE_RESULT_WORDS);
+      .download(kept, recorded.kept_bits)
+      .download(slices, recorded.slice_data);
   if (curve_) {
+    recorded.curve_words.resize(CURVE_RESULT_WORDS);
     batch.dispatch_1d(curve_input_, bindings, push, 1, "medial_curve_input");
-    batch.download(curve_->record(batch, curve_points, curve_count, range.count), curve_words);
+    batch.download(curve_->record(batch, curve_points, curve_count, range.count), recorded.curve_words);
   }
-  const gpu::BatchTimings timings = batch.submit();
+  return recorded;
+}
+
+MedialStageResult GpuMedialAxis::finish(Recorded& recorded, const gpu::BatchTimings& timings) {
+  if (recorded.finished) return *recorded.finished;
+  MedialStageResult result;
+  SurfacePruneResult& prune = result.prune;
+  const PointCloud& cloud = *recorded.cloud;
+  const std::size_t n = cloud.points.size();
   std::optional<double> curve_gpu_ms;
   if (timings.gpu_timestamps)
     for (const gpu::DispatchTiming& d : timings.dispatches) {
-      std::optional<double>& total = d.label == "surface_correspondence" ? prune.gpu_ms
-                                     : d.label.rfind("curve_", 0) == 0   ? curve_gpu_ms
-                                                                          : result.medial_gpu_ms;
-      total = total.value_or(0) + d.gpu_ms();
+      std::optional<double>* total = d.label == "surface_correspondence" ? &prune.gpu_ms
+                                     : d.label.rfind("curve_", 0) == 0   ? &curve_gpu_ms
+                                     : d.label.rfind("medial_", 0) == 0  ? &result.medial_gpu_ms
+                                                                          : nullptr;
+      if (total) *total = total->value_or(0) + d.gpu_ms();
     }
 
+  const std::vector<std::uint32_t>& kept_bits = recorded.kept_bits;
   for (std::size_t i = 0; i < n; ++i) {
     if (((kept_bits[i / 32] >> (i % 32)) & 1u) == 0) continue;
     prune.kept.push_back(static_cast<std::uint32_t>(i));
@@ -103,9 +139,10 @@ MedialStageResult GpuMedialAxis::run(const PointCloud& cloud, DeviceCloud* resid
   prune.failure = prune_failure(n, prune.kept.size(), prune_);
   prune.ok = prune.failure.empty();
   if (prune.ok) {
-    std::vector<MedialSlice> fitted(range.count);
-    for (std::size_t k = 0; k < range.count; ++k) {
-      const double* d = &slice_data[8 * k];
+    const detail::SliceRange range = detail::slice_range(shape_.shaft_length, medial_);
+    std::vector<MedialSlice> fitted(recorded.slices);
+    for (std::size_t k = 0; k < recorded.slices; ++k) {
+      const double* d = &recorded.slice_data[8 * k];
       fitted[k].s = range.centre(k);
       fitted[k].point = {d[0], d[1], d[2]};
       fitted[k].count = static_cast<std::size_t>(d[3]);
@@ -113,11 +150,11 @@ MedialStageResult GpuMedialAxis::run(const PointCloud& cloud, DeviceCloud* resid
     }
     result.medial = keep_slices(std::move(fitted), medial_);
     if (curve_) {
-      result.curve = GpuCurveRansac::choice(curve_words);
+      result.curve = GpuCurveRansac::choice(recorded.curve_words);
       result.curve->gpu_ms = curve_gpu_ms;
     }
   }
-  prune.wall_ms = ms_since(start);
+  prune.wall_ms = ms_since(recorded.start);
   return result;
 }
 

@@ -189,6 +189,9 @@ class GpuSurface {
  public:
   explicit GpuSurface(gpu::Context& context);
   void set(const TriangleMesh& surface);
+  // set()'s topology only: the positions are written into vertices() on the device by another
+  // stage (dvec4 per vertex) before this surface is read there.
+  void set_topology(const TriangleMesh& surface);
   // Adds the positions of the last set() to `batch`, where they changed since the last upload.
   void upload_positions(gpu::Batch& batch);
   std::size_t vertex_count() const { return vertex_count_; }

@@ -59,6 +59,12 @@ GpuSurface::GpuSurface(gpu::Context& context) : context_(context) {
 }
 
 void GpuSurface::set(const TriangleMesh& surface) {
+  set_topology(surface);
+  positions_ = detail::to_dvec4s(surface.vertices);
+  positions_pending_ = true;
+}
+
+void GpuSurface::set_topology(const TriangleMesh& surface) {
   if (surface.vertices.empty() || surface.triangles.empty()) throw std::invalid_argument("gpu surface: empty surface");
   if (surface.vertices.size() >= std::numeric_limits<std::int32_t>::max())
     throw std::invalid_argument("gpu surface: too many vertices");
@@ -74,8 +80,7 @@ void GpuSurface::set(const TriangleMesh& surface) {
     topology_ = surface.triangles;
     vertex_count_ = surface.vertices.size();
   }
-  positions_ = detail::to_dvec4s(surface.vertices);
-  positions_pending_ = true;
+  positions_pending_ = false;
 }
 
 void GpuSurface::upload_positions(gpu::Batch& batch) {

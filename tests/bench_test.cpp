@@ -122,7 +122,7 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
       {"motion_mask", sb::parity::kMotionMask}, {"prune_distance", sb::parity::kClosestPoint},
       {"medial_axis", sb::parity::kMedialAxis}, {"icp_translation", sb::parity::kIcpTranslation}, {"icp_rotation", sb::parity::kIcpRotation},
       {"bend_search_score", sb::parity::kBendSearchScore}, {"bend_search_shape", sb::parity::kBendSearchShape},
-      {"curve_inliers", sb::parity::kCurveInliers}, {"fem_positions", sb::parity::kFemPositions},
+      {"shaft_offsets", sb::parity::kShaftOffsets}, {"curve_inliers", sb::parity::kCurveInliers}, {"fem_positions", sb::parity::kFemPositions},
       {"bend_angles", sb::parity::kBendAngles}, {"shape", sb::parity::kShape}};
   for (const json& row : j.at("stages")) {
     const std::string name = row.at("stage").get<std::string>();
@@ -140,7 +140,7 @@ TEST(Compare, ExitStatusAgreesWithItsTable) {
   }
   EXPECT_EQ(names, (std::set<std::string>{"stereo_disparity", "stereo_points", "motion_mask", "prune_distance",
                                           "medial_axis", "icp_translation", "icp_rotation", "bend_search_score", "bend_search_shape",
-                                          "curve_inliers", "fem_positions",
+                                          "shaft_offsets", "curve_inliers", "fem_positions",
                                           "bend_angles", "shape"}));
 }
 

@@ -6,6 +6,8 @@
 #include "fem_gpu/stick_constraints.h"
 #include "fem_gpu/synthetic_frames.h"
 #include "compute_shaders/fem.h"
+#include "runtime/batch.h"
+#include "runtime/buffer.h"
 #include "runtime/context.h"
 #include "fem_test_helpers.h"
 #include "geometry/stats.h"
@@ -266,6 +268,49 @@ TEST_F(FemGpu, AWarmSolveIsOneSubmission) {
   EXPECT_EQ(used.waits, 1u);
   EXPECT_EQ(result.outer_iterations, 1);
   EXPECT_EQ(used.bytes_down, 16 * mesh.vertices.size() + 4 * FEM_STATE_WORDS);
+}
+
+// A stage after the solve in its submissions (SolveFollower): it reads the shape the device
+// reached, which after the last submission is the solve's result to the bit (x_ref + u summed
+// in double on both sides), and it adds no submission of its own.
+struct ShapeReader final : SolveFollower {
+  gpu::Context& context;
+  gpu::Buffer shape;
+  std::vector<double> read;  // dvec4 per vertex, from the last submission
+  int recorded = 0, ran_count = 0;
+  ShapeReader(gpu::Context& c, std::size_t vertices) : context(c), shape(c, 4 * vertices * sizeof(double)), read(4 * vertices) {}
+  gpu::Buffer& solved_positions() override { return shape; }
+  void record_after_solve(gpu::Batch& batch) override {
+    ++recorded;
+    batch.download(shape, read);
+  }
+  void ran(const gpu::BatchTimings&) override { ++ran_count; }
+};
+
+TEST_F(FemGpu, AFollowerReadsTheSolvedShapeInTheSameSubmission) {
+  const BeamProblem beam;
+  GpuSolveOptions o;
+  o.iterations_per_submit = 16;  // several submissions: the follower runs after each, the last counts
+  GpuCorotationalSolver gpu(context(), beam.mesh, Material{}, o);
+  const std::vector<Vec3> previous = cpu_reference(beam.mesh, beam.frame(20.0)).positions;
+  ShapeReader reader(context(), beam.mesh.vertices.size());
+  const gpu::GpuCounters before = context().counters();
+  const SolveResult followed = gpu.solve_followed(beam.frame(24.0), previous, &reader);
+  const gpu::GpuCounters used = context().counters() - before;
+  ASSERT_TRUE(followed.converged) << followed.message;
+  EXPECT_GT(followed.outer_iterations, 1);
+  EXPECT_EQ(used.submissions, static_cast<std::uint64_t>(followed.outer_iterations));
+  EXPECT_EQ(reader.recorded, followed.outer_iterations);
+  EXPECT_EQ(reader.ran_count, followed.outer_iterations);
+  std::size_t different = 0;
+  for (std::size_t v = 0; v < followed.positions.size(); ++v)
+    for (int k = 0; k < 4; ++k)
+      different += reader.read[4 * v + static_cast<std::size_t>(k)] == (k < 3 ? followed.positions[v][k] : 0.0) ? 0 : 1;
+  EXPECT_EQ(different, 0u) << "of " << 4 * followed.positions.size() << " numbers";
+  // And the follower changes nothing of the solve.
+  const SolveResult alone = gpu.solve(beam.frame(24.0), previous);
+  EXPECT_EQ(alone.linear_iterations, followed.linear_iterations);
+  EXPECT_EQ(alone.positions, followed.positions);
 }
 
 // The stick's 20 -> 21 degree frame (warm from the CPU's 20) and the CPU's answer, turned and

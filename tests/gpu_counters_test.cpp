@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
+#include <string>
 #include <iostream>
 
 #include "capture/shot.h"
@@ -49,12 +51,15 @@ class GpuCounters : public gpu::testing::GpuTest {
   }
 };
 
-TEST_F(GpuCounters, EveryFrameCountsWhatReachesTheQueue) {
+// Runs the gpu backend over the first frames of a synthetic rise and checks each frame's
+// counters against the layer's; `per_tracked_frame` checks a tracked frame's submissions.
+void expect_counted_frames(gpu::Context& context, const std::string& name, PipelineOptions options,
+                           const std::function<void(const FrameResult&, std::uint64_t)>& per_tracked_frame) {
   void* loaded = dlopen(STICKBEND_COUNTING_LAYER_LIBRARY, RTLD_NOW | RTLD_NOLOAD);
   ASSERT_NE(loaded, nullptr) << "the loader did not load the counting layer from " STICKBEND_COUNTING_LAYER_DIR;
   dlclose(loaded);
 
-  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("gpu_counters_" + std::to_string(::getpid()));
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / (name + "_" + std::to_string(::getpid()));
   synth::SynthOptions o;
   o.frames = 4;
   o.peak_frame = 16;  // the first frames of the rise: one global alignment, then tracked frames
@@ -63,7 +68,7 @@ TEST_F(GpuCounters, EveryFrameCountsWhatReachesTheQueue) {
   synth::synthesize_shot(o, dir);
   const Shot shot = open_shot(dir);
   const StickTemplate stick = load_template(dir / "truth" / "template");
-  FramePipeline pipeline(stick, shot.calibration, Backend::gpu, &context());
+  FramePipeline pipeline(stick, shot.calibration, Backend::gpu, &context, options);
 
   Track track;
   int tracked = 0;
@@ -73,7 +78,7 @@ TEST_F(GpuCounters, EveryFrameCountsWhatReachesTheQueue) {
     const FrameResult r = pipeline.run(pair.left, pair.right, neighbour.left, track);
     const LayerCounts after = layer_counts();
     ASSERT_TRUE(r.ok) << "frame " << k << ": " << r.failure;
-    const auto counted = [&](const char* name) { return static_cast<std::uint64_t>(r.gpu_counters.at(name)); };
+    const auto counted = [&](const char* counter) { return static_cast<std::uint64_t>(r.gpu_counters.at(counter)); };
     EXPECT_EQ(counted("submissions"), after.submissions - before.submissions) << "frame " << k;
     EXPECT_EQ(counted("waits"), after.waits - before.waits) << "frame " << k;
     EXPECT_EQ(counted("dispatches"), after.dispatches - before.dispatches) << "frame " << k;
@@ -82,14 +87,8 @@ TEST_F(GpuCounters, EveryFrameCountsWhatReachesTheQueue) {
     EXPECT_GT(r.gpu_counters.at("bytes_down"), 0.0);
     EXPECT_GT(r.gpu_counters.at("host_ms"), 0.0);
     EXPECT_LE(r.gpu_counters.at("host_ms"), r.ms.at("total"));
-    // A tracked frame reads back bits (the kept points'), the medial slices and ICP's and
-    // RANSAC's few numbers: under the 100 KB that issue 15 allows (the closest points came back
-    // before, 64 bytes a moving point and pass: megabytes). Stereo here is SGBM on the host
-    // (lavapipe), so no cloud comes back, and the motion mask is made on the host, which needs it.
-    if (!r.global_alignment) {
-      EXPECT_LE(r.gpu_counters.at("bytes_down"), 100.0 * 1024) << "frame " << k;
-    }
-    std::cout << "frame " << k << (r.global_alignment ? " (global alignment)" : "") << ": "
+    if (!r.global_alignment) per_tracked_frame(r, after.submissions - before.submissions);
+    std::cout << name << " frame " << k << (r.global_alignment ? " (global alignment)" : "") << ": "
               << after.submissions - before.submissions << " submissions, " << after.waits - before.waits
               << " waits, " << after.dispatches - before.dispatches << " dispatches, "
               << r.gpu_counters.at("bytes_up") / 1024 << " KiB up, " << r.gpu_counters.at("bytes_down") / 1024
@@ -99,6 +98,38 @@ TEST_F(GpuCounters, EveryFrameCountsWhatReachesTheQueue) {
   }
   EXPECT_GE(tracked, 2);
   fs::remove_all(dir);
+}
+
+TEST_F(GpuCounters, EveryFrameCountsWhatReachesTheQueue) {
+  // lavapipe's default bend step: the CPU reference, on the host.
+  const PipelineOptions options;
+  ASSERT_EQ(options.passes, 2);
+  expect_counted_frames(context(), "gpu_counters", options, [](const FrameResult& r, std::uint64_t submissions) {
+    // ICP's (the bend search and the first pass's pruning to curve in it), the second pass's
+    // pruning to curve, the final alignment.
+    EXPECT_EQ(submissions, 3u);
+    // A tracked frame reads back bits (the kept points'), the medial slices and ICP's and
+    // RANSAC's few numbers: under the 100 KB that issue 15 allows (the closest points came back
+    // before, 64 bytes a moving point and pass: megabytes). Stereo here is SGBM on the host
+    // (lavapipe), so no cloud comes back, and the motion mask is made on the host, which needs it.
+    EXPECT_LE(r.gpu_counters.at("bytes_down"), 100.0 * 1024);
+  });
+}
+
+// With the bend step on the device, a tracked frame's submissions are ICP's (with the bend
+// search and the first pass's pruning to curve) and the bend steps', and no more: the first
+// pass's bend step carries the second pass's pruning to curve (its offsets made on the device),
+// the last one the final alignment.
+TEST_F(GpuCounters, EachPassAndTheFinalAlignmentRideOnTheStageBefore) {
+  PipelineOptions options;
+  options.bend_solver = BendSolverChoice::gpu;
+  ASSERT_EQ(options.passes, 2);
+  expect_counted_frames(context(), "gpu_counters_bend", options, [&](const FrameResult& r, std::uint64_t submissions) {
+    EXPECT_EQ(r.fem_cpu_fallbacks, 0);
+    EXPECT_GT(r.final_fitness, 0.0);
+    EXPECT_GT(r.medial_slices, 0u);
+    EXPECT_EQ(submissions, static_cast<std::uint64_t>(1 + r.fem_iterations));
+  });
 }
 
 }  // namespace

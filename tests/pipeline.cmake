@@ -27,3 +27,7 @@ stickbend_add_test(pipeline_quality_tests
   SOURCES pipeline_quality_test.cpp
   LIBS stickbend_pipeline stickbend_synth
   LABELS cpu pipeline)
+stickbend_add_test(pipeline_shaft_offsets_tests
+  SOURCES pipeline_shaft_offsets_test.cpp
+  LIBS stickbend_pipeline stickbend_synth
+  LABELS gpu pipeline)

@@ -163,7 +163,9 @@ void expect_same_search(sb::gpu::Context& context, const std::vector<Vec3>& shap
   const BendSearchResult gpu = search.run(shape, pose, cloud);
   const sb::gpu::GpuCounters one = context.counters() - before;
   EXPECT_EQ(one.submissions, 1u);
-  EXPECT_LE(one.bytes_down, (options.scales.size() + 1) * BEND_FIT_DOUBLES * sizeof(double));
+  // The fits, and (for this test) the shape the device chose, which ICP's submission leaves there.
+  EXPECT_LE(one.bytes_down, (options.scales.size() + 1) * BEND_FIT_DOUBLES * sizeof(double) +
+                                4 * sizeof(double) * shape.size());
   EXPECT_EQ(gpu.unsolved_rounds, 0u);
   EXPECT_EQ(gpu.scale, cpu.scale);
   EXPECT_EQ(gpu.seen_vertices, cpu.seen_vertices);
@@ -179,8 +181,14 @@ void expect_same_search(sb::gpu::Context& context, const std::vector<Vec3>& shap
   for (std::size_t i = 0; i < cpu.shape.size(); ++i)
     worst_mm = std::max(worst_mm, 1000 * (gpu.shape[i] - cpu.shape[i]).norm());
   EXPECT_TRUE(sb::parity::kBendSearchShape.within(0, worst_mm)) << worst_mm << " mm";
+  // The shape as bend_shape.comp makes it on the device, for the stage after the search.
+  double device_mm = 0;
+  ASSERT_EQ(search.device_shape().size(), cpu.shape.size());
+  for (std::size_t i = 0; i < cpu.shape.size(); ++i)
+    device_mm = std::max(device_mm, 1000 * (search.device_shape()[i] - cpu.shape[i]).norm());
+  EXPECT_TRUE(sb::parity::kBendSearchShape.within(0, device_mm)) << device_mm << " mm";
   std::cout << "bend search, gpu against cpu: scale " << gpu.scale << " / " << cpu.scale << ", scores within "
-            << worst_score << ", shape within " << worst_mm << " mm\n";
+            << worst_score << ", shape within " << worst_mm << " mm (made on the device " << device_mm << " mm)\n";
   // Atomic slots put a bucket's points in another order each run; the search ties to the
   // lowest index, so the answer does not move.
   const BendSearchResult again = search.run(shape, pose, cloud);

@@ -24,14 +24,6 @@ layout(std430, binding = BEND_BINDING_PARTIALS) writeonly buffer Partials { doub
 #define WORKGROUP_SUMS_LANES BEND_WORKGROUP
 #include "workgroup_sums.glsl"
 
-// POSE_DOUBLES from `values` at `first`: R row-major, then t.
-dvec3 apply_pose(double values[POSE_DOUBLES], dvec3 p) {
-  dvec3 out_p;
-  for (uint r = 0u; r < 3u; ++r)
-    out_p[r] = values[3u * r] * p.x + values[3u * r + 1u] * p.y + values[3u * r + 2u] * p.z + values[9u + r];
-  return out_p;
-}
-
 void prepare(uint j) {
   double icp_pose[POSE_DOUBLES], straight_pose[POSE_DOUBLES];
   for (uint k = 0u; k < POSE_DOUBLES; ++k) {

@@ -340,8 +340,7 @@ SolveResult GpuCorotationalSolver::run_solve(std::span<const PositionConstraint>
     batch.download(buffers_[FEM_BINDING_U], correction);
     if (follower) record_follower(batch, *follower);
     const gpu::BatchTimings timings = batch.submit();
-    for (const gpu::DispatchTiming& d : timings.dispatches)
-      if (d.label.rfind("fem_", 0) == 0) gpu_ms += d.gpu_ms();
+    gpu_ms += timings.gpu_ms_of("fem_").value_or(0);
     if (follower) follower->ran(timings);
     ++result.outer_iterations;
     if (state[FEM_STATE_DONE] == FEM_DONE_NOT && planned >= options_.max_iterations) {

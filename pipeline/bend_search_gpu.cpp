@@ -172,9 +172,7 @@ void GpuBendSearch::record_after_icp(gpu::Batch& batch, GpuSurface& shape_on_dev
 void GpuBendSearch::ran(const gpu::BatchTimings& timings) {
   done_ = true;
   gpu_ms_.reset();
-  if (!recorded_ || !timings.gpu_timestamps) return;
-  for (const gpu::DispatchTiming& d : timings.dispatches)
-    if (d.label.rfind("bend_", 0) == 0) gpu_ms_ = gpu_ms_.value_or(0) + d.gpu_ms();
+  if (recorded_) gpu_ms_ = timings.gpu_ms_of("bend_");
 }
 
 BendSearchResult GpuBendSearch::result(const RigidPose& pose) {
@@ -252,8 +250,7 @@ BendSearchResult GpuBendSearch::run(const std::vector<Vec3>& shape, const RigidP
     batch.download(chosen_buffer, chosen);
   }
   ran(batch.submit());
-  device_shape_.clear();
-  for (std::size_t i = 0; i + 3 < chosen.size(); i += 4) device_shape_.emplace_back(chosen[i], chosen[i + 1], chosen[i + 2]);
+  device_shape_ = detail::from_dvec4s(chosen);
   BendSearchResult out = result(pose);
   out.wall_ms = ms_since(start);
   return out;

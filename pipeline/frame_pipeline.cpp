@@ -104,18 +104,16 @@ class PassOnDevice {
   void ran(const gpu::BatchTimings& timings) {
     const auto start = Clock::now();
     result_ = medial_.finish(recorded_, timings);
-    for (const gpu::DispatchTiming& d : timings.dispatches)  // the offsets are the medial axis's
-      if (timings.gpu_timestamps && d.label.rfind("shaft_offsets", 0) == 0)
-        result_.medial_gpu_ms = result_.medial_gpu_ms.value_or(0) + d.gpu_ms();
+    if (const auto offsets_ms = timings.gpu_ms_of("shaft_offsets"))  // the offsets are the medial axis's
+      result_.medial_gpu_ms = result_.medial_gpu_ms.value_or(0) + *offsets_ms;
     line_offsets_ = offsets_.line_offsets();
     host_ms_ += ms_since(start);
   }
-  // After the last submission; nullopt where the device left offsets to the host.
-  std::optional<Made> made() const {
+  // After the last submission, once; nullopt where the device left offsets to the host.
+  std::optional<Made> take() {
     if (!line_offsets_) return std::nullopt;
-    MedialStageResult r = result_;
-    r.prune.wall_ms = host_ms_;
-    return std::make_pair(*line_offsets_, std::move(r));
+    result_.prune.wall_ms = host_ms_;
+    return std::make_pair(std::move(*line_offsets_), std::move(result_));
   }
 
  private:
@@ -143,7 +141,7 @@ class FirstPassAfterIcp final : public IcpFollower {
     search_.ran(timings);
     pass_.ran(timings);
   }
-  std::optional<PassOnDevice::Made> made() const { return pass_.made(); }
+  std::optional<PassOnDevice::Made> take() { return pass_.take(); }
 
  private:
   GpuBendSearch& search_;
@@ -158,7 +156,7 @@ class NextPassAfterBend final : public fem::SolveFollower {
   gpu::Buffer& solved_positions() override { return pass_.shape(); }
   void record_after_solve(gpu::Batch& batch) override { pass_.record(batch); }
   void ran(const gpu::BatchTimings& timings) override { pass_.ran(timings); }
-  std::optional<PassOnDevice::Made> made() const { return pass_.made(); }
+  std::optional<PassOnDevice::Made> take() { return pass_.take(); }
 
  private:
   PassOnDevice pass_;
@@ -432,7 +430,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     }
     const IcpResult icp = follower ? s.gpu_icp->run_followed(moving.cloud.points, track.motion, s.moving_points.get(), follower)
                                    : s.icp->run(moving.cloud.points, track.motion, s.moving_points.get());
-    if (first_pass) made_on_device = first_pass->made();
+    if (first_pass) made_on_device = first_pass->take();
     r.ms["icp"] = icp.wall_ms;
     gpu_time("icp", icp.gpu_ms);
     r.icp_fitness = icp.fitness;
@@ -526,7 +524,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.fem_residual = bent.gpu_milliseconds ? bent.relative_residual : bent.last_update_m;
     r.fem_converged = bent.converged;
     if (!bent.converged) return fail("fem", bent.message);
-    if (next_pass) made_on_device = next_pass->made();
+    if (next_pass) made_on_device = next_pass->take();
     next_pass.reset();
     double line_sum = 0;  // the line's constraints come first, in its order
     for (std::size_t i = 0; i < targets.line_vertices.size(); ++i)

@@ -104,9 +104,9 @@ void GpuShaftOffsets::record(gpu::Batch& batch, gpu::Buffer& positions, gpu::Buf
 
 std::optional<std::vector<Vec3>> GpuShaftOffsets::line_offsets() const {
   if (status_read_[0] != 0) return std::nullopt;
+  const std::vector<Vec3> read = detail::from_dvec4s(line_read_);
   std::vector<Vec3> out(surface_count_, Vec3::Zero());
-  for (std::size_t i = 0; i < line_vertices_.size(); ++i)
-    out[static_cast<std::size_t>(line_vertices_[i])] = Vec3(line_read_[4 * i], line_read_[4 * i + 1], line_read_[4 * i + 2]);
+  for (std::size_t i = 0; i < line_vertices_.size(); ++i) out[static_cast<std::size_t>(line_vertices_[i])] = read[i];
   return out;
 }
 
@@ -121,9 +121,7 @@ std::optional<std::vector<Vec3>> GpuShaftOffsets::run(const std::vector<Vec3>& p
   batch.download(offsets, read);
   batch.submit();
   if (status_read_[0] != 0) return std::nullopt;
-  std::vector<Vec3> out(surface_count_);
-  for (std::size_t v = 0; v < surface_count_; ++v) out[v] = Vec3(read[4 * v], read[4 * v + 1], read[4 * v + 2]);
-  return out;
+  return detail::from_dvec4s(read);
 }
 
 }  // namespace sb

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <span>
 #include <vector>
 
 #include "geometry/types.h"
@@ -13,6 +14,8 @@ namespace sb::detail {
 std::vector<float> to_vec4s(const std::vector<Vec3>& positions);
 // The same in double (dvec4).
 std::vector<double> to_dvec4s(const std::vector<Vec3>& positions);
+// dvec4s read back: the xyz of each.
+std::vector<Vec3> from_dvec4s(std::span<const double> values);
 // A pose as compute_shaders/surface_search.h's POSE_DOUBLES: R row-major, then t.
 std::vector<double> pose_doubles(const RigidPose& pose);
 // The pose laid out so, from values[first] on.

@@ -93,9 +93,7 @@ IcpResult GpuIcp::finish(Recorded& recorded, const gpu::BatchTimings& timings, I
   if (!recorded.recorded) return recorded.result;
   IcpResult result = recorded.result;
   const std::vector<double>& state = recorded.state;
-  if (timings.gpu_timestamps)
-    for (const gpu::DispatchTiming& d : timings.dispatches)
-      if (d.label.rfind("icp_", 0) == 0) result.gpu_ms = result.gpu_ms.value_or(0) + d.gpu_ms();
+  result.gpu_ms = timings.gpu_ms_of("icp_");
   if (follower) follower->ran(timings);
 
   const RigidPose& initial = recorded.initial;

@@ -174,7 +174,6 @@ class GpuMedialAxis final : public MedialAxisStage {
   // run() recorded into a submission that another stage makes, and its result once that ran.
   struct Recorded {
     const PointCloud* cloud = nullptr;
-    std::size_t slices = 0;
     std::vector<std::uint32_t> kept_bits, curve_words;
     std::vector<double> slice_data;
     std::optional<MedialStageResult> finished;  // where nothing was recorded (an empty cloud)

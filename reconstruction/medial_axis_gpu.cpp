@@ -65,7 +65,6 @@ GpuMedialAxis::Recorded GpuMedialAxis::record(gpu::Batch& batch, const PointClou
     return recorded;
   }
   const detail::SliceRange range = detail::slice_range(shape_.shaft_length, medial_);
-  recorded.slices = range.count;
   const MedialPush push{static_cast<std::uint32_t>(n), static_cast<std::uint32_t>(range.count),
                         static_cast<std::uint32_t>((n + 31) / 32)};
   std::vector<double> parameters(MEDIAL_PARAMETER_COUNT);
@@ -119,15 +118,8 @@ MedialStageResult GpuMedialAxis::finish(Recorded& recorded, const gpu::BatchTimi
   SurfacePruneResult& prune = result.prune;
   const PointCloud& cloud = *recorded.cloud;
   const std::size_t n = cloud.points.size();
-  std::optional<double> curve_gpu_ms;
-  if (timings.gpu_timestamps)
-    for (const gpu::DispatchTiming& d : timings.dispatches) {
-      std::optional<double>* total = d.label == "surface_correspondence" ? &prune.gpu_ms
-                                     : d.label.rfind("curve_", 0) == 0   ? &curve_gpu_ms
-                                     : d.label.rfind("medial_", 0) == 0  ? &result.medial_gpu_ms
-                                                                          : nullptr;
-      if (total) *total = total->value_or(0) + d.gpu_ms();
-    }
+  prune.gpu_ms = timings.gpu_ms_of("surface_correspondence");
+  result.medial_gpu_ms = timings.gpu_ms_of("medial_");
 
   const std::vector<std::uint32_t>& kept_bits = recorded.kept_bits;
   for (std::size_t i = 0; i < n; ++i) {
@@ -140,8 +132,8 @@ MedialStageResult GpuMedialAxis::finish(Recorded& recorded, const gpu::BatchTimi
   prune.ok = prune.failure.empty();
   if (prune.ok) {
     const detail::SliceRange range = detail::slice_range(shape_.shaft_length, medial_);
-    std::vector<MedialSlice> fitted(recorded.slices);
-    for (std::size_t k = 0; k < recorded.slices; ++k) {
+    std::vector<MedialSlice> fitted(range.count);
+    for (std::size_t k = 0; k < range.count; ++k) {
       const double* d = &recorded.slice_data[8 * k];
       fitted[k].s = range.centre(k);
       fitted[k].point = {d[0], d[1], d[2]};
@@ -151,7 +143,7 @@ MedialStageResult GpuMedialAxis::finish(Recorded& recorded, const gpu::BatchTimi
     result.medial = keep_slices(std::move(fitted), medial_);
     if (curve_) {
       result.curve = GpuCurveRansac::choice(recorded.curve_words);
-      result.curve->gpu_ms = curve_gpu_ms;
+      result.curve->gpu_ms = timings.gpu_ms_of("curve_");
     }
   }
   prune.wall_ms = ms_since(recorded.start);

@@ -30,6 +30,13 @@ std::vector<double> to_dvec4s(const std::vector<Vec3>& positions) {
   return out;
 }
 
+std::vector<Vec3> from_dvec4s(std::span<const double> values) {
+  std::vector<Vec3> out;
+  out.reserve(values.size() / 4);
+  for (std::size_t i = 0; i + 3 < values.size(); i += 4) out.emplace_back(values[i], values[i + 1], values[i + 2]);
+  return out;
+}
+
 std::vector<double> pose_doubles(const RigidPose& pose) {
   std::vector<double> out(POSE_DOUBLES);
   for (int r = 0; r < 3; ++r)

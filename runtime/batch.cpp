@@ -48,6 +48,14 @@ Grid grid_for(std::uint64_t groups, std::uint32_t max_per_axis) {
   return {x, static_cast<std::uint32_t>(y)};
 }
 
+std::optional<double> BatchTimings::gpu_ms_of(std::string_view prefix) const {
+  std::optional<double> total;
+  if (!gpu_timestamps) return total;
+  for (const DispatchTiming& d : dispatches)
+    if (std::string_view(d.label).substr(0, prefix.size()) == prefix) total = total.value_or(0) + d.gpu_ms();
+  return total;
+}
+
 double BatchTimings::total_gpu_ms() const {
   return std::accumulate(dispatches.begin(), dispatches.end(), 0.0,
                          [](double sum, const DispatchTiming& d) { return sum + d.gpu_ms(); });

@@ -7,8 +7,10 @@
 #include <functional>
 #include <initializer_list>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace sb::gpu {
@@ -30,6 +32,9 @@ struct BatchTimings {
   double wall_ms = 0.0;         // record, submit and wait, on the host
   std::vector<DispatchTiming> dispatches;
   double total_gpu_ms() const;
+  // Of the dispatches whose label starts with `prefix` (a stage's, in a submission it shares);
+  // nullopt without timestamps or without such a dispatch.
+  std::optional<double> gpu_ms_of(std::string_view prefix) const;
 };
 
 // A batch runs its uploads first, then its dispatches in the order added, then its downloads.

@@ -5,6 +5,7 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d features2d)
 find_package(embree 3 REQUIRED GLOBAL)
 find_package(Open3D REQUIRED GLOBAL)
+find_package(OpenMP REQUIRED COMPONENTS CXX)  # Open3D's runtime: global alignment sets its thread count
 add_library(stickbend_reconstruction STATIC
   stereo.cpp
   sgm.cpp
@@ -25,7 +26,7 @@ add_library(stickbend_reconstruction STATIC
 target_include_directories(stickbend_reconstruction PUBLIC ${PROJECT_SOURCE_DIR} ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(stickbend_reconstruction
   PUBLIC stickbend_gpu_runtime stickbend_geometry Eigen3::Eigen opencv_core
-  PRIVATE stickbend_shaders nanoflann::nanoflann opencv_imgproc opencv_calib3d opencv_features2d embree Open3D::Open3D
+  PRIVATE stickbend_shaders nanoflann::nanoflann opencv_imgproc opencv_calib3d opencv_features2d embree Open3D::Open3D OpenMP::OpenMP_CXX
           stickbend_warnings)
 # The curve scorer must round exactly like the shader (which marks its arithmetic `precise`):
 # no fused multiply-add.

@@ -9,6 +9,8 @@
 #include <open3d/pipelines/registration/Registration.h>
 #include <open3d/utility/Random.h>
 
+#include <omp.h>
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
@@ -22,6 +24,26 @@ namespace sb {
 
 namespace reg = open3d::pipelines::registration;
 using detail::Clock;
+
+namespace {
+
+// Open3D's RANSAC draws its hypotheses from one shared generator inside an OpenMP loop, so on
+// several threads each draw goes to whichever thread asks first and the pose follows the
+// threads' timing (a CI run read a shot's first frame 1.5 degrees apart in two runs of one
+// process). On one thread the seed alone decides; the loop stops early at its confidence, so
+// the second core bought little.
+class OneOpenMpThread {
+ public:
+  OneOpenMpThread() : before_(omp_get_max_threads()) { omp_set_num_threads(1); }
+  ~OneOpenMpThread() { omp_set_num_threads(before_); }
+  OneOpenMpThread(const OneOpenMpThread&) = delete;
+  OneOpenMpThread& operator=(const OneOpenMpThread&) = delete;
+
+ private:
+  int before_;
+};
+
+}  // namespace
 
 RigidPose flipped_about_axis(const RigidPose& pose, const ShaftAxis& axis) {
   RigidPose turn;
@@ -170,6 +192,7 @@ GlobalAlignmentResult align_global(const TriangleMesh& template_surface, const S
   const reg::CorrespondenceCheckerBasedOnEdgeLength edge(o.edge_length_similarity);
   const reg::CorrespondenceCheckerBasedOnDistance close(distance);
   const auto run_ransac = [&](int n) {
+    const OneOpenMpThread one_thread;
     open3d::utility::random::Seed(o.seed);
     return reg::RegistrationRANSACBasedOnFeatureMatching(
         *source, *target, *source_fpfh, *target_fpfh, o.mutual_filter, distance,

@@ -237,6 +237,31 @@ TEST(ReconstructionPipeline, AlignTrackMedialAxisAndCurve) {
   }
 }
 
+// Open3D's RANSAC draws from one generator inside an OpenMP loop: on several threads the draws
+// go to whichever thread asks first, and the pose follows the threads' timing (a CI run read one
+// shot's frame 0 1.5 degrees apart in two runs of one process). The seed alone must decide it.
+TEST(ReconstructionPipeline, GlobalAlignmentDependsOnTheSeedAlone) {
+  const ShotData& d = shot_data();
+  const ShaftAxis axis = shaft_axis(d.stick.labels);
+  CpuMotionMask motion;
+  const MotionMaskResult m = motion.run(left_image(0), left_image(1));
+  ASSERT_TRUE(m.ok) << m.failure;
+  const StereoResult s = stereo(1);
+  ASSERT_TRUE(s.ok) << s.failure;
+  const PointCloud cloud = prune_by_mask(s.cloud, m.mask).cloud;
+  const GlobalAlignmentResult first = align_global(d.stick.surface, axis, cloud);
+  ASSERT_TRUE(first.ok) << first.failure;
+  ASSERT_GT(first.ransac_correspondences, 0u);
+  for (int run = 0; run < 4; ++run) {
+    const GlobalAlignmentResult again = align_global(d.stick.surface, axis, cloud);
+    EXPECT_EQ(again.pose.rotation, first.pose.rotation) << "run " << run;
+    EXPECT_EQ(again.pose.translation, first.pose.translation) << "run " << run;
+    EXPECT_EQ(again.ransac_correspondences, first.ransac_correspondences) << "run " << run;
+    EXPECT_EQ(again.ransac_pose.rotation, first.ransac_pose.rotation) << "run " << run;
+    EXPECT_EQ(again.ransac_pose.translation, first.ransac_pose.translation) << "run " << run;
+  }
+}
+
 // Bad input: every stage reports failure with a reason, and ICP hands back the initial pose
 // so the caller can carry on from the last good one.
 TEST(ReconstructionPipeline, BadInputFailsWithAReason) {

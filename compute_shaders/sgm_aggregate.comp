@@ -1,8 +1,9 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// SGM, step 3: the path costs of one direction, one workgroup a line of the region. Each
-// invocation owns disparity pairs (a 32-bit word of the sums); the previous step's costs and
-// minima are in shared memory, double-buffered, so a step needs one barrier.
+// SGM, step 3: the path costs of one direction, one workgroup a line of the region (a row, a
+// column or a diagonal). Each invocation owns disparity pairs (a 32-bit word of the sums); the
+// previous step's costs and minima are in shared memory, double-buffered, so a step needs one
+// barrier.
 #include "grid.glsl"
 #include "sgm.h"
 
@@ -21,17 +22,40 @@ uint cost(int x, int y, uint k) {
   return bitCount(census[row + uint(x)] ^ census[pc.width * pc.height + row + uint(xr)]);
 }
 
+// A path's step and its lines over the region, as SgmPathLines (reconstruction/sgm.h): the lines
+// entering at the region's first column (of the path's direction), one a row, then those entering
+// at its first row, the corner already counted.
+ivec2 path_step() {
+  const uint p = pc.path;
+  const int dx = p == SGM_PATH_TOP_TO_BOTTOM || p == SGM_PATH_BOTTOM_TO_TOP ? 0
+                 : p == SGM_PATH_RIGHT_TO_LEFT || p == SGM_PATH_DOWN_LEFT || p == SGM_PATH_UP_LEFT ? -1 : 1;
+  const int dy = p == SGM_PATH_LEFT_TO_RIGHT || p == SGM_PATH_RIGHT_TO_LEFT ? 0
+                 : p == SGM_PATH_BOTTOM_TO_TOP || p == SGM_PATH_UP_RIGHT || p == SGM_PATH_UP_LEFT ? -1 : 1;
+  return ivec2(dx, dy);
+}
+
+ivec2 line_start(ivec2 d, int line) {
+  const int rw = int(pc.rw), rh = int(pc.rh);
+  const int first_x = d.x > 0 ? 0 : rw - 1, first_y = d.y > 0 ? 0 : rh - 1;
+  if (d.x != 0 && line < rh) return ivec2(first_x, line);
+  const int j = line - (d.x != 0 ? rh - 1 : 0);
+  return ivec2(d.x < 0 ? rw - 1 - j : j, first_y);
+}
+
 void main() {
   const uint line = sb_workgroup_index();
   const uint lid = gl_LocalInvocationID.x;
-  const bool horizontal = pc.path == SGM_PATH_LEFT_TO_RIGHT || pc.path == SGM_PATH_RIGHT_TO_LEFT;
-  const bool forward = pc.path == SGM_PATH_LEFT_TO_RIGHT || pc.path == SGM_PATH_TOP_TO_BOTTOM;
-  const uint lines = horizontal ? pc.rh : pc.rw, steps = horizontal ? pc.rw : pc.rh;
+  const ivec2 d = path_step();
+  const uint lines = (d.x != 0 ? pc.rh : 0u) + (d.y != 0 ? pc.rw : 0u) - (d.x != 0 && d.y != 0 ? 1u : 0u);
   if (line >= lines) return;  // the whole workgroup: no barrier is left waiting
+  const ivec2 start = line_start(d, int(line));
+  // Steps until the line leaves the region, along each axis it moves on.
+  const int steps_x = d.x > 0 ? int(pc.rw) - start.x : d.x < 0 ? start.x + 1 : 1 << 30;
+  const int steps_y = d.y > 0 ? int(pc.rh) - start.y : d.y < 0 ? start.y + 1 : 1 << 30;
+  const uint steps = uint(min(steps_x, steps_y));
   uint previous_min = 0u;
   for (uint step = 0u; step < steps; ++step) {
-    const uint along = forward ? step : steps - 1u - step;
-    const uint lx = horizontal ? along : line, ly = horizontal ? line : along;
+    const uint lx = uint(start.x + int(step) * d.x), ly = uint(start.y + int(step) * d.y);
     const int x = int(pc.x0 + lx), y = int(pc.y0 + ly);
     const uint now = step & 1u, before = now ^ 1u;
     uint minimum = kFar;
@@ -51,7 +75,7 @@ void main() {
         word |= l << (16u * half_index);
       }
       const uint idx = (ly * pc.rw + lx) * pc.pairs + p;
-      // Each half stays below 2^16 (4 (SGM_CENSUS_BITS + P2)), so the packed words add without carries.
+      // Each half stays below 2^16 (paths x (SGM_CENSUS_BITS + P2)), so the packed words add without carries.
       sums[idx] = pc.path == SGM_PATH_LEFT_TO_RIGHT ? word : sums[idx] + word;
     }
     path_min[now][lid] = minimum;

@@ -88,6 +88,36 @@ SgmGeometry SgmGeometry::of(const StereoRegion& region, cv::Size size) {
   return g;
 }
 
+SgmPathLines SgmPathLines::of(std::uint32_t path, int rw, int rh) {
+  SgmPathLines l;
+  l.dx = path == SGM_PATH_TOP_TO_BOTTOM || path == SGM_PATH_BOTTOM_TO_TOP ? 0
+         : path == SGM_PATH_RIGHT_TO_LEFT || path == SGM_PATH_DOWN_LEFT || path == SGM_PATH_UP_LEFT ? -1
+                                                                                                     : 1;
+  l.dy = path == SGM_PATH_LEFT_TO_RIGHT || path == SGM_PATH_RIGHT_TO_LEFT ? 0
+         : path == SGM_PATH_BOTTOM_TO_TOP || path == SGM_PATH_UP_RIGHT || path == SGM_PATH_UP_LEFT ? -1
+                                                                                                    : 1;
+  l.rw = rw;
+  l.rh = rh;
+  l.count = (l.dx ? rh : 0) + (l.dy ? rw : 0) - (l.dx && l.dy ? 1 : 0);
+  return l;
+}
+
+std::pair<int, int> SgmPathLines::start(int line) const {
+  // The lines entering at the region's first column (of the path's direction), one a row; then
+  // those entering at its first row, the corner already counted.
+  const int first_x = dx > 0 ? 0 : rw - 1, first_y = dy > 0 ? 0 : rh - 1;
+  if (dx && line < rh) return {first_x, line};
+  const int j = line - (dx ? rh - 1 : 0);
+  return {dx < 0 ? rw - 1 - j : j, first_y};
+}
+
+void check_sgm_options(const SgmOptions& o) {
+  if (o.paths != 4 && o.paths != 8) throw std::invalid_argument("sgm: " + std::to_string(o.paths) + " paths, 4 or 8 wanted");
+  // A path's cost is at most SGM_CENSUS_BITS + P2 over its minimum; the sums of all paths stay
+  // within the 16 bits a sum has on the GPU.
+  if (o.paths * (SGM_CENSUS_BITS + o.p2) >= 65536u) throw std::invalid_argument("sgm: P2 too large for 16-bit sums");
+}
+
 cv::Mat sgm_disparity(const cv::Mat& left_rectified, const cv::Mat& right_rectified, const StereoRegion& region,
                       const SgmOptions& o) {
   CV_Assert(left_rectified.type() == CV_8UC1 && right_rectified.type() == CV_8UC1 &&
@@ -103,23 +133,20 @@ cv::Mat sgm_disparity(const cv::Mat& left_rectified, const cv::Mat& right_rectif
     const std::size_t row = static_cast<std::size_t>(y) * g.width;
     return static_cast<std::uint32_t>(std::popcount(census_left[row + x] ^ census_right[row + xr]));
   };
-  // Cost sums per region pixel and disparity: at most 4 (SGM_CENSUS_BITS + P2), 16 bits as on the GPU.
-  if (4 * (SGM_CENSUS_BITS + o.p2) >= 65536u) throw std::invalid_argument("sgm: P2 too large for 16-bit sums");
+  check_sgm_options(o);
   std::vector<std::uint32_t> sums(static_cast<std::size_t>(g.rw) * g.rh * D, 0);
   const auto sum_at = [&](int x, int y, int k) -> std::uint32_t& {
     return sums[(static_cast<std::size_t>(y - g.y0) * g.rw + (x - g.x0)) * D + k];
   };
   constexpr std::uint32_t kFar = std::numeric_limits<std::uint32_t>::max() / 2;
   std::vector<std::uint32_t> previous(D), current(D);
-  for (std::uint32_t path = SGM_PATH_LEFT_TO_RIGHT; path <= SGM_PATH_BOTTOM_TO_TOP; ++path) {
-    const bool horizontal = path == SGM_PATH_LEFT_TO_RIGHT || path == SGM_PATH_RIGHT_TO_LEFT;
-    const bool forward = path == SGM_PATH_LEFT_TO_RIGHT || path == SGM_PATH_TOP_TO_BOTTOM;
-    const int lines = horizontal ? g.rh : g.rw, steps = horizontal ? g.rw : g.rh;
-    for (int line = 0; line < lines; ++line) {
+  for (std::uint32_t path = 0; path < o.paths; ++path) {
+    const SgmPathLines lines = SgmPathLines::of(path, g.rw, g.rh);
+    for (int line = 0; line < lines.count; ++line) {
       std::uint32_t previous_min = 0;
-      for (int step = 0; step < steps; ++step) {
-        const int along = forward ? step : steps - 1 - step;
-        const int x = g.x0 + (horizontal ? along : line), y = g.y0 + (horizontal ? line : along);
+      auto [lx, ly] = lines.start(line);
+      for (int step = 0; lx >= 0 && ly >= 0 && lx < g.rw && ly < g.rh; ++step, lx += lines.dx, ly += lines.dy) {
+        const int x = g.x0 + lx, y = g.y0 + ly;
         std::uint32_t minimum = kFar;
         for (int k = 0; k < D; ++k) {
           std::uint32_t l = cost(x, y, k);

@@ -6,7 +6,8 @@
 //   2. Census: each pixel of a 5x5 window against the centre (24 bits), replicated border; the
 //      cost of a disparity is the Hamming distance, the most where the right pixel is off the
 //      image.
-//   3. Four paths (left, right, down, up) with penalties P1 and P2, summed.
+//   3. Eight paths (left, right, down, up and the diagonals; or the first four) with penalties P1
+//      and P2, summed.
 //   4. Winner-take-all (ties to the smaller disparity); invalid at the window's edges (the true
 //      disparity may lie outside) and where the next best outside +-1 is not `uniqueness`
 //      percent worse; a parabola through the three sums for the subpixel part.
@@ -19,6 +20,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <utility>
 
 #include "reconstruction/stereo.h"
 #include "runtime/buffer.h"
@@ -32,11 +34,22 @@ struct SgmOptions {
   // Penalties on the Hamming cost (0 to 24). Low, for the shaft: 8 to 10 px across, its
   // disparity jumps from the background's on both sides, which a high P2 smooths away
   // (reconstruction/README.md, "Stereo", has the penalties measured).
-  std::uint32_t p1 = 4;
+  std::uint32_t p1 = 3;
   std::uint32_t p2 = 32;
   std::uint32_t uniqueness_percent = 10;  // as SGBM's uniquenessRatio
   std::uint32_t lr_max_diff = 1;          // as SGBM's disp12MaxDiff
   bool median = true;
+  std::uint32_t paths = 8;  // 4 (left, right, down, up) or 8 (and the diagonals)
+};
+// Throws std::invalid_argument for a path count other than 4 or 8, or a P2 the 16-bit sums overflow on.
+void check_sgm_options(const SgmOptions& options);
+
+// The lines of one path (SGM_PATH_*) over a region rw x rh: `count` lines, each from start(line)
+// in steps of (dx, dy) until it leaves the region. Every region pixel lies on exactly one.
+struct SgmPathLines {
+  int dx = 0, dy = 0, rw = 0, rh = 0, count = 0;
+  static SgmPathLines of(std::uint32_t path, int rw, int rh);
+  std::pair<int, int> start(int line) const;  // region coordinates
 };
 
 // Step 1 on its own: `image` mono8, maps CV_32F (StereoRectification's) of the output size.

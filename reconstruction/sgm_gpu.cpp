@@ -88,7 +88,7 @@ GpuSgmStereo::GpuSgmStereo(gpu::Context& context, const StereoRectification& rec
       cloud_(context, {shaders::sgm_cloud(), 8, sizeof(SgmPush), 64}),
       maps_(context, 4 * rectification.map0x.total() * sizeof(float)),
       camera_(context, SGM_CAMERA_FLOATS * sizeof(float)) {
-  if (4 * (SGM_CENSUS_BITS + sgm.p2) >= 65536u) throw std::invalid_argument("sgm: P2 too large for 16-bit sums");
+  check_sgm_options(sgm);
   check_sgm_window(rectification, options);
   maps_.upload<float>(maps_of(rectification));
   camera_.upload<float>(camera_of(rectification, options));
@@ -183,10 +183,10 @@ StereoResult GpuSgmStereo::match(const cv::Mat& left, const cv::Mat& right, cons
   };
   run_mode(image_, {raw_buffer, maps_, rectified, census}, SGM_MODE_RECTIFY, 2 * pixels, "sgm_rectify");
   run_mode(image_, {raw_buffer, maps_, rectified, census}, SGM_MODE_CENSUS, 2 * std::size_t{W} * rh, "sgm_census");
-  for (std::uint32_t path = SGM_PATH_LEFT_TO_RIGHT; path <= SGM_PATH_BOTTOM_TO_TOP; ++path) {
+  for (std::uint32_t path = SGM_PATH_LEFT_TO_RIGHT; path < sgm_.paths; ++path) {
     push.path = path;
-    const bool horizontal = path == SGM_PATH_LEFT_TO_RIGHT || path == SGM_PATH_RIGHT_TO_LEFT;
-    run_mode(aggregate_, {census, sums}, 0, std::size_t{horizontal ? rh : rw} * aggregate_.workgroup_size(), "sgm_path");
+    const auto lines = static_cast<std::size_t>(SgmPathLines::of(path, g.rw, g.rh).count);
+    run_mode(aggregate_, {census, sums}, 0, lines * aggregate_.workgroup_size(), "sgm_path");
   }
   run_mode(disparity_, {sums, left_best, subpixel, right_best, disparity}, SGM_MODE_SELECT_LEFT, region_pixels,
            "sgm_select_left");

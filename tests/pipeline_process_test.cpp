@@ -249,8 +249,8 @@ TEST_F(ProcessGpu, AGpuBendSolveThatStallsFallsBackToTheCpuReference) {
 TEST_F(ProcessGpu, GpuStereoFollowsTheTruth) {
   ProcessOptions o = gpu_backend();
   o.pipeline.stereo_method = StereoMethod::sgm;
-  // With the depth band (the default) about a minute on lavapipe: A-B -0.43, A-C -0.66 deg,
-  // 2.55 mm; with the full window 110 s under load (-0.14, -0.27 deg, 3.05 mm).
+  // With the depth band (the default) and 8 paths, 69 s on lavapipe beside other tests: A-B
+  // +0.16, A-C -0.21 deg, 2.98 mm (4 paths: about a minute, -0.43, -0.66 deg, 2.55 mm).
   const fs::path out = scratch() / "gpu_sgm";
   const ProcessSummary s = process_shot(short_shot().dir, short_shot().stick, out, o);
   std::cout << "gpu (" << s.device << ", stereo " << s.stereo << "): median stereo " << s.median_ms.at("stereo")

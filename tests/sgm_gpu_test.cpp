@@ -71,6 +71,20 @@ StereoRectification identity_rectification(const StereoCalibration& c) {
   return r;
 }
 
+// The Middlebury pairs' depth: no clip, their window of disparities over `rect` (empty: all).
+StereoOptions unclipped() {
+  StereoOptions options;
+  options.clip_to_depth_range = false;
+  return options;
+}
+StereoRegion middlebury_window(cv::Rect rect = {}) {
+  StereoRegion region;
+  region.rect = rect;
+  region.min_disparity = 0;
+  region.num_disparities = MiddleburyPair::kDisparities;
+  return region;
+}
+
 // Parity on both pairs, and the GPU's bad-pixel rate within 2 points of OpenCV SGBM's.
 TEST_F(SgmGpu, MiddleburyMatchesTheCpuReferenceAndTheTruth) {
   for (const char* scene : {"cones", "teddy"}) {
@@ -78,12 +92,8 @@ TEST_F(SgmGpu, MiddleburyMatchesTheCpuReferenceAndTheTruth) {
     if (!pair) return;
     const StereoCalibration calibration = identity_calibration(pair->left.size());
     const StereoRectification rectification = identity_rectification(calibration);
-    StereoOptions options;
-    options.clip_to_depth_range = false;
-    StereoRegion region;
-    region.min_disparity = 0;
-    region.num_disparities = MiddleburyPair::kDisparities;
-    GpuSgmStereo gpu_sgm(context(), rectification, calibration, options, {}, /*read_back_disparity=*/true);
+    const StereoRegion region = middlebury_window();
+    GpuSgmStereo gpu_sgm(context(), rectification, calibration, unclipped(), {}, /*read_back_disparity=*/true);
     const StereoResult g = gpu_sgm.run(pair->left, pair->right, region);
     ASSERT_TRUE(g.ok) << g.failure;
     const cv::Mat cpu = sgm_disparity(pair->left, pair->right, region);
@@ -96,6 +106,29 @@ TEST_F(SgmGpu, MiddleburyMatchesTheCpuReferenceAndTheTruth) {
     EXPECT_LE(ours.bad_rate, opencv.bad_rate + 0.02) << scene;
     std::cout << scene << ": gpu sgm " << g.wall_ms << " ms wall, " << g.gpu_ms.value_or(-1) << " ms on the device\n";
   }
+}
+
+// Both path counts (SgmOptions::paths), on a region of cones off the image's edges so that the
+// diagonals enter at both of its sides.
+TEST_F(SgmGpu, FourAndEightPathsMatchTheCpuReference) {
+  const auto pair = testing::load_middlebury("cones");
+  if (!pair) return;
+  const StereoCalibration calibration = identity_calibration(pair->left.size());
+  const StereoRectification rectification = identity_rectification(calibration);
+  const StereoRegion region = middlebury_window(cv::Rect(120, 60, 200, 150));
+  std::vector<cv::Mat> references;
+  for (const std::uint32_t paths : {4u, 8u}) {
+    SgmOptions sgm;
+    sgm.paths = paths;
+    GpuSgmStereo gpu_sgm(context(), rectification, calibration, unclipped(), sgm, /*read_back_disparity=*/true);
+    const StereoResult g = gpu_sgm.run(pair->left, pair->right, region);
+    ASSERT_TRUE(g.ok) << g.failure;
+    references.push_back(sgm_disparity(pair->left, pair->right, region, sgm));
+    expect_parity(compare_disparities(references.back(), g.disparity));
+  }
+  // The diagonals change the result: the test is not of one path count twice.
+  const DisparityComparison four_eight = compare_disparities(references[0], references[1]);
+  EXPECT_GT(four_eight.differing, four_eight.compared / 100) << four_eight.differing << " of " << four_eight.compared;
 }
 
 // The first `frames` frames of a synthetic shot of the rig.

@@ -78,6 +78,32 @@ TEST(Sgm, RegionLeavesTheRestWithoutDisparity) {
 }
 
 // The exact rectification is OpenCV's bilinear remap up to its rounding.
+// Each path's lines cover the region once: every pixel on exactly one line, each line starting
+// where its predecessor would lie outside (so no path restarts inside the region).
+TEST(Sgm, PathLinesCoverTheRegionOnce) {
+  for (const auto& [rw, rh] : {std::pair{7, 4}, std::pair{3, 9}, std::pair{1, 5}, std::pair{6, 1}}) {
+    for (std::uint32_t path = 0; path < 8; ++path) {
+      const SgmPathLines lines = SgmPathLines::of(path, rw, rh);
+      std::vector<int> visits(static_cast<std::size_t>(rw * rh), 0);
+      for (int line = 0; line < lines.count; ++line) {
+        auto [x, y] = lines.start(line);
+        EXPECT_FALSE(x - lines.dx >= 0 && x - lines.dx < rw && y - lines.dy >= 0 && y - lines.dy < rh)
+            << "path " << path << " line " << line << " starts inside the region";
+        for (; x >= 0 && y >= 0 && x < rw && y < rh; x += lines.dx, y += lines.dy) ++visits[static_cast<std::size_t>(y * rw + x)];
+      }
+      for (std::size_t i = 0; i < visits.size(); ++i)
+        EXPECT_EQ(visits[i], 1) << rw << "x" << rh << " path " << path << " pixel " << i;
+    }
+  }
+  SgmOptions six;
+  six.paths = 6;
+  EXPECT_THROW(check_sgm_options(six), std::invalid_argument);
+  SgmOptions overflowing;
+  overflowing.p2 = 65536 / 8;
+  EXPECT_THROW(check_sgm_options(overflowing), std::invalid_argument);
+  EXPECT_NO_THROW(check_sgm_options({}));
+}
+
 TEST(Sgm, ExactRectificationIsBilinear) {
   const auto pair = load_middlebury("teddy");
   if (!pair) return;

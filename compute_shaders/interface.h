@@ -5,6 +5,7 @@
 //   SB_CONSTANT_FLOAT(NAME, value)  a float constant
 //   SB_PUSH_CONSTANTS_BEGIN(Type)   push-constant block; fields use uint, int, float only
 //   SB_PUSH_CONSTANTS_END(Type)     (scalars only, so std430 and C++ layouts agree)
+//   SB_INT_FUNCTION name(int ...)   an int function of ints, the same code in both languages
 #ifndef SB_SHADER_INTERFACE_H
 #define SB_SHADER_INTERFACE_H
 
@@ -15,6 +16,7 @@ using uint = std::uint32_t;
 }
 #define SB_CONSTANT(NAME, VALUE) inline constexpr std::uint32_t NAME = VALUE;
 #define SB_CONSTANT_FLOAT(NAME, VALUE) inline constexpr float NAME = VALUE;
+#define SB_INT_FUNCTION inline constexpr int
 #define SB_PUSH_CONSTANTS_BEGIN(TYPE) \
   struct TYPE {                       \
     using uint = ::sb::shader_types::uint;
@@ -25,6 +27,7 @@ using uint = std::uint32_t;
 #else
 #define SB_CONSTANT(NAME, VALUE) const uint NAME = VALUE;
 #define SB_CONSTANT_FLOAT(NAME, VALUE) const float NAME = VALUE;
+#define SB_INT_FUNCTION int
 #define SB_PUSH_CONSTANTS_BEGIN(TYPE) layout(push_constant) uniform TYPE {
 #define SB_PUSH_CONSTANTS_END(TYPE) \
   }                                 \

@@ -45,6 +45,29 @@ SB_CONSTANT(SGM_PATH_DOWN_RIGHT, 4)  // the diagonals, with SgmOptions::paths = 
 SB_CONSTANT(SGM_PATH_DOWN_LEFT, 5)
 SB_CONSTANT(SGM_PATH_UP_RIGHT, 6)
 SB_CONSTANT(SGM_PATH_UP_LEFT, 7)
+// A path's step along x and along y, -1, 0 or 1: two bits a path (the step + 1), path 0 lowest.
+SB_CONSTANT(SGM_PATH_STEPS_X, 0x2252)  // 1 -1 0 0 1 -1 1 -1
+SB_CONSTANT(SGM_PATH_STEPS_Y, 0x0a25)  // 0 0 1 -1 1 1 -1 -1
+SB_INT_FUNCTION sgm_path_dx(int path) { return int((SGM_PATH_STEPS_X >> (2 * path)) & 3u) - 1; }
+SB_INT_FUNCTION sgm_path_dy(int path) { return int((SGM_PATH_STEPS_Y >> (2 * path)) & 3u) - 1; }
+// The lines of a path over a region rw x rh, every region pixel on exactly one: those entering
+// at the region's first column (of the path's direction), one a row, then those entering at its
+// first row, the corner already counted. Line `line` starts at (sgm_line_start_x, _y), region
+// coordinates, and steps until it leaves the region.
+SB_INT_FUNCTION sgm_path_line_count(int path, int rw, int rh) {
+  const int dx = sgm_path_dx(path), dy = sgm_path_dy(path);
+  return (dx != 0 ? rh : 0) + (dy != 0 ? rw : 0) - (dx != 0 && dy != 0 ? 1 : 0);
+}
+SB_INT_FUNCTION sgm_line_start_x(int path, int rw, int rh, int line) {
+  const int dx = sgm_path_dx(path);
+  if (dx != 0 && line < rh) return dx > 0 ? 0 : rw - 1;
+  const int j = line - (dx != 0 ? rh - 1 : 0);
+  return dx < 0 ? rw - 1 - j : j;
+}
+SB_INT_FUNCTION sgm_line_start_y(int path, int rh, int line) {
+  if (sgm_path_dx(path) != 0 && line < rh) return line;
+  return sgm_path_dy(path) > 0 ? 0 : rh - 1;
+}
 
 // sgm_disparity.comp
 SB_CONSTANT(SGM_DISPARITY_BINDING_SUMS, 0)

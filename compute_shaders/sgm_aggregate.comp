@@ -22,36 +22,16 @@ uint cost(int x, int y, uint k) {
   return bitCount(census[row + uint(x)] ^ census[pc.width * pc.height + row + uint(xr)]);
 }
 
-// A path's step and its lines over the region, as SgmPathLines (reconstruction/sgm.h): the lines
-// entering at the region's first column (of the path's direction), one a row, then those entering
-// at its first row, the corner already counted.
-ivec2 path_step() {
-  const uint p = pc.path;
-  const int dx = p == SGM_PATH_TOP_TO_BOTTOM || p == SGM_PATH_BOTTOM_TO_TOP ? 0
-                 : p == SGM_PATH_RIGHT_TO_LEFT || p == SGM_PATH_DOWN_LEFT || p == SGM_PATH_UP_LEFT ? -1 : 1;
-  const int dy = p == SGM_PATH_LEFT_TO_RIGHT || p == SGM_PATH_RIGHT_TO_LEFT ? 0
-                 : p == SGM_PATH_BOTTOM_TO_TOP || p == SGM_PATH_UP_RIGHT || p == SGM_PATH_UP_LEFT ? -1 : 1;
-  return ivec2(dx, dy);
-}
-
-ivec2 line_start(ivec2 d, int line) {
-  const int rw = int(pc.rw), rh = int(pc.rh);
-  const int first_x = d.x > 0 ? 0 : rw - 1, first_y = d.y > 0 ? 0 : rh - 1;
-  if (d.x != 0 && line < rh) return ivec2(first_x, line);
-  const int j = line - (d.x != 0 ? rh - 1 : 0);
-  return ivec2(d.x < 0 ? rw - 1 - j : j, first_y);
-}
-
 void main() {
   const uint line = sb_workgroup_index();
   const uint lid = gl_LocalInvocationID.x;
-  const ivec2 d = path_step();
-  const uint lines = (d.x != 0 ? pc.rh : 0u) + (d.y != 0 ? pc.rw : 0u) - (d.x != 0 && d.y != 0 ? 1u : 0u);
-  if (line >= lines) return;  // the whole workgroup: no barrier is left waiting
-  const ivec2 start = line_start(d, int(line));
+  const int path = int(pc.path), rw = int(pc.rw), rh = int(pc.rh);
+  const ivec2 d = ivec2(sgm_path_dx(path), sgm_path_dy(path));
+  if (int(line) >= sgm_path_line_count(path, rw, rh)) return;  // the whole workgroup: no barrier is left waiting
+  const ivec2 start = ivec2(sgm_line_start_x(path, rw, rh, int(line)), sgm_line_start_y(path, rh, int(line)));
   // Steps until the line leaves the region, along each axis it moves on.
-  const int steps_x = d.x > 0 ? int(pc.rw) - start.x : d.x < 0 ? start.x + 1 : 1 << 30;
-  const int steps_y = d.y > 0 ? int(pc.rh) - start.y : d.y < 0 ? start.y + 1 : 1 << 30;
+  const int steps_x = d.x > 0 ? rw - start.x : d.x < 0 ? start.x + 1 : 1 << 30;
+  const int steps_y = d.y > 0 ? rh - start.y : d.y < 0 ? start.y + 1 : 1 << 30;
   const uint steps = uint(min(steps_x, steps_y));
   uint previous_min = 0u;
   for (uint step = 0u; step < steps; ++step) {

@@ -89,26 +89,12 @@ SgmGeometry SgmGeometry::of(const StereoRegion& region, cv::Size size) {
 }
 
 SgmPathLines SgmPathLines::of(std::uint32_t path, int rw, int rh) {
-  SgmPathLines l;
-  l.dx = path == SGM_PATH_TOP_TO_BOTTOM || path == SGM_PATH_BOTTOM_TO_TOP ? 0
-         : path == SGM_PATH_RIGHT_TO_LEFT || path == SGM_PATH_DOWN_LEFT || path == SGM_PATH_UP_LEFT ? -1
-                                                                                                     : 1;
-  l.dy = path == SGM_PATH_LEFT_TO_RIGHT || path == SGM_PATH_RIGHT_TO_LEFT ? 0
-         : path == SGM_PATH_BOTTOM_TO_TOP || path == SGM_PATH_UP_RIGHT || path == SGM_PATH_UP_LEFT ? -1
-                                                                                                    : 1;
-  l.rw = rw;
-  l.rh = rh;
-  l.count = (l.dx ? rh : 0) + (l.dy ? rw : 0) - (l.dx && l.dy ? 1 : 0);
-  return l;
+  const int p = static_cast<int>(path);
+  return {sgm_path_dx(p), sgm_path_dy(p), rw, rh, sgm_path_line_count(p, rw, rh), p};
 }
 
 std::pair<int, int> SgmPathLines::start(int line) const {
-  // The lines entering at the region's first column (of the path's direction), one a row; then
-  // those entering at its first row, the corner already counted.
-  const int first_x = dx > 0 ? 0 : rw - 1, first_y = dy > 0 ? 0 : rh - 1;
-  if (dx && line < rh) return {first_x, line};
-  const int j = line - (dx ? rh - 1 : 0);
-  return {dx < 0 ? rw - 1 - j : j, first_y};
+  return {sgm_line_start_x(path, rw, rh, line), sgm_line_start_y(path, rh, line)};
 }
 
 void check_sgm_options(const SgmOptions& o) {

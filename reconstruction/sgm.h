@@ -45,9 +45,10 @@ struct SgmOptions {
 void check_sgm_options(const SgmOptions& options);
 
 // The lines of one path (SGM_PATH_*) over a region rw x rh: `count` lines, each from start(line)
-// in steps of (dx, dy) until it leaves the region. Every region pixel lies on exactly one.
+// in steps of (dx, dy) until it leaves the region. Every region pixel lies on exactly one. The
+// geometry is compute_shaders/sgm.h's, which the shader runs too.
 struct SgmPathLines {
-  int dx = 0, dy = 0, rw = 0, rh = 0, count = 0;
+  int dx = 0, dy = 0, rw = 0, rh = 0, count = 0, path = 0;
   static SgmPathLines of(std::uint32_t path, int rw, int rh);
   std::pair<int, int> start(int line) const;  // region coordinates
 };

@@ -47,6 +47,20 @@ function(stickbend_add_test name)
     "if(${name}_fast)\n"
     "  set_tests_properties(\${${name}_fast} PROPERTIES LABELS \"${ARG_LABELS}\" TIMEOUT ${ARG_TIMEOUT})\n"
     "endif()\n")
+  # A test that starts Xvfb says so in its name; they run one at a time: started together,
+  # one's client now and then fails to open its own display (seen with ctest -j2 and -j3).
+  set(lists ${name}_fast)
+  if(k GREATER 0)
+    foreach(i RANGE 1 ${k})
+      list(APPEND lists ${name}_slow_${i})
+    endforeach()
+  endif()
+  string(APPEND properties
+    "foreach(t IN LISTS ${lists})\n"
+    "  if(t MATCHES \"Xvfb\")\n"
+    "    set_tests_properties(\"\${t}\" PROPERTIES RESOURCE_LOCK xvfb)\n"
+    "  endif()\n"
+    "endforeach()\n")
   file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/${name}_properties.cmake" "${properties}")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${CMAKE_CURRENT_BINARY_DIR}/${name}_properties.cmake")
 endfunction()

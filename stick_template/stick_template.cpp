@@ -11,8 +11,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <unordered_map>
 
 namespace sb {
@@ -36,6 +38,9 @@ constexpr const char* kSurface = "surface.ply";
 constexpr const char* kNodes = "volume.node";
 constexpr const char* kTets = "volume.ele";
 constexpr const char* kLabels = "labels.json";
+// How far from unit and from perpendicular the labels' directions may be (written in full
+// double precision, they are within 1e-15; a hand-edited file within 1e-3 is accepted).
+constexpr double kLabelDirectionTolerance = 1e-3;
 
 }  // namespace
 
@@ -215,7 +220,45 @@ TemplateCheck check_template(const StickTemplate& stick) {
   }
   if (l.constraint_line_offsets.size() != l.constraint_line.size())
     fail("labels: constraint line and its offsets differ in length");
+  // The frame the tracker and the angles are measured in: unit, perpendicular directions, and a
+  // shaft that lies along its axis (a zero or wrong axis crashed the global alignment, or made
+  // every frame fail with no word of why).
+  bool frame_ok = true;
+  const std::pair<const char*, const Vec3*> directions[] = {
+      {"axis_direction", &l.axis_direction}, {"blade_direction", &l.blade_direction}, {"plane_normal", &l.plane_normal}};
+  for (const auto& [name, d] : directions)
+    if (!d->allFinite() || std::abs(d->norm() - 1) > kLabelDirectionTolerance) {
+      fail(format("labels: %s has length %g, a unit vector wanted", name, d->norm()));
+      frame_ok = false;
+    }
+  if (frame_ok && (std::abs(l.axis_direction.dot(l.blade_direction)) > kLabelDirectionTolerance ||
+                   (l.axis_direction.cross(l.blade_direction) - l.plane_normal).norm() > kLabelDirectionTolerance))
+    fail("labels: axis_direction, blade_direction and plane_normal are not a right-handed frame "
+         "(plane_normal = axis_direction x blade_direction, the first two perpendicular)");
+  if (!(l.shaft_length > 0) || !std::isfinite(l.shaft_length)) {
+    fail(format("labels: shaft_length %g, a positive length in m wanted", l.shaft_length));
+    frame_ok = false;
+  }
+  if (frame_ok && indices_ok && l.butt_end.allFinite() && !l.shaft_vertices.empty()) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo, off_axis = 0;
+    for (const std::int32_t v : l.shaft_vertices) {
+      const Vec3 r = surface.vertices[static_cast<std::size_t>(v)] - l.butt_end;
+      const double s = r.dot(l.axis_direction);
+      lo = std::min(lo, s);
+      hi = std::max(hi, s);
+      off_axis = std::max(off_axis, (r - s * l.axis_direction).norm());
+    }
+    if (hi - lo < 0.8 * l.shaft_length || off_axis > 0.1 * l.shaft_length)
+      fail(format("labels: the shaft does not lie along axis_direction from butt_end: it spans %.3f m along it "
+                  "(shaft_length %.3f m) and reaches %.3f m off it",
+                  hi - lo, l.shaft_length, off_axis));
+  }
   if (l.markers.size() < 3) fail("labels: " + std::to_string(l.markers.size()) + " marker frames; the bend angles need A, B and C");
+  // A marker's fraction says where along the shaft it sits (synth bends by it; 0 where marker
+  // frames were given by their vertices alone, which is all the angles read).
+  for (const MarkerFrame& m : l.markers)
+    if (!(m.fraction >= 0 && m.fraction < 1))
+      fail(format("labels: marker frame %s at fraction %g of the shaft, 0 to 1 wanted", m.name.c_str(), m.fraction));
   for (const MarkerFrame& m : l.markers) {
     const std::vector<std::int32_t> v(m.vertices.begin(), m.vertices.end());
     if (out_of_range(v)) {

@@ -74,6 +74,39 @@ TEST(TemplateCli, LabelsPastTheVerticesAreRefusedOnLoad) {
   EXPECT_NE(run_cli({"check-template", out.string()}).find("constraint line indexes vertices"), std::string::npos);
 }
 
+// Hand-edited frames and markers: a zero axis crashed process's global alignment, a wrong one
+// made every frame fail unexplained, a zero blade direction went unseen. Each is refused on load,
+// with what is wrong named.
+TEST(TemplateCli, LabelsWithABrokenFrameAreRefusedOnLoad) {
+  const fs::path out = test::scratch_dir("cli-frame") / "stick";
+  ASSERT_EQ(run_cli({"template", "--procedural", "--out", out.string()}), "");
+  const nlohmann::json good = nlohmann::json::parse(std::ifstream(out / "labels.json"));
+  const auto refused = [&](const char* what, auto&& edit, const std::string& expected) {
+    nlohmann::json labels = good;
+    edit(labels);
+    std::ofstream(out / "labels.json") << labels.dump();
+    const std::string message = run_cli({"check-template", out.string()});
+    EXPECT_NE(message.find(expected), std::string::npos) << what << ": " << message;
+    EXPECT_THROW(load_template(out), FileError) << what;
+  };
+  refused("zero axis", [](nlohmann::json& l) { l["axis_direction"] = {0, 0, 0}; }, "axis_direction has length 0");
+  refused("zero blade direction", [](nlohmann::json& l) { l["blade_direction"] = {0, 0, 0}; },
+          "blade_direction has length 0");
+  refused("axis across the shaft", [&](nlohmann::json& l) { l["axis_direction"] = l["blade_direction"]; },
+          "not a right-handed frame");
+  refused("negative shaft length", [](nlohmann::json& l) { l["shaft_length"] = -1; }, "shaft_length -1");
+  refused("marker past the shaft", [](nlohmann::json& l) { l["markers"][2]["fraction"] = 7.5; },
+          "marker frame C at fraction 7.5");
+  // A unit axis perpendicular to the blade and the normal, but not along the shaft.
+  refused("axis along the normal", [&](nlohmann::json& l) {
+    const nlohmann::json axis = l["axis_direction"], normal = l["plane_normal"];
+    l["axis_direction"] = normal;
+    l["plane_normal"] = {-axis[0].get<double>(), -axis[1].get<double>(), -axis[2].get<double>()};
+  }, "the shaft does not lie along axis_direction");
+  std::ofstream(out / "labels.json") << good.dump();
+  EXPECT_EQ(run_cli({"check-template", out.string()}), "");
+}
+
 TEST(TemplateCli, ScaleMustBeFinite) {
   const fs::path dir = test::scratch_dir("cli-scale");
   const fs::path mesh = dir / "mesh.ply";

@@ -10,6 +10,7 @@
 
 #include "analysis/bend_peak.h"
 #include "analysis/plot.h"
+#include "capture/shot.h"
 #include "geometry/files.h"
 #include "geometry/json_errors.h"
 
@@ -126,7 +127,7 @@ ShotSummary summarize_result(const fs::path& result_dir) {
   const fs::path report_path = result_dir / "report.json";
   std::error_code error;
   if (!fs::is_directory(result_dir, error)) {
-    s.problem = "no such result directory";
+    s.problem = fs::exists(result_dir, error) ? "is a file, not a result directory" : "no such result directory";
     return s;
   }
   if (!fs::exists(report_path, error)) {
@@ -137,6 +138,19 @@ ShotSummary summarize_result(const fs::path& result_dir) {
     std::ifstream in = open_for_reading(report_path);
     const json report = json::parse(in);
     read_report(report, s);
+    // A result someone has since thinned is not the one its report describes.
+    if (s.status == ResultStatus::complete) {
+      std::vector<std::string> missing;
+      for (const BendSample& p : s.track)
+        if (const fs::path mesh = fs::path("meshes") / frame_file_name(p.frame, ".ply"); !fs::exists(result_dir / mesh, error))
+          missing.push_back(mesh.string());
+      if (!missing.empty()) {
+        s.status = ResultStatus::incomplete;
+        s.problem = std::to_string(missing.size()) + " of the " + std::to_string(s.track.size()) +
+                    " reconstructed frames' meshes are missing (" + missing.front() +
+                    (missing.size() > 1 ? ", ..." : "") + "): files were removed after the run";
+      }
+    }
   } catch (const nlohmann::json::exception& e) {
     s = failed_row(s, is_json_parse_error(e) ? json_problem(e)
                                                 : "not a stickbend report, or another version's (" + json_problem(e) + ")");

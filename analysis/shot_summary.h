@@ -21,7 +21,7 @@ struct ShotPeak {
 
 enum class ResultStatus {
   complete,    // report.json says complete and at least one frame was reconstructed
-  incomplete,  // report.json is not final: the run was interrupted, or still runs
+  incomplete,  // report.json is not final (the run was interrupted, or still runs), or meshes it lists are gone
   failed,      // every frame failed, or there is no readable report.json (see `problem`)
 };
 const char* to_string(ResultStatus status);

@@ -236,12 +236,15 @@ TEST(ShotSummary, FailedFramesThatMayHoldThePeakAreCounted) {
   nlohmann::json frames = nlohmann::json::array();
   frames.push_back({{"frame", 0}, {"ok", false}, {"failure", "global alignment: ICP fitness 0.19"}, {"time_s", 0.0}});
   frames.push_back({{"frame", 1}, {"ok", false}, {"failure", "global alignment: ICP fitness 0.21"}, {"time_s", 0.004}});
-  for (int k = 2; k < 6; ++k)
+  fs::create_directories(dir / "result" / "meshes");
+  for (int k = 2; k < 6; ++k) {
     frames.push_back({{"frame", k}, {"ok", true}, {"time_s", k / 275.0}, {"angle_ab_deg", 6.0 - k}, {"angle_ac_deg", 9.0 - k}});
+    std::ofstream(dir / "result" / "meshes" / sb::frame_file_name(k, ".ply")) << "ply\n";
+  }
   std::ofstream(dir / "result" / "report.json")
       << nlohmann::json{{"format", "stickbend-result"}, {"complete", true}, {"frames", frames}}.dump();
   const sb::ShotSummary s = sb::summarize_result(dir / "result");
-  EXPECT_EQ(s.status, sb::ResultStatus::complete);
+  EXPECT_EQ(s.status, sb::ResultStatus::complete) << s.problem;
   EXPECT_EQ(s.peak_may_be_in_failed_frames, (std::vector<int>{0, 1}));
   sb::write_summary_csv(dir / "summary.csv", {s});
   sb::write_summary_json(dir / "summary.json", {s});
@@ -253,6 +256,24 @@ TEST(ShotSummary, FailedFramesThatMayHoldThePeakAreCounted) {
   EXPECT_EQ(row.substr(row.rfind(',') + 1), "2") << row;
   const nlohmann::json summary = nlohmann::json::parse(std::ifstream(dir / "summary.json"));
   EXPECT_EQ(summary["shots"][0]["peak_may_be_in_failed_frames"], nlohmann::json::array({0, 1}));
+  fs::remove_all(dir);
+}
+
+// A complete report whose meshes someone has since deleted is not shown complete: the row says
+// which are gone.
+TEST(ShotSummary, AResultWithDeletedMeshesIsNotComplete) {
+  const fs::path dir = fs::path(STICKBEND_TEST_TMP) / ("summary_thinned_" + std::to_string(::getpid()));
+  fs::create_directories(dir / "meshes");
+  nlohmann::json frames = nlohmann::json::array();
+  for (int k = 0; k < 4; ++k) {
+    frames.push_back({{"frame", k}, {"ok", true}, {"time_s", k / 275.0}, {"angle_ab_deg", 1.0 + k}, {"angle_ac_deg", 2.0 + k}});
+    if (k != 2) std::ofstream(dir / "meshes" / sb::frame_file_name(k, ".ply")) << "ply\n";
+  }
+  std::ofstream(dir / "report.json") << nlohmann::json{{"format", "stickbend-result"}, {"complete", true}, {"frames", frames}}.dump();
+  const sb::ShotSummary s = sb::summarize_result(dir);
+  EXPECT_EQ(s.status, sb::ResultStatus::incomplete);
+  EXPECT_NE(s.problem.find("1 of the 4 reconstructed frames' meshes are missing (meshes/000002.ply)"), std::string::npos)
+      << s.problem;
   fs::remove_all(dir);
 }
 

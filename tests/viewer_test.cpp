@@ -642,6 +642,21 @@ TEST(ViewerRenderCommand, WritesEveryFrameAndFailsClearlyOnBadInput) {
     ASSERT_FALSE(png.empty()) << name << "\n" << all.output;
     EXPECT_EQ(png.size(), cv::Size(320, 200));
   }
+  // Frames of an earlier, longer render go, or the folder would read as one render of both; a
+  // folder holding other files is not the render's to clear.
+  fs::copy_file(frames / "000002.png", frames / "000005.png");
+  const CommandRun again = run_stickbend("render " + out.string() + " --all --no-mp4 --out " + frames.string() +
+                                         " --size 320x200");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("replacing an earlier render"), std::string::npos) << again.output;
+  EXPECT_FALSE(fs::exists(frames / "000005.png"));
+  EXPECT_TRUE(fs::exists(frames / "000002.png"));
+  const fs::path foreign = temp_dir("cli_foreign");
+  std::ofstream(foreign / "notes.txt") << "mine\n";
+  const CommandRun refused = run_stickbend("render " + out.string() + " --all --out " + foreign.string());
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.output.find("holds files no render writes (notes.txt)"), std::string::npos) << refused.output;
+  EXPECT_TRUE(fs::exists(foreign / "notes.txt"));
   const fs::path one = frames / "one.png";
   const CommandRun single = run_stickbend("render " + out.string() + " --frame 2 --ghost --cloud --out " + one.string());
   ASSERT_EQ(single.exit_code, 0) << single.output;

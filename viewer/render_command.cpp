@@ -25,6 +25,38 @@ void write_png(const fs::path& path, const cv::Mat& image) {
   });
 }
 
+// A frame's image, NNNNNN.png, or one left half-written by an interrupted render (.partial-PID).
+bool is_render_file(const std::string& name) {
+  const std::string base = name.substr(0, name.find(".partial-"));
+  if (base == "render.mp4") return true;
+  return base.size() == 10 && base.ends_with(".png") &&
+         std::all_of(base.begin(), base.begin() + 6, [](unsigned char c) { return std::isdigit(c) != 0; });
+}
+
+// The directory --all writes is the render's: frames an earlier render left there would read as
+// part of this one (a shorter result's 2 frames among a longer one's 8), so they go first. A
+// directory holding anything else is someone else's, and refused.
+void clear_earlier_render(const fs::path& dir, std::ostream& log) {
+  std::error_code error;
+  if (!fs::exists(dir, error)) return;
+  if (!fs::is_directory(dir, error)) throw ResultError("--out " + dir.string() + " is a file; --all writes a directory");
+  std::vector<fs::path> earlier;
+  std::vector<std::string> other;
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_regular_file() && is_render_file(name))
+      earlier.push_back(entry.path());
+    else
+      other.push_back(name);
+  }
+  if (!other.empty())
+    throw ResultError("--out " + dir.string() + " holds files no render writes (" + other.front() +
+                      (other.size() > 1 ? ", ..." : "") + "); give a new or empty directory");
+  for (const fs::path& path : earlier) fs::remove(path);
+  if (!earlier.empty())
+    log << "replacing an earlier render in " << dir.string() << " (" << earlier.size() << " files)\n";
+}
+
 }  // namespace
 
 std::pair<int, int> parse_size(const std::string& text) {
@@ -103,7 +135,10 @@ RenderReport run_render(const RenderJob& job, std::ostream& log) {
   RenderReport report;
   report.device_name = renderer->device_name();
 
-  if (!job.frame) fs::create_directories(job.out);
+  if (!job.frame) {
+    clear_earlier_render(job.out, log);
+    fs::create_directories(job.out);
+  }
   if (job.frame && job.out.has_parent_path()) fs::create_directories(job.out.parent_path());
   cv::VideoWriter video;
   const fs::path video_path = job.out / "render.mp4";

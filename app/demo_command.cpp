@@ -65,22 +65,8 @@ void add_demo_command(CLI::App& app, const std::string& device) {
     synth_options.frames = args->full ? 275 : args->frames;
     synth_options.seed = args->seed;
     synth_options.peak_frame = args->peak_frame;
-    const synth::ShotPreset preset = synth::shot_preset(args->preset);
-    const double fps = synth_options.rig.fps;
-    if (!synth::starts_straight(preset, synth::peak_frame(synth_options), fps)) {
-      const int rise = static_cast<int>(std::ceil(preset.rise_s * fps));
-      throw std::invalid_argument(
-          args->peak_frame
-              ? "a bend peaking at frame " + std::to_string(*args->peak_frame) + " starts before the shot (the " +
-                    args->preset + " rises over " + std::to_string(rise) +
-                    " frames), and the first frame's alignment needs a straight stick: use --peak-frame " +
-                    std::to_string(rise) + " or more"
-              : "a " + std::to_string(synth_options.frames) + "-frame " + args->preset +
-                    " starts already bent (its bend peaks at " + std::to_string(std::lround(100 * preset.peak_at)) +
-                    "% of the shot), and the first frame's alignment needs a straight stick: use --frames " +
-                    std::to_string(synth::frames_to_start_straight(preset, fps)) +
-                    " or more, or --peak-frame " + std::to_string(rise) + " for the rise alone");
-    }
+    if (const std::string problem = synth::bent_start_problem(synth_options); !problem.empty())
+      throw std::invalid_argument(problem);
     fs::remove_all(shot);
     for (const auto& run : runs) fs::remove_all(run.second);
     fs::remove(agreement_json);

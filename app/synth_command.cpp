@@ -46,6 +46,9 @@ void add_synth_command(CLI::App& app) {
     if (!rig_file->empty()) options->rig = synth::read_rig_params(*rig_file);
     if (!bend_model->empty()) options->bend_model = synth::bend_model_from_string(*bend_model);
     if (!template_dir->empty()) options->template_dir = *template_dir;
+    // Such a shot has its uses (a track that starts bent, issue 19), so it is made, with a word.
+    if (const std::string problem = synth::bent_start_problem(*options); !problem.empty())
+      std::fprintf(stderr, "synth: warning: %s; `process` fails its frames until the stick is straight\n", problem.c_str());
     ProgressLine progress("synth " + options->preset);
     options->progress = [&progress](int done, int total) { progress.update(done, total); };
     const synth::SynthReport r = synth::synthesize_shot(*options, *out);

@@ -119,6 +119,9 @@ StereoCalibration read_fields(const cv::FileStorage& storage, const fs::path& pa
 
 StereoCalibration read_stereo_calibration(const fs::path& path) {
   open_for_reading(path, "no such calibration file");  // a directory too is refused here
+  std::error_code error;
+  if (fs::file_size(path, error) == 0 && !error)
+    throw FileError(path, "the calibration file is empty (write it again with `stickbend calibrate`, or copy the shot's)");
   check_yaml_layout(path);
   cv::FileStorage storage;
   // OpenCV's parser throws cv::Exception, and on some damaged files std::length_error or

@@ -347,9 +347,13 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
     first = old_range[0].get<int>();
     end = old_range[1].get<int>();
   }
-  if (first < 0 || first >= end || end > frame_count)
-    throw std::invalid_argument("frame range " + std::to_string(first) + ":" + std::to_string(end) +
-                                " is not within the shot's " + std::to_string(frame_count) + " frames");
+  const std::string range = "frame range " + std::to_string(first) + ":" + std::to_string(end);
+  if (first >= end)
+    throw std::invalid_argument(range + " is empty: give FIRST:END with FIRST < END (END is not processed), "
+                                "within the shot's " + std::to_string(frame_count) + " frames");
+  if (first < 0 || end > frame_count)
+    throw std::invalid_argument(range + " is not within the shot's " + std::to_string(frame_count) + " frames (0:" +
+                                std::to_string(frame_count) + ")");
   StickTemplate stick = template_in;
   if (options.markers) {
     stick.labels.markers = read_marker_frames(*options.markers, stick.surface.vertices.size());
@@ -401,9 +405,17 @@ ProcessSummary process_shot(const Shot& shot, const PairReader& read, const Stic
       frames.push_back(f);
       resume_from = std::max(resume_from, k + 1);
       if (f.at("ok").get<bool>()) {
-        const TriangleMesh mesh = read_triangle_mesh(out / "meshes" / frame_file_name(k, ".ply"));
+        const fs::path mesh_path = out / "meshes" / frame_file_name(k, ".ply");
+        // The frames after a damaged mesh follow it, so the run cannot go on from there.
+        const std::string restart = "; this result cannot be resumed: run again without --resume into a new --out";
+        TriangleMesh mesh;
+        try {
+          mesh = read_triangle_mesh(mesh_path);
+        } catch (const std::exception& e) {
+          throw std::runtime_error(std::string(e.what()) + restart);
+        }
         if (mesh.vertices.size() != stick.surface.vertices.size())
-          throw FileError(out / "meshes" / frame_file_name(k, ".ply"), "does not match the template (cannot resume)");
+          throw FileError(mesh_path, "does not match the template" + restart);
         track.good(mesh.vertices, pose_from_json(f.at("motion")));
         last_bend = LastBend{f.at("time_s").get<double>(), {f.at("angle_ab_deg").get<double>(), f.at("angle_ac_deg").get<double>()}};
       } else {

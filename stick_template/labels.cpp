@@ -77,7 +77,7 @@ void validate(const LabelOptions& o) {
     const double f = o.marker_fractions[i];
     if (!(f > 0 && f < 1)) throw TemplateError("labels: marker fractions must lie strictly between 0 and 1");
     if (i > 0 && !(f > o.marker_fractions[i - 1]))
-      throw TemplateError("labels: marker fractions must increase from the butt (A high, C low)");
+      throw TemplateError("labels: marker fractions must increase from the butt to the blade (A nearest the butt, e.g. 0.25 0.55 0.85)");
   }
   if (o.constraint_side != 1 && o.constraint_side != -1) throw TemplateError("labels: constraint_side must be +1 or -1");
   if (!(o.shaft_radius_factor > 1)) throw TemplateError("labels: shaft_radius_factor must exceed 1");

@@ -54,9 +54,12 @@ RigParams rig_params_from_json(const nlohmann::json& j) {
     else if (key == "fps") r.fps = v;
     else throw std::invalid_argument("rig: unknown key '" + key + "'");
   }
+  // Images up to 8192 px a side (a high-speed camera's are under 2048): beyond, a frame pair
+  // would not fit in memory.
   if (!(r.distance_m > 0.5) || !(r.baseline_m > 0.01) || !(r.focal_px > 10) || r.width < 16 ||
-      r.height < 16 || !(r.fps > 0)) {
-    throw std::invalid_argument("rig: distance > 0.5 m, baseline > 0.01 m, focal > 10 px, images >= 16 px and fps > 0 needed");
+      r.height < 16 || r.width > 8192 || r.height > 8192 || !(r.fps > 0)) {
+    throw std::invalid_argument(
+        "rig: distance > 0.5 m, baseline > 0.01 m, focal > 10 px, images of 16 to 8192 px a side and fps > 0 needed");
   }
   return r;
 }

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -50,6 +51,22 @@ int frames_to_start_straight(const ShotPreset& preset, double fps) {
   int frames = 2;
   while (!starts_straight(preset, peak_frame(preset, frames), fps)) ++frames;
   return frames;
+}
+
+std::string bent_start_problem(const SynthOptions& options) {
+  const ShotPreset preset = shot_preset(options.preset);
+  const double fps = options.rig.fps;
+  if (starts_straight(preset, peak_frame(options), fps)) return "";
+  const std::string rise = std::to_string(static_cast<int>(std::ceil(preset.rise_s * fps)));
+  if (options.peak_frame)
+    return "a bend peaking at frame " + std::to_string(*options.peak_frame) + " starts before the shot (the " +
+           options.preset + " rises over " + rise +
+           " frames), and the first frame's alignment needs a straight stick: use --peak-frame " + rise + " or more";
+  return "a " + std::to_string(options.frames) + "-frame " + options.preset + " starts already bent (its bend peaks at " +
+         std::to_string(std::lround(100 * preset.peak_at)) +
+         "% of the shot), and the first frame's alignment needs a straight stick: use --frames " +
+         std::to_string(frames_to_start_straight(preset, fps)) + " or more, or --peak-frame " + rise +
+         " for the rise alone";
 }
 
 SynthReport synthesize_shot(const SynthOptions& options, const fs::path& out) {

@@ -61,6 +61,10 @@ bool starts_straight(const ShotPreset& preset, int peak, double fps);
 // The fewest frames for a shot that starts straight with its peak at peak_at of the shot.
 int frames_to_start_straight(const ShotPreset& preset, double fps);
 
+// Empty where the shot these options make starts straight; else why `process` cannot start it
+// (the first frame's alignment needs a straight stick), and which --frames or --peak-frame would.
+std::string bent_start_problem(const SynthOptions& options);
+
 // Writes the shot into `out` (atomically: `out.partial` until it is complete). Throws
 // std::invalid_argument for bad options and FileError for files it cannot write.
 SynthReport synthesize_shot(const SynthOptions& options, const std::filesystem::path& out);

@@ -65,6 +65,9 @@ TEST(AppCli, SynthThenEvalTruthAgainstItself) {
   ASSERT_EQ(synth.exit_code, 0) << synth.output;
   EXPECT_NE(synth.output.find("stick pixels per frame"), std::string::npos) << synth.output;
   EXPECT_NE(synth.output.find("maximum bend: A-B"), std::string::npos) << synth.output;
+  // Three frames of a shot peaking at 45% start bent: made, with the word that process cannot start them.
+  EXPECT_NE(synth.output.find("synth: warning: a 3-frame wristshot starts already bent"), std::string::npos)
+      << synth.output;
   const sb::Shot shot = sb::open_shot(dir / "shot");
   EXPECT_EQ(shot.info.frame_count, 3);
 
@@ -94,7 +97,11 @@ TEST(AppCli, SynthThenEvalTruthAgainstItself) {
                                (dir / "p3").string());
   EXPECT_NE(range.exit_code, 0);
   EXPECT_NE(range.output.find("not within the shot's 3 frames"), std::string::npos) << range.output;
-  for (const char* out : {"p1", "p2", "p3"}) EXPECT_FALSE(fs::exists(dir / out / "report.json")) << out;
+  const CommandRun empty = run("process " + shot_dir + " --template " + shot_dir + "/truth/template --frames 2:2 --out " +
+                               (dir / "p4").string());
+  EXPECT_NE(empty.exit_code, 0);
+  EXPECT_NE(empty.output.find("frame range 2:2 is empty"), std::string::npos) << empty.output;
+  for (const char* out : {"p1", "p2", "p3", "p4"}) EXPECT_FALSE(fs::exists(dir / out / "report.json")) << out;
   EXPECT_NE(eval.output.find("shaft 0.00 mm"), std::string::npos) << eval.output;
   EXPECT_TRUE(fs::exists(dir / "eval.json"));
 }
@@ -109,6 +116,11 @@ TEST(AppCli, BadInputGivesClearErrorsAndNoOutput) {
   const CommandRun rig = run("synth --frames 1 --rig " + (dir / "rig.json").string() + " --out " + (dir / "b").string());
   EXPECT_NE(rig.exit_code, 0);
   EXPECT_NE(rig.output.find("unknown key 'baseline'"), std::string::npos) << rig.output;
+  EXPECT_FALSE(fs::exists(dir / "b"));
+  write_text(dir / "huge.json", R"({"width": 100000, "height": 100000})");
+  const CommandRun huge = run("synth --frames 1 --rig " + (dir / "huge.json").string() + " --out " + (dir / "b").string());
+  EXPECT_NE(huge.exit_code, 0);
+  EXPECT_NE(huge.output.find("images of 16 to 8192 px a side"), std::string::npos) << huge.output;
   EXPECT_FALSE(fs::exists(dir / "b"));
 
   const CommandRun eval = run("eval " + dir.string() + " --truth " + dir.string());

@@ -1,11 +1,14 @@
 #include "app/process_command.h"
 
 #include "app/progress.h"
+#include "app/signals.h"
 #include "capture/shot.h"
 #include "pipeline/process_shot.h"
 #include "stick_template/procedural.h"
 
+#include <atomic>
 #include <charconv>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -15,6 +18,30 @@
 namespace sb::app {
 
 namespace {
+
+// SIGINT or SIGTERM stops process after the frame in hand, with a word of what is left and how
+// to go on (killed, it would leave a resumable result and say nothing); a second Ctrl-C kills.
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_stop_signal{0};
+static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free,
+              "set from a signal handler");
+extern "C" void on_stop_signal(int signal) {
+  g_stop_signal = signal;
+  g_stop = true;
+}
+struct StopSignals {
+  StopSignals() {
+    g_stop = false;
+    g_stop_signal = 0;
+    on_signal(SIGINT, on_stop_signal, true);
+    on_signal(SIGTERM, on_stop_signal, false);
+  }
+  ~StopSignals() {
+    for (const int s : {SIGINT, SIGTERM}) std::signal(s, SIG_DFL);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+};
 
 // "A:B" (either side may be empty) into [first, end).
 void parse_range(const std::string& text, int& first, int& end) {
@@ -148,7 +175,17 @@ void add_process_command(CLI::App& app, const std::string& device) {
         args->procedural ? build_template(make_procedural_stick(StickParams{})).stick : load_template(args->template_dir);
     ProgressLine progress("process");
     options.progress = [&progress](int done, int total) { progress.update(done, total); };
-    const ProcessSummary s = process_shot(args->shot, stick, args->out, options);
+    const StopSignals signals;
+    options.cancel = &g_stop;
+    ProcessSummary s;
+    try {
+      s = process_shot(args->shot, stick, args->out, options);
+    } catch (const Cancelled& e) {
+      progress.finish();
+      std::fprintf(stderr, "stickbend: interrupted: %s; %s holds the frames done (report.json \"complete\": false)\n",
+                   e.what(), args->out.c_str());
+      throw CLI::RuntimeError(128 + g_stop_signal.load());
+    }
     progress.finish();
     print_process_summary(s, args->out);
     if (s.frames > 0 && s.failed_frames == s.frames) {

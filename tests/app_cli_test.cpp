@@ -214,6 +214,32 @@ TEST(AppCli, ProcessWhereEveryFrameFailsExitsNonZero) {
 }
 
 // Issue 14.10: numbers on the command line mean what they say, or are errors.
+// Ctrl-C stops process after the frame in hand, says what is left and how to go on, and the
+// run resumes to the end (killed, it left a resumable result without a word).
+TEST(AppCli, CtrlCStopsProcessAndSaysHowToGoOn) {
+  const fs::path dir = temp_dir("cli_sigint");
+  const std::string shot = (dir / "shot").string(), out = (dir / "out").string();
+  ASSERT_EQ(run("synth --frames 6 --peak-frame 16 --samples 1 --out " + shot).exit_code, 0);
+  const std::string process = "process " + shot + " --template " + shot + "/truth/template --out " + out;
+  sb::testing::RunningStickbend running(process);
+  ASSERT_TRUE(running.started());
+  std::string line;
+  while (running.next_line(line) && line.rfind("process: 1/6", 0) != 0) {
+  }
+  running.send(SIGINT);
+  while (running.next_line(line)) {
+  }
+  EXPECT_EQ(running.wait(), 130) << running.output();
+  EXPECT_NE(running.output().find("stickbend: interrupted: cancelled after"), std::string::npos) << running.output();
+  EXPECT_NE(running.output().find("--resume continues it"), std::string::npos) << running.output();
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(dir / "out" / "report.json"));
+  EXPECT_FALSE(report.at("complete").get<bool>());
+  EXPECT_LT(report.at("frames").size(), 6u);
+  const CommandRun resumed = run(process + " --resume");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_TRUE(nlohmann::json::parse(std::ifstream(dir / "out" / "report.json")).at("complete").get<bool>());
+}
+
 TEST(AppCli, ProcessRefusesLenientNumbers) {
   const fs::path dir = temp_dir("cli_lenient");
   const std::string base = "process " + dir.string() + " --procedural --out " + (dir / "out").string();

@@ -92,8 +92,10 @@ void add_template_command(CLI::App& app) {
   cmd->add_option("--scale", args->scale, "Factor from the mesh's units to meters (0.001 for mm)")
       ->needs(mesh)
       ->capture_default_str();
-  cmd->add_option("--markers", args->markers, "Marker frame positions A, B, C as fractions of the shaft from the butt")
+  cmd->add_option("--markers", args->markers,
+                  "Marker frame positions A, B, C as fractions of the shaft from the butt (0.25 0.55 0.85 or 0.25,0.55,0.85)")
       ->expected(1, 26)
+      ->delimiter(',')
       ->capture_default_str();
   cmd->add_option("--out", args->out, "Template directory to write: new, empty, or a template (replaced)")->required();
   cmd->add_flag("--force", args->force, "write into an --out that holds other files, replacing only a template's files");

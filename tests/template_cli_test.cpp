@@ -107,6 +107,16 @@ TEST(TemplateCli, LabelsWithABrokenFrameAreRefusedOnLoad) {
   EXPECT_EQ(run_cli({"check-template", out.string()}), "");
 }
 
+// --help shows the default as [0.25,0.55,0.85]: the markers are taken as a user copies that.
+TEST(TemplateCli, MarkersSeparatedByCommas) {
+  const fs::path out = test::scratch_dir("cli-markers") / "stick";
+  ASSERT_EQ(run_cli({"template", "--procedural", "--markers", "0.2,0.5,0.8", "--out", out.string()}), "");
+  const StickTemplate t = load_template(out);
+  ASSERT_EQ(t.labels.markers.size(), 3u);
+  EXPECT_DOUBLE_EQ(t.labels.markers[0].fraction, 0.2);
+  EXPECT_DOUBLE_EQ(t.labels.markers[2].fraction, 0.8);
+}
+
 TEST(TemplateCli, ScaleMustBeFinite) {
   const fs::path dir = test::scratch_dir("cli-scale");
   const fs::path mesh = dir / "mesh.ply";

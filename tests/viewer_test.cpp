@@ -657,6 +657,14 @@ TEST(ViewerRenderCommand, WritesEveryFrameAndFailsClearlyOnBadInput) {
   EXPECT_NE(refused.exit_code, 0);
   EXPECT_NE(refused.output.find("holds files no render writes (notes.txt)"), std::string::npos) << refused.output;
   EXPECT_TRUE(fs::exists(foreign / "notes.txt"));
+  // An interrupted run is drawn as far as it went, with a word.
+  std::ofstream(out / "report.json") << R"({"format": "stickbend-result", "complete": false, "frames": []})";
+  const CommandRun unfinished = run_stickbend("render " + out.string() + " --frame 2 --size 320x200 --out " +
+                                              (frames / "unfinished.png").string());
+  EXPECT_EQ(unfinished.exit_code, 0) << unfinished.output;
+  EXPECT_NE(unfinished.output.find("did not finish (report.json \"complete\": false): it holds 3 frames' meshes"), std::string::npos)
+      << unfinished.output;
+  fs::remove(out / "report.json");
   const fs::path one = frames / "one.png";
   const CommandRun single = run_stickbend("render " + out.string() + " --frame 2 --ghost --cloud --out " + one.string());
   ASSERT_EQ(single.exit_code, 0) << single.output;

@@ -31,5 +31,6 @@ target_include_directories(stickbend_viewer PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(stickbend_viewer
   PUBLIC stickbend_geometry stickbend_capture opencv_core CLI11::CLI11
   # libimgui.a's Vulkan backend calls the loader's exported functions, hence Vulkan::Vulkan.
-  PRIVATE stickbend_viewer_shaders stickbend_gpu_runtime stickbend_template PkgConfig::IMGUI glfw Vulkan::Vulkan ${CMAKE_DL_LIBS}
+  PRIVATE stickbend_viewer_shaders stickbend_gpu_runtime stickbend_template nlohmann_json::nlohmann_json PkgConfig::IMGUI glfw
+          Vulkan::Vulkan ${CMAKE_DL_LIBS}
           opencv_imgproc opencv_calib3d opencv_imgcodecs opencv_videoio stickbend_warnings)

@@ -1,10 +1,12 @@
 #include "viewer/render_command.h"
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
 #include <algorithm>
 #include <cctype>
+#include <fstream>
 #include <iostream>
 
 #include "capture/shot.h"
@@ -23,6 +25,16 @@ void write_png(const fs::path& path, const cv::Mat& image) {
   write_file_atomically(path, [&](std::ostream& out) {
     out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   });
+}
+
+// A result whose run did not finish is drawn as far as it went, with a word that it stops there.
+void warn_if_unfinished(const ResultIndex& index, std::ostream& log) {
+  std::ifstream in(index.dir / "report.json");
+  if (!in) return;  // a shot's truth has none
+  const nlohmann::json report = nlohmann::json::parse(in, nullptr, false);
+  if (report.is_object() && report.value("complete", true) == false)
+    log << "warning: the run of " << index.dir.string() << " did not finish (report.json \"complete\": false): "
+        << "it holds " << index.frames.size() << " frames' meshes; `stickbend process ... --resume` finishes it\n";
 }
 
 // A frame's image, NNNNNN.png, or one left half-written by an interrupted render (.partial-PID).
@@ -75,6 +87,7 @@ std::pair<int, int> parse_size(const std::string& text) {
 
 RenderReport run_render(const RenderJob& job, std::ostream& log) {
   const ResultIndex index = scan_result(job.result);
+  warn_if_unfinished(index, log);
   std::vector<std::size_t> positions;
   if (job.frame) {
     const auto it = std::find(index.frames.begin(), index.frames.end(), *job.frame);

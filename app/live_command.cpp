@@ -41,18 +41,14 @@ extern "C" void on_trigger_signal(int) { g_trigger_signals.fetch_add(1); }
 // Installed first thing, so that a SIGUSR1 sent while the cameras start is counted, not fatal.
 // A second SIGTERM is handled like the first (a supervisor may repeat it); a second SIGINT kills.
 struct LiveSignals {
-  LiveSignals() {
+  static bool clear() {
     g_quit = false;
     g_trigger_signals = 0;
-    on_signal(SIGINT, on_quit_signal, true);
-    on_signal(SIGTERM, on_quit_signal, false);
-    on_signal(SIGUSR1, on_trigger_signal, false);
+    return true;
   }
-  ~LiveSignals() {
-    for (const int s : {SIGINT, SIGTERM, SIGUSR1}) std::signal(s, SIG_DFL);
-  }
-  LiveSignals(const LiveSignals&) = delete;
-  LiveSignals& operator=(const LiveSignals&) = delete;
+  const bool cleared = clear();  // before the handlers go in: no signal of this session is lost
+  const ScopedSignalHandlers handlers{
+      {SIGINT, on_quit_signal, true}, {SIGTERM, on_quit_signal, false}, {SIGUSR1, on_trigger_signal, false}};
 };
 
 struct LiveArgs {

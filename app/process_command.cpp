@@ -8,7 +8,6 @@
 
 #include <atomic>
 #include <charconv>
-#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -30,17 +29,13 @@ extern "C" void on_stop_signal(int signal) {
   g_stop = true;
 }
 struct StopSignals {
-  StopSignals() {
+  static bool clear() {
     g_stop = false;
     g_stop_signal = 0;
-    on_signal(SIGINT, on_stop_signal, true);
-    on_signal(SIGTERM, on_stop_signal, false);
+    return true;
   }
-  ~StopSignals() {
-    for (const int s : {SIGINT, SIGTERM}) std::signal(s, SIG_DFL);
-  }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
+  const bool cleared = clear();  // before the handlers go in
+  const ScopedSignalHandlers handlers{{SIGINT, on_stop_signal, true}, {SIGTERM, on_stop_signal, false}};
 };
 
 // "A:B" (either side may be empty) into [first, end).

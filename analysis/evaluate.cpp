@@ -173,6 +173,19 @@ ShotEvaluation evaluate_reconstruction(const fs::path& out, const fs::path& shot
   } else {
     e.straight_mean_angle_ab_deg = e.straight_mean_angle_ac_deg = std::nan("");
   }
+  if (e.truth_max_angle_ab_deg > ShotEvaluation::kStraightDeg)
+    for (const FrameEvaluation& fe : e.frames)
+      if (!fe.failed && fe.truth_angle_ab_deg >= ShotEvaluation::kBentShare * e.truth_max_angle_ab_deg) {
+        ++e.bent_frames;
+        e.bent_mean_angle_ab_error_deg += fe.angle_ab_error_deg;
+        e.bent_mean_angle_ac_error_deg += fe.angle_ac_error_deg;
+      }
+  if (e.bent_frames > 0) {
+    e.bent_mean_angle_ab_error_deg /= e.bent_frames;
+    e.bent_mean_angle_ac_error_deg /= e.bent_frames;
+  } else {
+    e.bent_mean_angle_ab_error_deg = e.bent_mean_angle_ac_error_deg = std::nan("");
+  }
   e.max_angle_ab_error_deg = e.max_angle_ab_deg - e.truth_max_angle_ab_deg;
   e.max_angle_ac_error_deg = e.max_angle_ac_deg - e.truth_max_angle_ac_deg;
   return e;
@@ -211,6 +224,9 @@ nlohmann::json to_json(const ShotEvaluation& e) {
           {"straight_frames", e.straight_frames},
           {"straight_mean_angle_ab_deg", e.straight_mean_angle_ab_deg},
           {"straight_mean_angle_ac_deg", e.straight_mean_angle_ac_deg},
+          {"bent_frames", e.bent_frames},
+          {"bent_mean_angle_ab_error_deg", e.bent_mean_angle_ab_error_deg},
+          {"bent_mean_angle_ac_error_deg", e.bent_mean_angle_ac_error_deg},
           {"frames", frames}};
 }
 

@@ -44,6 +44,13 @@ struct ShotEvaluation {
   static constexpr double kStraightDeg = 0.1;
   int straight_frames = 0;
   double straight_mean_angle_ab_deg = 0, straight_mean_angle_ac_deg = 0;
+  // The frames reconstructed where the stick bends most (a true A-B of at least kBentShare of the
+  // shot's true maximum, itself over kStraightDeg), and their mean signed angle errors: the
+  // systematic part of the error there, which a shot's maximum mixes with one frame's noise. NaN
+  // where no such frame was reconstructed.
+  static constexpr double kBentShare = 0.5;
+  int bent_frames = 0;
+  double bent_mean_angle_ab_error_deg = 0, bent_mean_angle_ac_error_deg = 0;
 };
 
 // Compares OUT/meshes/NNNNNN.ply with SHOT/truth/meshes/NNNNNN.ply frame by frame, using the

@@ -52,6 +52,10 @@ void add_eval_command(CLI::App& app) {
     if (e.straight_frames > 0)
       std::printf("a straight stick reads (%d frames with a true A-C under %.1f deg): A-B %.2f, A-C %.2f deg on average\n",
                   e.straight_frames, ShotEvaluation::kStraightDeg, e.straight_mean_angle_ab_deg, e.straight_mean_angle_ac_deg);
+    if (e.bent_frames > 0)
+      std::printf("where it bends most (%d frames with a true A-B of at least %.0f%% of its maximum): mean error A-B %+.2f, "
+                  "A-C %+.2f deg (the systematic part)\n",
+                  e.bent_frames, 100 * ShotEvaluation::kBentShare, e.bent_mean_angle_ab_error_deg, e.bent_mean_angle_ac_error_deg);
     if (!args->json.empty()) {
       write_file_atomically(args->json, [&](std::ostream& out) { out << to_json(e).dump(2) << '\n'; }, false);
       std::printf("wrote %s\n", args->json.c_str());

@@ -282,6 +282,39 @@ TEST(ShotSummary, AResultWithDeletedMeshesIsNotComplete) {
 // What a straight stick reads: on a shot whose frames are all straight (its peak far past the
 // end), the truth reads 0 on every frame; one frame kinked 2 degrees halfway between marker frames
 // B and C makes the mean A-C over the four frames a quarter of that, and leaves A-B alone.
+TEST(Evaluate, BentFramesGiveTheMeanSignedErrorWhereTheStickBendsMost) {
+  const fs::path shot = tiny_shot("eval_bent_shot_", 12);
+  const sb::ShotEvaluation same = sb::evaluate_reconstruction(output_from_truth(shot, "same", [](int, sb::TriangleMesh&) {}), shot);
+  // The frames it counts are those with a true A-B of at least half the shot's maximum.
+  int expected = 0;
+  for (const sb::FrameEvaluation& f : same.frames)
+    if (f.truth_angle_ab_deg >= 0.5 * same.truth_max_angle_ab_deg) ++expected;
+  ASSERT_GT(same.truth_max_angle_ab_deg, 1.0);
+  ASSERT_GT(expected, 0);
+  ASSERT_LT(expected, 4);  // the least bent frame is not among them
+  EXPECT_EQ(same.bent_frames, expected);
+  EXPECT_NEAR(same.bent_mean_angle_ab_error_deg, 0.0, 1e-6);
+  // Every frame's shape replaced by the last (the most bent) frame's: on the bent frames the error
+  // is its angle less theirs, and the mean says so with its sign (the least bent frame's larger
+  // error is left out).
+  const sb::TriangleMesh peak = sb::read_triangle_mesh(shot / "truth" / "meshes" / sb::frame_file_name(3, ".ply"));
+  const sb::ShotEvaluation all_peak =
+      sb::evaluate_reconstruction(output_from_truth(shot, "all_peak", [&](int, sb::TriangleMesh& m) { m = peak; }), shot);
+  double ab = 0, ac = 0;
+  for (const sb::FrameEvaluation& f : same.frames)
+    if (f.truth_angle_ab_deg >= 0.5 * same.truth_max_angle_ab_deg) {
+      ab += all_peak.frames[static_cast<std::size_t>(f.frame)].angle_ab_deg - f.truth_angle_ab_deg;
+      ac += all_peak.frames[static_cast<std::size_t>(f.frame)].angle_ac_deg - f.truth_angle_ac_deg;
+    }
+  EXPECT_EQ(all_peak.bent_frames, expected);
+  EXPECT_NEAR(all_peak.bent_mean_angle_ab_error_deg, ab / expected, 1e-9);
+  EXPECT_NEAR(all_peak.bent_mean_angle_ac_error_deg, ac / expected, 1e-9);
+  EXPECT_GT(all_peak.bent_mean_angle_ab_error_deg, 0.5);
+  const nlohmann::json j = sb::to_json(all_peak);
+  EXPECT_EQ(j.at("bent_frames").get<int>(), expected);
+  EXPECT_NEAR(j.at("bent_mean_angle_ab_error_deg").get<double>(), ab / expected, 1e-9);
+}
+
 TEST(Evaluate, StraightFramesGiveWhatAStraightStickReads) {
   const fs::path shot = tiny_shot("eval_straight_shot_", 100);
   const sb::StickTemplate stick = sb::load_template(shot / "truth" / "template");

@@ -122,7 +122,8 @@ void add_compare_command(CLI::App& app, const std::string& device) {
     CpuIcp cpu_icp(options.icp);
     GpuIcp gpu_icp(*context, options.icp);
     GpuBendSearch gpu_search(*context, stick, options.bend_search);
-    GpuShaftOffsets gpu_offsets(*context, stick.volume, axial, stick.labels.axis_direction, stick.labels.constraint_line);
+    GpuShaftOffsets gpu_offsets(*context, stick.volume, axial, stick.labels.axis_direction, stick.labels.constraint_line,
+                                stick.labels.blade_vertices);
     CpuCurveRansac cpu_curve(options.curve);
     GpuCurveRansac gpu_curve(*context, options.curve, /*read_back_scores=*/true);  // every score compared
     // The gpu backend's way: the curve's RANSAC in the medial axis's submission.
@@ -182,7 +183,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
         // Second pruning and medial axis: the same cloud on the CPU's shape. A slice one side
         // keeps and the other drops counts as out.
         const std::vector<Vec3> offsets = deformed_offsets(
-            axial, swing_rotations(stick.volume, a.positions, stick.labels.axis_direction));
+            axial, swing_rotations(stick.volume, a.positions, stick.labels.axis_direction, stick.labels.blade_vertices));
         cpu_medial.set_shape(with_positions(stick.surface, a.positions), offsets);
         gpu_medial.set_shape(with_positions(stick.surface, a.positions), offsets);
         const MedialStageResult medial_cpu = cpu_medial.run(a.cloud), medial_gpu = gpu_medial.run(a.cloud);
@@ -235,7 +236,7 @@ void add_compare_command(CLI::App& app, const std::string& device) {
           std::vector<Vec3> start;
           for (const Vec3& x : track_cpu.shape) start.push_back(a.motion.apply(x));
           const std::vector<Vec3> start_offsets =
-              deformed_offsets(axial, swing_rotations(stick.volume, start, stick.labels.axis_direction));
+              deformed_offsets(axial, swing_rotations(stick.volume, start, stick.labels.axis_direction, stick.labels.blade_vertices));
           // The same offsets made on the device (the gpu backend's, for a pass after another stage).
           const std::optional<std::vector<Vec3>> device_offsets = gpu_offsets.run(start);
           shaft_offsets.add(0, device_offsets ? 1000 * largest_distance(start_offsets, *device_offsets)

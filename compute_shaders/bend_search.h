@@ -14,8 +14,9 @@
 //     each workgroup's sums in a fixed tree order.
 //   bend_search_fit.comp: a workgroup per candidate sums its workgroups' sums in a fixed order;
 //     after a round its first lane moves the candidate's pose by the rigid fit of the pairs
-//     (geometry/rigid_fit.cpp's Kabsch with Newton's polar iteration, in double), after the
-//     score it stores the count and the score.
+//     (geometry/rigid_fit.cpp's Kabsch with Newton's polar iteration, in double) less its roll
+//     about the shaft (the turn of the shaft alone, CloudCoverage::fit's no_roll_about), after
+//     the score it stores the count and the score.
 // What comes back: BEND_FIT_DOUBLES per candidate. The cloud, its grid and the pairs stay.
 #ifndef SB_BEND_SEARCH_H
 #define SB_BEND_SEARCH_H
@@ -65,7 +66,8 @@ SB_CONSTANT(BEND_PARAMETER_CELL, 0)
 SB_CONSTANT(BEND_PARAMETER_STRAIGHT_POSE, 1)
 SB_CONSTANT(BEND_PARAMETER_CENTRE, 13)
 SB_CONSTANT(BEND_PARAMETER_REACHES, 16)
-SB_CONSTANT(BEND_PARAMETER_DOUBLES, 24)
+SB_CONSTANT(BEND_PARAMETER_SHAFT_DIRECTION, 24)  // the straight pose's, before ICP's: no roll about it
+SB_CONSTANT(BEND_PARAMETER_DOUBLES, 27)
 
 // Summed per workgroup: the pairs' count, their from and to points about the centre, and the
 // 9 sums of to * from^T (row by row). In BEND_MODE_SCORE: covered, score, the facing vertices.

@@ -9,11 +9,13 @@
 layout(std430, binding = 0) readonly buffer Parameters { double parameters[]; };
 layout(std430, binding = 1) readonly buffer Partials { double partials[]; };
 layout(std430, binding = 2) buffer Fits { double fits[]; };
+layout(std430, binding = 3) readonly buffer Pose { double pose[]; };  // ICP's, at pc.pose_offset
 
 #define WORKGROUP_SUMS_TERMS BEND_TERMS
 #define WORKGROUP_SUMS_LANES BEND_WORKGROUP
 #include "workgroup_sums.glsl"
 #include "polar.glsl"
+#include "turn.glsl"
 
 void main() {
   const uint candidate = sb_workgroup_index();
@@ -49,9 +51,6 @@ void main() {
     fits[fit + BEND_FIT_UNSOLVED] += 1.0lf;
     return;
   }
-  const dvec3 centre = dvec3(parameters[BEND_PARAMETER_CENTRE], parameters[BEND_PARAMETER_CENTRE + 1u],
-                             parameters[BEND_PARAMETER_CENTRE + 2u]);
-  const dvec3 translation = (centre + mean_to) - rotation * (centre + mean_from);
   // The pose so far, then this round's move after it.
   dmat3 before;
   dvec3 before_t;
@@ -59,6 +58,21 @@ void main() {
     for (uint c = 0u; c < 3u; ++c) before[c][r] = fits[fit + BEND_FIT_POSE + 3u * r + c];
     before_t[r] = fits[fit + BEND_FIT_POSE + 9u + r];
   }
+  // Only the fit's turn of the shaft, not its roll about it (CloudCoverage::fit's no_roll_about).
+  // (the straight pose's shaft direction, turned by ICP's rotation, then by the pose so far)
+  dvec3 shaft;
+  for (uint r = 0u; r < 3u; ++r) {
+    shaft[r] = 0.0lf;
+    for (uint c = 0u; c < 3u; ++c) shaft[r] += pose[pc.pose_offset + 3u * r + c] * parameters[BEND_PARAMETER_SHAFT_DIRECTION + c];
+  }
+  shaft = before * shaft;
+  if (!turn_between(shaft, rotation * shaft, rotation)) {
+    fits[fit + BEND_FIT_UNSOLVED] += 1.0lf;
+    return;
+  }
+  const dvec3 centre = dvec3(parameters[BEND_PARAMETER_CENTRE], parameters[BEND_PARAMETER_CENTRE + 1u],
+                             parameters[BEND_PARAMETER_CENTRE + 2u]);
+  const dvec3 translation = (centre + mean_to) - rotation * (centre + mean_from);
   const dmat3 after = rotation * before;
   const dvec3 after_t = rotation * before_t + translation;
   for (uint r = 0u; r < 3u; ++r) {

@@ -15,21 +15,23 @@ layout(std430, binding = SHAFT_BINDING_OFFSETS) buffer Offsets { dvec4 offsets[]
 layout(std430, binding = SHAFT_BINDING_LINE) readonly buffer Line { uint line[]; };
 layout(std430, binding = SHAFT_BINDING_LINE_OFFSETS) writeonly buffer LineOffsets { dvec4 line_offsets[]; };
 layout(std430, binding = SHAFT_BINDING_STATUS) buffer Status { uint status[]; };
+layout(std430, binding = SHAFT_BINDING_ROLL) readonly buffer Roll { uint roll[]; };
 
 #define WORKGROUP_SUMS_TERMS 9
 #define WORKGROUP_SUMS_LANES SHAFT_WORKGROUP
 #include "workgroup_sums.glsl"
 #include "polar.glsl"
+#include "turn.glsl"
 
-// fit_rigid(rest, positions)'s rotation, into the parameters.
+// fit_rigid of the roll vertices (rest onto positions): its rotation, into the parameters.
 void rigid_fit() {
   const uint lane = gl_LocalInvocationID.x;
-  const uint n = pc.vertex_count;
+  const uint n = pc.roll_count;
   for (uint k = 0u; k < 3u; ++k) {
     double from = 0.0lf, to = 0.0lf;
-    for (uint v = lane; v < n; v += SHAFT_WORKGROUP) {
-      from += rest[v][k];
-      to += positions[v][k];
+    for (uint j = lane; j < n; j += SHAFT_WORKGROUP) {
+      from += rest[roll[j]][k];
+      to += positions[roll[j]][k];
     }
     put_term(k, from);
     put_term(3u + k, to);
@@ -45,8 +47,8 @@ void rigid_fit() {
   for (uint r = 0u; r < 3u; ++r)
     for (uint c = 0u; c < 3u; ++c) {
       double sum = 0.0lf;
-      for (uint v = lane; v < n; v += SHAFT_WORKGROUP)
-        sum += (positions[v][r] - mean_to[r]) * (rest[v][c] - mean_from[c]);
+      for (uint j = lane; j < n; j += SHAFT_WORKGROUP)
+        sum += (positions[roll[j]][r] - mean_to[r]) * (rest[roll[j]][c] - mean_from[c]);
       put_term(3u * r + c, sum);
     }
   sum_lanes();
@@ -58,26 +60,6 @@ void rigid_fit() {
   if (!polar_rotation(covariance, rotation)) atomicAdd(status[0], 1u);
   for (uint r = 0u; r < 3u; ++r)
     for (uint c = 0u; c < 3u; ++c) parameters[SHAFT_PARAMETER_RIGID + 3u * r + c] = rotation[c][r];
-}
-
-// Eigen's Quaternion::FromTwoVectors(a, b) as a matrix (toRotationMatrix's expressions); false
-// near half a turn, where Eigen takes an SVD for the axis.
-bool turn_between(dvec3 a, dvec3 b, out dmat3 turn) {
-  turn = dmat3(1.0lf);
-  const dvec3 v0 = a / length(a), v1 = b / length(b);
-  const double c = dot(v1, v0);
-  if (c < -1.0lf + 1e-12lf) return false;  // NumTraits<double>::dummy_precision()
-  const double s = sqrt((1.0lf + c) * 2.0lf);
-  const dvec3 q = cross(v0, v1) * (1.0lf / s);
-  const double w = s * 0.5lf;
-  const double tx = 2.0lf * q.x, ty = 2.0lf * q.y, tz = 2.0lf * q.z;
-  const double twx = tx * w, twy = ty * w, twz = tz * w;
-  const double txx = tx * q.x, txy = ty * q.x, txz = tz * q.x;
-  const double tyy = ty * q.y, tyz = tz * q.y, tzz = tz * q.z;
-  turn[0] = dvec3(1.0lf - (tyy + tzz), txy + twz, txz - twy);
-  turn[1] = dvec3(txy - twz, 1.0lf - (txx + tzz), tyz + twx);
-  turn[2] = dvec3(txz + twy, tyz - twx, 1.0lf - (txx + tyy));
-  return true;
 }
 
 void vertex_offset(uint v) {

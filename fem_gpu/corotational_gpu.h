@@ -34,9 +34,11 @@ struct GpuSolveOptions {
   // On |b - K(R(x)) x| / |W (t - X) + f| (b includes the rotated rest forces R K X), right after
   // the rotation refresh each iteration makes. The residual is dominated by stiff local modes and
   // says little about the soft ones, so this is set from the distance to the CPU reference it
-  // leaves on the pipeline's own frames (`compare`'s fem_positions row: 2e-4 left up to 0.45 mm,
-  // 5e-5 up to 0.021 mm, 2e-5 0.015 mm; fem_gpu/README.md, "GPU solver").
-  double tolerance = 5e-5;
+  // leaves on the pipeline's own frames (`compare`'s fem_positions row: with the line at 1e5 N/m,
+  // 2e-4 left up to 0.45 mm, 5e-5 up to 0.021 mm, 2e-5 0.015 mm; fem_gpu/README.md, "GPU
+  // solver"). The denominator grows with the line's weight: at 1e6 N/m 5e-5 left 0.23 mm, 5e-6
+  // 0.033 mm on compare's test shot.
+  double tolerance = 5e-6;
   // Most iterations recorded in one submission; the host submits again only while the device has
   // not stopped. The first submission plans for the larger of the last two solves' counts and a
   // quarter more (64 for a solver's first solve), each further one twice the one before: the

@@ -14,7 +14,7 @@ namespace sb::fem {
 // resists a tip load with 3 EI / L^3 = 275 N/m, so the line's weight makes it follow the curve
 // closely, while the blade's only has to stop the roll about the line that nothing else resists.
 struct StickConstraintWeights {
-  double line = 1e5;
+  double line = 1e6;
   double blade = 1e2;
 };
 

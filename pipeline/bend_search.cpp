@@ -21,6 +21,27 @@ std::vector<std::int32_t> camera_facing(const StickTemplate& stick, const std::v
   return seen;
 }
 
+RigidPose straight_pose_of(const StickTemplate& stick, const std::vector<Vec3>& shape) {
+  const RigidPose whole = fit_rigid(stick.surface.vertices, shape);
+  std::vector<Vec3> from, to;
+  for (const std::int32_t v : stick.labels.blade_vertices) {
+    from.push_back(stick.surface.vertices[static_cast<std::size_t>(v)]);
+    to.push_back(shape[static_cast<std::size_t>(v)]);
+  }
+  const Eigen::Matrix3d blade = fit_rigid(from, to).rotation;
+  const Vec3 d = stick.labels.axis_direction.normalized();
+  RigidPose out;
+  out.rotation = Eigen::Quaterniond::FromTwoVectors(blade * d, whole.rotation * d).toRotationMatrix() * blade;
+  // fit_rigid's translation maps the centroid onto the centroid
+  Vec3 centroid_from = Vec3::Zero(), centroid_to = Vec3::Zero();
+  for (std::size_t i = 0; i < shape.size(); ++i) {
+    centroid_from += stick.surface.vertices[i];
+    centroid_to += shape[i];
+  }
+  out.translation = (centroid_to - out.rotation * centroid_from) / static_cast<double>(shape.size());
+  return out;
+}
+
 BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>& shape, const std::vector<Vec3>& cloud,
                              const BendSearchOptions& options) {
   const auto start = std::chrono::steady_clock::now();
@@ -28,13 +49,17 @@ BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>
   out.shape = shape;
   if (options.scales.empty() || options.reaches.empty() || shape.size() != stick.surface.vertices.size()) return out;
 
-  // The straight template posed as the shape is, in the least-squares sense (as ICP posed the
-  // shape on the cloud): the shape's bend is what is left, scaled about that pose.
-  const RigidPose straight_pose = fit_rigid(stick.surface.vertices, shape);
+  // The straight template posed as the shape is: the shape's bend is what is left, scaled about
+  // that pose.
+  const RigidPose straight_pose = straight_pose_of(stick, shape);
   std::vector<Vec3> unbent(shape.size());
   for (std::size_t i = 0; i < shape.size(); ++i) unbent[i] = straight_pose.apply(stick.surface.vertices[i]);
 
   const CloudCoverage coverage(cloud);
+  // The coverage fit turns the shaft but does not roll it: a roll of the shaft's camera-facing
+  // vertices is nearly free, and followed the bend away from the blade (12 to 17 degrees at a
+  // slap shot's peak) once the offsets took the blade's roll.
+  const Vec3 shaft_direction = straight_pose.rotation * stick.labels.axis_direction.normalized();
   // Only the side the cameras see can be covered (camera 0 at the origin, camera 1 beside it):
   // with the far side in the fit its vertices pair with the near side's points and pull the
   // shape toward the camera.
@@ -55,9 +80,9 @@ BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>
       [&](std::size_t begin, std::size_t end) {
         for (std::size_t k = begin; k < end; ++k) {
           if (k == 0)
-            fits[0] = coverage.fit(shape, seen, options.reaches);
+            fits[0] = coverage.fit(shape, seen, options.reaches, &shaft_direction);
           else if (options.scales[k - 1] != 1)
-            fits[k] = coverage.fit(bent_by(options.scales[k - 1]), seen, options.reaches);
+            fits[k] = coverage.fit(bent_by(options.scales[k - 1]), seen, options.reaches, &shaft_direction);
         }
       },
       1);

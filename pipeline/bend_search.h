@@ -59,6 +59,12 @@ std::vector<std::int32_t> camera_facing(const StickTemplate& stick, const std::v
 BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>& shape, const std::vector<Vec3>& cloud,
                              const BendSearchOptions& options = {});
 
+// The straight template posed as `shape` is: the least-squares fit's shaft direction and
+// centroid (as ICP posed the shape on the cloud), with the blade's roll about that direction.
+// The whole stick's fit alone would roll a bent shape (the blade, off the axis, turns part of
+// the bend into a roll: swing_rotations), and the bend the search scales would carry that roll.
+RigidPose straight_pose_of(const StickTemplate& stick, const std::vector<Vec3>& shape);
+
 // search_bend on the device. `shape` is the track's shape before ICP's pose, `pose` that pose:
 // search_bend(stick, pose applied to shape, cloud, options), to rounding, the nearest cloud
 // points of a hashed grid in double and the same rigid fits.

@@ -55,7 +55,7 @@ GpuBendSearch::GpuBendSearch(gpu::Context& context, const StickTemplate& stick, 
       options_(std::move(options)),
       grid_(context, {shaders::bend_grid(), 5, sizeof(BendSearchPush), BEND_WORKGROUP}),
       search_(context, {shaders::bend_search(), 14, sizeof(BendSearchPush), BEND_WORKGROUP}),
-      fit_(context, {shaders::bend_search_fit(), 3, sizeof(BendSearchPush), BEND_WORKGROUP}),
+      fit_(context, {shaders::bend_search_fit(), 4, sizeof(BendSearchPush), BEND_WORKGROUP}),
       shape_kernel_(context, {shaders::bend_shape(), BEND_SHAPE_BINDING_COUNT, sizeof(BendSearchPush), BEND_WORKGROUP}),
       buffers_(std::make_unique<Buffers>(context, stick)) {
   if (options_.scales.size() + 1 > BEND_MAX_CANDIDATES)
@@ -100,9 +100,9 @@ void GpuBendSearch::record_after_icp(gpu::Batch& batch, GpuSurface& shape_on_dev
   const std::uint32_t groups = groups_per_candidate(shaft_count);
   const std::size_t points = cloud_->size();
 
-  // The straight template onto the shape as search_bend fits it onto the posed shape (the
-  // pose applied after: the least-squares fit moves with it).
-  straight_pose_ = fit_rigid(stick_.surface.vertices, shape);
+  // The straight template onto the shape as search_bend poses it onto the posed shape (the
+  // pose applied after: the fit moves with it).
+  straight_pose_ = straight_pose_of(stick_, shape);
   Vec3 centre = Vec3::Zero();
   for (const std::int32_t v : stick_.labels.shaft_vertices) centre += shape[static_cast<std::size_t>(v)];
   centre /= static_cast<double>(shaft_count);
@@ -110,6 +110,8 @@ void GpuBendSearch::record_after_icp(gpu::Batch& batch, GpuSurface& shape_on_dev
   parameters[BEND_PARAMETER_CELL] = options_.reaches.front();
   put_pose(parameters, BEND_PARAMETER_STRAIGHT_POSE, straight_pose_);
   for (int k = 0; k < 3; ++k) parameters[BEND_PARAMETER_CENTRE + static_cast<std::size_t>(k)] = centre[k];
+  const Vec3 shaft_direction = straight_pose_.rotation * stick_.labels.axis_direction.normalized();
+  for (int k = 0; k < 3; ++k) parameters[BEND_PARAMETER_SHAFT_DIRECTION + static_cast<std::size_t>(k)] = shaft_direction[k];
   std::copy(options_.reaches.begin(), options_.reaches.end(), parameters.begin() + BEND_PARAMETER_REACHES);
   fits_.assign(std::size_t{candidates} * BEND_FIT_DOUBLES, 0.0);
   for (std::uint32_t k = 0; k < candidates; ++k) {
@@ -162,7 +164,7 @@ void GpuBendSearch::record_after_icp(gpu::Batch& batch, GpuSurface& shape_on_dev
     push.round = score ? round - 1 : round;  // the score at the last reach
     search_step(score ? BEND_MODE_SCORE : BEND_MODE_PAIRS, pair_items, score ? "bend_score" : "bend_pairs");
     push.mode = score ? BEND_MODE_SCORE : BEND_MODE_PAIRS;
-    batch.dispatch_1d(fit_, {parameter_buffer, partials, fits}, push, candidates * BEND_WORKGROUP, "bend_fit");
+    batch.dispatch_1d(fit_, {parameter_buffer, partials, fits, pose}, push, candidates * BEND_WORKGROUP, "bend_fit");
   }
   batch.download(fits, fits_);
   recorded_ = true;

@@ -236,7 +236,7 @@ FramePipeline::FramePipeline(const StickTemplate& stick, const StereoCalibration
     s.gpu_medial = medial.get();
     s.medial = std::move(medial);
     s.gpu_offsets = std::make_unique<GpuShaftOffsets>(*context, stick.volume, s.axial, s.axis.direction,
-                                                      stick.labels.constraint_line);
+                                                      stick.labels.constraint_line, stick.labels.blade_vertices);
     s.curve = std::move(curve);
   } else {
     s.icp = std::make_unique<CpuIcp>(options_.icp);
@@ -320,6 +320,19 @@ void Track::advance(const FrameResult& r) {
 }
 
 void Track::lost() { motion = RigidPose{}; }
+
+namespace {
+
+// The slices within `gate` of RANSAC's refitted quadratic, where they are more than its inliers
+// (4 mm): the shaft curve's first fit, before its robust refits.
+std::vector<std::uint32_t> near_quadratic(const MedialAxisResult& medial, const CurveRansacResult& curve, double gate) {
+  std::vector<std::uint32_t> near;
+  for (std::size_t i = 0; i < medial.s.size(); ++i)
+    if ((medial.points[i] - curve.curve.at(medial.s[i])).norm() < gate) near.push_back(static_cast<std::uint32_t>(i));
+  return near.size() >= curve.inliers.size() ? near : curve.inliers;
+}
+
+}  // namespace
 
 FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const cv::Mat& neighbour_left,
                                const Track& track) {
@@ -473,7 +486,7 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
       near = std::move(made_on_device->second);
     } else {
       const auto offsets_start = Clock::now();
-      offsets = deformed_offsets(s.axial, swing_rotations(stick_.volume, predicted, s.axis.direction));
+      offsets = deformed_offsets(s.axial, swing_rotations(stick_.volume, predicted, s.axis.direction, stick_.labels.blade_vertices));
       r.ms["medial_axis"] += ms_since(offsets_start);
       s.medial->set_shape(with_positions(stick_.surface, predicted), offsets);
       near = s.medial->run(moving.cloud, s.moving_points.get());
@@ -495,7 +508,8 @@ FrameResult FramePipeline::run(const cv::Mat& left, const cv::Mat& right, const 
     r.ransac_inliers = curve.best_inliers;
     r.curve_rmse = curve.rmse;
     if (!curve.ok) return fail("curve", curve.failure);
-    r.curve = fit_shaft_curve(medial.s, medial.points, curve.inliers, options_.curve_fit);
+    r.curve = fit_shaft_curve(medial.s, medial.points, near_quadratic(medial, curve, options_.curve_gate_m),
+                              options_.curve_fit);
 
     // Bend step: the constraint line onto the curve (plus each vertex's offset), the blade
     // held lightly where the predicted shape has it, so it cannot roll about the line.

@@ -89,16 +89,21 @@ struct PipelineOptions {
   MedialAxisOptions medial;
   CurveRansacOptions curve;
   fem::Material material;
-  // fem's defaults (line 1e5 N/m a vertex): stiff enough that the constraint line follows the
+  // fem's defaults (line 1e6 N/m a vertex): stiff enough that the constraint line follows the
   // curve, which goes on straight past its fitted range; a softer line lags it at the peak
-  // (README, "How process follows the bend", has the weights tried).
+  // (README, "How process follows the bend" and "Why the peak A-B angle read low", has the
+  // weights tried).
   fem::StickConstraintWeights weights;
   fem::SolveOptions fem;         // CPU reference
   // Which solver the gpu backend's bend step runs (the cpu backend always runs the CPU
   // reference); report.json names the solver that ran.
   BendSolverChoice bend_solver = BendSolverChoice::automatic;
   fem::GpuSolveOptions gpu_fem;  // the GPU solver's, where it runs
-  ShaftCurveOptions curve_fit;   // the shaft curve refitted on RANSAC's inliers
+  // The shaft curve's first fit takes the slices within curve_gate_m of RANSAC's quadratic, then
+  // its robust refits weigh every slice (ShaftCurveOptions): README, "Why the peak A-B angle
+  // read low".
+  ShaftCurveOptions curve_fit;
+  double curve_gate_m = 0.015;
   // Second pruning to FEM, repeated from the bent shape: one frame's change of bend (up to 6
   // degrees when the stick springs back) is more than one pass follows.
   int passes = 2;

@@ -49,9 +49,17 @@ struct ShaftCurveOptions {
   // least this wide (m; 0: never) and has knot_min_samples on each side; else one cubic.
   double knot_min_gap_m = 0.05;
   int knot_min_samples = 4;
+  // Then refitted robust_iterations times to every point given, each weighted by Tukey's
+  // biweight of its distance from the last fit (scale robust_scale_m; 0: the plain fit on `use`
+  // alone), the knot kept where the first fit put it.
+  double robust_scale_m = 0.010;
+  int robust_iterations = 10;
 };
 
-// Throws std::invalid_argument with fewer than 3 points.
+// A least-squares fit to the points `use` names; then, with options.robust_scale_m, the robust
+// refits over all the points, so that the curve follows the slices that RANSAC's quadratic
+// misses (past the bottom glove, at the hosel: a shaft's curvature is not constant) and drops
+// those far off. Throws std::invalid_argument with fewer than 3 points in `use`.
 ShaftCurve fit_shaft_curve(const std::vector<double>& s, const std::vector<Vec3>& points,
                            const std::vector<std::uint32_t>& use, const ShaftCurveOptions& options = {});
 

@@ -28,13 +28,16 @@ AxialFrame axial_frame(const StickTemplate& stick);
 // sum of its tets' deformation gradients (rest -> `positions`).
 std::vector<Eigen::Matrix3d> vertex_rotations(const TetMesh& rest, const std::vector<Vec3>& positions);
 
-// Per vertex, the shaft's local rotation without twist: the rigid rotation, then the smallest
-// turn that takes its axis direction onto the local axis direction of `positions`. Offsets
-// turned by the full local rotation let a twist of the shaft feed on itself from frame to
-// frame (the curve fit cannot see a roll of a nearly round section); the blade, through the
-// rigid rotation, is what sets the roll.
+// Per vertex, the shaft's local rotation without twist: the rigid rotation of `roll_vertices`
+// (the blade's), then the smallest turn that takes its axis direction onto the local axis
+// direction of `positions`. Offsets turned by the full local rotation let a twist of the shaft
+// feed on itself from frame to frame (the curve fit cannot see a roll of a nearly round
+// section); the blade is what sets the roll. Not the whole stick's fit: on a bent stick the
+// blade, off the axis, turns part of the bend into that fit's roll (32 degrees at a slap
+// shot's peak, where the blade's own fit is within 0.4 of every ring's; README "Why the peak
+// A-B angle read low").
 std::vector<Eigen::Matrix3d> swing_rotations(const TetMesh& rest, const std::vector<Vec3>& positions,
-                                             const Vec3& axis_direction);
+                                             const Vec3& axis_direction, const std::vector<std::int32_t>& roll_vertices);
 
 // Per vertex, the offset from the deformed axis: rotation * rest_offset.
 std::vector<Vec3> deformed_offsets(const AxialFrame& frame, const std::vector<Eigen::Matrix3d>& rotations);

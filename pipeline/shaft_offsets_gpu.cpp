@@ -20,12 +20,14 @@ std::size_t at_least_one(std::size_t n) { return std::max<std::size_t>(1, n); }
 }  // namespace
 
 GpuShaftOffsets::GpuShaftOffsets(gpu::Context& context, const TetMesh& rest, const AxialFrame& frame,
-                                 const Vec3& axis_direction, const std::vector<std::int32_t>& line_vertices)
+                                 const Vec3& axis_direction, const std::vector<std::int32_t>& line_vertices,
+                                 const std::vector<std::int32_t>& roll_vertices)
     : context_(context),
       vertex_count_(rest.vertices.size()),
       surface_count_(frame.s.size()),
       tet_count_(rest.tets.size()),
       line_vertices_(line_vertices),
+      roll_count_(roll_vertices.size()),
       kernel_(context, {shaders::shaft_offsets(), SHAFT_BINDING_COUNT, sizeof(ShaftOffsetsPush), SHAFT_WORKGROUP}),
       rest_(context, at_least_one(vertex_count_) * 4 * sizeof(double)),
       tets_(context, at_least_one(tet_count_) * 4 * sizeof(std::int32_t)),
@@ -36,6 +38,7 @@ GpuShaftOffsets::GpuShaftOffsets(gpu::Context& context, const TetMesh& rest, con
       line_(context, at_least_one(line_vertices.size()) * sizeof(std::uint32_t)),
       line_offsets_(context, at_least_one(line_vertices.size()) * 4 * sizeof(double)),
       status_(context, sizeof(std::uint32_t)),
+      roll_(context, at_least_one(roll_vertices.size()) * sizeof(std::uint32_t)),
       line_read_(4 * line_vertices.size()),
       status_read_(1) {
   if (surface_count_ == 0 || surface_count_ > vertex_count_ || frame.rest_offset.size() != surface_count_)
@@ -43,6 +46,10 @@ GpuShaftOffsets::GpuShaftOffsets(gpu::Context& context, const TetMesh& rest, con
   for (const std::int32_t v : line_vertices)
     if (v < 0 || static_cast<std::size_t>(v) >= surface_count_)
       throw std::invalid_argument("gpu shaft offsets: a constraint-line vertex off the surface");
+  if (roll_vertices.size() < 3) throw std::invalid_argument("gpu shaft offsets: fewer than 3 vertices to set the roll");
+  for (const std::int32_t v : roll_vertices)
+    if (v < 0 || static_cast<std::size_t>(v) >= vertex_count_)
+      throw std::invalid_argument("gpu shaft offsets: a roll vertex off the mesh");
   rest_.upload(std::span<const double>(detail::to_dvec4s(rest.vertices)));
   std::vector<std::int32_t> tets;
   std::vector<double> inverse;
@@ -77,6 +84,8 @@ GpuShaftOffsets::GpuShaftOffsets(gpu::Context& context, const TetMesh& rest, con
   parameters_.upload(std::span<const double>(parameters));
   std::vector<std::uint32_t> line(line_vertices.begin(), line_vertices.end());
   if (!line.empty()) line_.upload(std::span<const std::uint32_t>(line));
+  const std::vector<std::uint32_t> roll(roll_vertices.begin(), roll_vertices.end());
+  roll_.upload(std::span<const std::uint32_t>(roll));
 }
 
 void GpuShaftOffsets::record(gpu::Batch& batch, gpu::Buffer& positions, gpu::Buffer& offsets) {
@@ -85,12 +94,13 @@ void GpuShaftOffsets::record(gpu::Batch& batch, gpu::Buffer& positions, gpu::Buf
   const std::uint32_t zero = 0;
   batch.upload(status_, std::as_bytes(std::span(&zero, 1)));
   ShaftOffsetsPush push{static_cast<std::uint32_t>(vertex_count_), static_cast<std::uint32_t>(surface_count_),
-                        static_cast<std::uint32_t>(line_vertices_.size()), SHAFT_MODE_RIGID};
+                        static_cast<std::uint32_t>(line_vertices_.size()), SHAFT_MODE_RIGID,
+                        static_cast<std::uint32_t>(roll_count_), 0, 0, 0};
   const auto dispatch = [&](std::uint32_t mode, std::uint32_t items, const char* label) {
     push.mode = mode;
     batch.dispatch_1d(kernel_,
                       {positions, rest_, tets_, tet_inverse_, vertex_tets_, frame_, parameters_, offsets, line_,
-                       line_offsets_, status_},
+                       line_offsets_, status_, roll_},
                       push, items, label);
   };
   dispatch(SHAFT_MODE_RIGID, SHAFT_WORKGROUP, "shaft_offsets_rigid");

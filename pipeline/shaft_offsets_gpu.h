@@ -22,9 +22,10 @@ class Context;
 class GpuShaftOffsets {
  public:
   // The rest mesh (its first vertices the surface's, as the template's are), the surface's
-  // axial frame, the shaft axis and the constraint line's vertices, uploaded once.
+  // axial frame, the shaft axis, the constraint line's vertices and the vertices that set the
+  // roll (swing_rotations' roll_vertices), uploaded once.
   GpuShaftOffsets(gpu::Context& context, const TetMesh& rest, const AxialFrame& frame, const Vec3& axis_direction,
-                  const std::vector<std::int32_t>& line_vertices);
+                  const std::vector<std::int32_t>& line_vertices, const std::vector<std::int32_t>& roll_vertices);
 
   // Into `batch`: the offsets of `positions` (dvec4 per rest vertex) into `offsets` (dvec4 per
   // surface vertex: the offset, then the axial s), and the line's offsets and the status back.
@@ -41,8 +42,9 @@ class GpuShaftOffsets {
   gpu::Context& context_;
   std::size_t vertex_count_, surface_count_, tet_count_;
   std::vector<std::int32_t> line_vertices_;
+  std::size_t roll_count_;
   gpu::ComputePipeline kernel_;
-  gpu::Buffer rest_, tets_, tet_inverse_, vertex_tets_, frame_, parameters_, line_, line_offsets_, status_;
+  gpu::Buffer rest_, tets_, tet_inverse_, vertex_tets_, frame_, parameters_, line_, line_offsets_, status_, roll_;
   std::vector<double> line_read_;
   std::vector<std::uint32_t> status_read_;
 };

@@ -1,5 +1,7 @@
 #include "reconstruction/coverage.h"
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <limits>
 
@@ -64,7 +66,7 @@ std::size_t CloudCoverage::covered(const std::vector<Vec3>& shape, const std::ve
 }
 
 CloudCoverage::Fit CloudCoverage::fit(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices,
-                                      const std::vector<double>& reaches) const {
+                                      const std::vector<double>& reaches, const Vec3* no_roll_about) const {
   Fit out;
   std::vector<Vec3> from, to;
   for (const double reach : reaches) {
@@ -77,7 +79,18 @@ CloudCoverage::Fit CloudCoverage::fit(const std::vector<Vec3>& shape, const std:
         to.push_back(*q);
       }
     }
-    out.pose = fit_rigid(from, to) * out.pose;
+    RigidPose step = fit_rigid(from, to);
+    if (no_roll_about && from.size() >= 3) {
+      const Vec3 axis = out.pose.rotation * *no_roll_about;
+      step.rotation = Eigen::Quaterniond::FromTwoVectors(axis, step.rotation * axis).toRotationMatrix();
+      Vec3 mean_from = Vec3::Zero(), mean_to = Vec3::Zero();
+      for (std::size_t i = 0; i < from.size(); ++i) {
+        mean_from += from[i];
+        mean_to += to[i];
+      }
+      step.translation = (mean_to - step.rotation * mean_from) / static_cast<double>(from.size());
+    }
+    out.pose = step * out.pose;
   }
   if (!reaches.empty()) {
     const double r2 = reaches.back() * reaches.back();

@@ -31,8 +31,10 @@ class CloudCoverage {
     std::size_t covered = 0;
     double score = 0;
   };
-  Fit fit(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices,
-          const std::vector<double>& reaches) const;
+  // With `no_roll_about` (a direction of `shape`, e.g. its shaft's), each round keeps only the
+  // turn of that direction the rigid fit makes, not the fit's roll about it.
+  Fit fit(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices, const std::vector<double>& reaches,
+          const Vec3* no_roll_about = nullptr) const;
 
   // How many of `vertices` of `shape`, where it is, have a cloud point within `reach`.
   std::size_t covered(const std::vector<Vec3>& shape, const std::vector<std::int32_t>& vertices, double reach) const;

@@ -433,10 +433,10 @@ TEST_F(FemGpuInput, RejectsWhatTheCpuSolverRejectsWithTheSameMessage) {
 
   // The solver is still usable after rejecting bad input.
   GpuSolveOptions few;
-  few.max_iterations = 50;
+  few.max_iterations = 20;  // fewer than it needs
   gpu.set_options(few);
   const SolveResult after = gpu.solve(good);
-  EXPECT_EQ(after.linear_iterations, 50);
+  EXPECT_EQ(after.linear_iterations, 20);
   EXPECT_TRUE(std::isfinite(after.relative_residual));
 }
 

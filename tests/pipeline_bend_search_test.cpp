@@ -142,6 +142,15 @@ TEST(CloudCoverage, FitMovesAShapeOntoTheCloudThatCoversIt) {
   EXPECT_EQ(fit.covered, all.size());
   EXPECT_LT((fit.pose.translation - move.translation).norm(), 1e-12);
   EXPECT_LT((fit.pose.rotation - move.rotation).norm(), 1e-12);
+  // Without a roll about z (the bend search's shaft): z turns as the move turns it, and the
+  // roll the move has about z is not taken.
+  const Vec3 z(0, 0, 1);
+  const sb::CloudCoverage::Fit no_roll = coverage.fit(shape, all, {0.02, 0.01, 0.005}, &z);
+  EXPECT_LT((no_roll.pose.rotation * z - move.rotation * z).norm(), 1e-6);
+  const Eigen::AngleAxisd twist(no_roll.pose.rotation.transpose() *
+                                Eigen::Quaterniond::FromTwoVectors(z, no_roll.pose.rotation * z).toRotationMatrix());
+  EXPECT_LT(std::abs(twist.angle()), 1e-9) << "no roll about z";
+  EXPECT_GT((no_roll.pose.rotation - move.rotation).norm(), 1e-4) << "the move's roll about z is left";
   // A cloud nowhere near: nothing covered, the pose left alone.
   const sb::CloudCoverage far(posed(shape, RigidPose{Eigen::Matrix3d::Identity(), Vec3(1, 0, 0)}));
   const sb::CloudCoverage::Fit none = far.fit(shape, all, {0.02, 0.01});

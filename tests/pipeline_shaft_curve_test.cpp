@@ -86,4 +86,34 @@ TEST(ShaftCurve, StraightPastTheFittedRange) {
   EXPECT_EQ(c.tangent(c.s_max + 1), t);
 }
 
+TEST(ShaftCurve, RobustRefitsTakeTheSlicesTheFirstFitLeftOutAndDropFarOnes) {
+  // The first fit's points as RANSAC's quadratic leaves them at high bend: none past the hand's
+  // gap for a while nor near the hosel, and one slice 30 mm off (a glove's points) among them.
+  const double hand = 0.66, scale = 0.5;
+  Samples d = bent_shaft(hand, scale);
+  std::vector<std::uint32_t> first;
+  std::size_t outlier = 0;
+  for (std::uint32_t i = 0; i < d.s.size(); ++i) {
+    if (std::abs(d.s[i] - 0.4) < 0.01) {
+      d.points[i].y() += 0.030;
+      outlier = i;
+    }
+    if ((d.s[i] > 0.88 && d.s[i] < 0.94) || d.s[i] > 1.26) continue;
+    first.push_back(i);
+  }
+  ASSERT_GT(outlier, 0u);
+  ShaftCurveOptions plain;
+  plain.robust_scale_m = 0;
+  const ShaftCurve robust = sb::fit_shaft_curve(d.s, d.points, first);
+  const ShaftCurve only_first = sb::fit_shaft_curve(d.s, d.points, first, plain);
+  const double robust_mm = max_error_mm(robust, hand, scale), first_mm = max_error_mm(only_first, hand, scale);
+  std::printf("  the first fit's points with an outlier, max error: robust refits %.2f mm, that fit alone %.2f mm\n",
+              robust_mm, first_mm);
+  EXPECT_LT(robust_mm, 0.5) << "about the noise, the outlier left out";
+  EXPECT_GT(first_mm, 2.0) << "the outlier pulls the plain fit and its range ends short";
+  EXPECT_NEAR(robust.s_max, 1.4, 0.03) << "the hosel's slices are back in the range";
+  EXPECT_NEAR(only_first.s_max, 1.25, 0.03);
+  EXPECT_NEAR(robust.knot, hand, 0.013) << "the knot stays where the first fit put it";
+}
+
 }  // namespace

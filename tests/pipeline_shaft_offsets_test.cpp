@@ -34,10 +34,11 @@ TEST_F(ShaftOffsetsGpu, MatchTheReferenceOnABentStick) {
   const StickTemplate& stick = testing::procedural_template();
   const AxialFrame frame = axial_frame(stick);
   const ShaftAxis axis = testing::shaft_axis(stick.labels);
-  GpuShaftOffsets gpu(context(), stick.volume, frame, axis.direction, stick.labels.constraint_line);
+  GpuShaftOffsets gpu(context(), stick.volume, frame, axis.direction, stick.labels.constraint_line,
+                      stick.labels.blade_vertices);
   for (const double ac_deg : {0.0, 6.0, 14.0}) {
     const std::vector<Vec3> shape = bent_in_view(ac_deg);
-    const std::vector<Vec3> cpu = deformed_offsets(frame, swing_rotations(stick.volume, shape, axis.direction));
+    const std::vector<Vec3> cpu = deformed_offsets(frame, swing_rotations(stick.volume, shape, axis.direction, stick.labels.blade_vertices));
     const std::optional<std::vector<Vec3>> device = gpu.run(shape);
     ASSERT_TRUE(device.has_value()) << ac_deg << " degrees: the device left offsets to the host";
     ASSERT_EQ(device->size(), cpu.size());
@@ -69,10 +70,14 @@ TEST_F(ShaftOffsetsGpu, RefusesAFrameOfAnotherMeshAndAnotherShape) {
   AxialFrame longer = frame;
   longer.s.resize(stick.volume.vertices.size() + 1, 0.0);
   longer.rest_offset.resize(longer.s.size(), Vec3::Zero());
-  EXPECT_THROW(GpuShaftOffsets(context(), stick.volume, longer, axis.direction, stick.labels.constraint_line),
+  const std::vector<std::int32_t>& blade = stick.labels.blade_vertices;
+  EXPECT_THROW(GpuShaftOffsets(context(), stick.volume, longer, axis.direction, stick.labels.constraint_line, blade),
                std::invalid_argument);
-  EXPECT_THROW(GpuShaftOffsets(context(), stick.volume, frame, axis.direction, {-1}), std::invalid_argument);
-  GpuShaftOffsets gpu(context(), stick.volume, frame, axis.direction, stick.labels.constraint_line);
+  EXPECT_THROW(GpuShaftOffsets(context(), stick.volume, frame, axis.direction, {-1}, blade), std::invalid_argument);
+  EXPECT_THROW(GpuShaftOffsets(context(), stick.volume, frame, axis.direction, stick.labels.constraint_line, {0, 1}),
+               std::invalid_argument);
+  GpuShaftOffsets gpu(context(), stick.volume, frame, axis.direction, stick.labels.constraint_line,
+                      stick.labels.blade_vertices);
   EXPECT_THROW(gpu.run(std::vector<Vec3>(3, Vec3::Zero())), std::invalid_argument);
 }
 

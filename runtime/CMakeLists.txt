@@ -4,6 +4,7 @@
 add_library(stickbend_gpu_runtime STATIC
   context.cpp
   buffer.cpp
+  memory_arena.cpp
   pipeline.cpp
   batch.cpp)
 target_include_directories(stickbend_gpu_runtime PUBLIC ${PROJECT_SOURCE_DIR})

@@ -12,27 +12,28 @@ Allocation allocate(const Context::Impl& ctx, std::size_t size_bytes, vk::Buffer
                     std::initializer_list<vk::MemoryPropertyFlags> candidates) {
   Allocation a;
   // Vulkan has no empty buffers; an empty sb::gpu::Buffer still owns a small one.
-  a.buffer = vk::raii::Buffer(ctx.device, {{}, std::max<vk::DeviceSize>(size_bytes, 4), usage});
-  const vk::MemoryRequirements req = a.buffer.getMemoryRequirements();
+  vk::raii::Buffer buffer(ctx.device, {{}, std::max<vk::DeviceSize>(size_bytes, 4), usage});
+  const vk::MemoryRequirements req = buffer.getMemoryRequirements();
   const auto type = ctx.find_memory_type(req.memoryTypeBits, candidates);
   if (!type) throw std::runtime_error("no Vulkan memory type with " + vk::to_string(*candidates.begin()) + " for a buffer");
-  a.size = req.size;
   a.properties = ctx.memory.memoryTypes[*type].propertyFlags;
-  a.memory = vk::raii::DeviceMemory(ctx.device, {req.size, *type});
-  a.buffer.bindMemory(*a.memory, 0);
+  const bool host_visible = bool(a.properties & vk::MemoryPropertyFlagBits::eHostVisible);
+  a.coherent = host_visible && (a.properties & vk::MemoryPropertyFlagBits::eHostCoherent) && !ctx.options.force_flush;
+  // Mapped ranges start and end on whole non-coherent atoms, so that flushing or invalidating
+  // one buffer never touches its neighbour's bytes.
+  const vk::DeviceSize alignment = host_visible ? std::max(req.alignment, ctx.non_coherent_atom) : req.alignment;
+  a.memory = ctx.arena->allocate(req.size, alignment, *type);
+  buffer.bindMemory(*a.memory.block().memory, a.memory.offset());
+  a.buffer = std::move(buffer);
   return a;
 }
 
-void map(const Context::Impl& ctx, Allocation& a) {
-  a.coherent = (a.properties & vk::MemoryPropertyFlagBits::eHostCoherent) && !ctx.options.force_flush;
-  a.mapped = static_cast<std::byte*>(a.memory.mapMemory(0, VK_WHOLE_SIZE));
-}
-
-// [offset, offset + size) widened to whole non-coherent atoms, as flush and invalidate require.
+// [offset, offset + size) of the buffer, as a range of its block widened to whole non-coherent
+// atoms, as flush and invalidate require.
 vk::MappedMemoryRange atom_range(const Allocation& a, std::size_t offset, std::size_t size, vk::DeviceSize atom) {
-  const vk::DeviceSize begin = offset / atom * atom;
-  const vk::DeviceSize end = (offset + size + atom - 1) / atom * atom;
-  return {*a.memory, begin, end >= a.size ? VK_WHOLE_SIZE : end - begin};
+  const vk::DeviceSize begin = (a.memory.offset() + offset) / atom * atom;
+  const vk::DeviceSize end = (a.memory.offset() + offset + size + atom - 1) / atom * atom;
+  return {*a.memory.block().memory, begin, end >= a.memory.block().size ? VK_WHOLE_SIZE : end - begin};
 }
 
 void flush(const Context::Impl& ctx, const Allocation& a, std::size_t offset, std::size_t size) {
@@ -71,14 +72,10 @@ Buffer::Buffer(Context& context, std::size_t size_bytes) : impl_(std::make_uniqu
     impl_->device = allocate(ctx, size_bytes, kStorageUsage, {M::eDeviceLocal});
   } else {
     impl_->device = allocate(ctx, size_bytes, kStorageUsage, {direct, M::eDeviceLocal});
-    if ((impl_->device.properties & direct) == direct) {
-      map(ctx, impl_->device);
-      return;
-    }
+    if ((impl_->device.properties & direct) == direct) return;
   }
   impl_->staging = allocate(ctx, size_bytes, vk::BufferUsageFlagBits::eTransferSrc | vk::BufferUsageFlagBits::eTransferDst,
                             {M::eHostVisible | M::eHostCached, M::eHostVisible});
-  map(ctx, *impl_->staging);
 }
 
 Buffer::~Buffer() = default;
@@ -91,7 +88,7 @@ bool Buffer::staged() const { return impl_->staging.has_value(); }
 void Buffer::Impl::write_host_side(std::span<const std::byte> data, std::size_t offset) const {
   check_range(offset, data.size(), size_bytes);
   const Allocation& host = staging ? *staging : device;
-  std::memcpy(host.mapped + offset, data.data(), data.size());
+  std::memcpy(host.mapped() + offset, data.data(), data.size());
   flush(*context, host, offset, data.size());
   context->counters.bytes_up += data.size();
 }
@@ -124,7 +121,7 @@ void Buffer::Impl::record_download(const vk::raii::CommandBuffer& cmd, std::size
 void Buffer::Impl::read_host_side(std::span<std::byte> out, std::size_t offset) const {
   const Allocation& host = staging ? *staging : device;
   invalidate(*context, host, offset, out.size());
-  std::memcpy(out.data(), host.mapped + offset, out.size());
+  std::memcpy(out.data(), host.mapped() + offset, out.size());
   context->counters.bytes_down += out.size();
 }
 

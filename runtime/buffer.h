@@ -14,7 +14,8 @@ class Context;
 // A storage buffer of a fixed byte size. Where device memory is host-visible and cached it is
 // mapped directly (flushed and invalidated unless coherent); otherwise, or with
 // DeviceOptions::force_staging, transfers go through a staging buffer and a copy with barriers.
-// Upload and download wait for completion.
+// Upload and download wait for completion. Its memory, and its staging buffer's, are ranges of
+// the context's few large blocks (runtime/memory_arena.h), given back when it goes.
 class Buffer {
  public:
   Buffer(Context& context, std::size_t size_bytes);

@@ -290,7 +290,8 @@ vk::QueryPool Context::Impl::timestamp_pool(std::uint32_t count) {
 
 GpuCounters operator-(const GpuCounters& a, const GpuCounters& b) {
   return {a.submissions - b.submissions, a.waits - b.waits, a.dispatches - b.dispatches, a.bytes_up - b.bytes_up,
-          a.bytes_down - b.bytes_down,  a.wait_ms - b.wait_ms, a.gpu_ms - b.gpu_ms};
+          a.bytes_down - b.bytes_down,  a.wait_ms - b.wait_ms, a.gpu_ms - b.gpu_ms,
+          a.memory_allocations - b.memory_allocations};
 }
 
 Context::Context(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -325,6 +326,7 @@ std::unique_ptr<Context> Context::create(const DeviceOptions& requested) {
   features.shaderFloat64 = impl->info.shader_float64 ? VK_TRUE : VK_FALSE;
   impl->device = vk::raii::Device(impl->physical, vk::DeviceCreateInfo({}, queue_info, {}, {}, &features));
   impl->queue = impl->device.getQueue(impl->queue_family, 0);
+  impl->arena = std::make_unique<MemoryArena>(impl->device, impl->memory, &impl->counters.memory_allocations);
   impl->command_pool = vk::raii::CommandPool(
       impl->device, {vk::CommandPoolCreateFlagBits::eResetCommandBuffer, impl->queue_family});
   impl->command_buffer =

@@ -56,6 +56,7 @@ struct GpuCounters {
   std::uint64_t bytes_down = 0;   // device -> host
   double wait_ms = 0;             // host time blocked in those waits
   double gpu_ms = 0;              // dispatch time from timestamps (0 where the queue has none)
+  std::uint64_t memory_allocations = 0;  // vkAllocateMemory calls: a block of many buffers each
 };
 GpuCounters operator-(const GpuCounters& after, const GpuCounters& before);
 

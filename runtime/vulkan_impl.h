@@ -12,6 +12,7 @@
 
 #include "runtime/buffer.h"
 #include "runtime/context.h"
+#include "runtime/memory_arena.h"
 #include "runtime/pipeline.h"
 
 namespace sb::gpu {
@@ -45,6 +46,8 @@ struct Context::Impl {
   std::uint32_t queue_family = 0;
   std::uint32_t timestamp_valid_bits = 0;
   vk::raii::Device device = nullptr;
+  // Every buffer's memory; after the device, so that it goes first.
+  std::unique_ptr<MemoryArena> arena;
   vk::raii::Queue queue = nullptr;
   vk::raii::CommandPool command_pool = nullptr;
   // Made once and reused by every submission: one is in flight at a time.
@@ -74,14 +77,14 @@ struct Context::Impl {
   vk::QueryPool timestamp_pool(std::uint32_t count);
 };
 
-// A VkBuffer with its own memory, mapped when host-visible. Memory first, so the buffer goes first.
+// A VkBuffer on a range of the arena's memory, mapped when host-visible. The range first, so
+// the buffer goes first.
 struct Allocation {
-  vk::raii::DeviceMemory memory = nullptr;
+  MemoryArena::Range memory;
   vk::raii::Buffer buffer = nullptr;
-  vk::DeviceSize size = 0;  // allocation size (>= the buffer's)
   vk::MemoryPropertyFlags properties;
-  std::byte* mapped = nullptr;
   bool coherent = false;
+  std::byte* mapped() const { return memory.mapped(); }
 };
 
 struct Buffer::Impl {

@@ -1,7 +1,8 @@
 // The per-frame GPU counters (FrameResult::gpu_counters, in report.json and the bench JSON)
 // against a count taken where the calls reach the driver: a Vulkan layer of the tests'
-// (tests/support/queue_counting_layer.cpp) wraps vkQueueSubmit, vkWaitForFences and
-// vkCmdDispatch. A submission the runtime did not tally, or a tally without a submission, fails.
+// (tests/support/queue_counting_layer.cpp) wraps vkQueueSubmit, vkWaitForFences, vkCmdDispatch
+// and vkAllocateMemory. A submission the runtime did not tally, or a tally without a submission,
+// fails; so does a tracked frame that takes device memory from the driver.
 #include <gtest/gtest.h>
 
 #include <dlfcn.h>
@@ -26,17 +27,17 @@ namespace {
 namespace fs = std::filesystem;
 
 struct LayerCounts {
-  std::uint64_t submissions = 0, waits = 0, dispatches = 0;
+  std::uint64_t submissions = 0, waits = 0, dispatches = 0, allocations = 0;
 };
 
 // The layer's counts, from the copy of the library the Vulkan loader opened.
 LayerCounts layer_counts() {
   void* library = dlopen(STICKBEND_COUNTING_LAYER_LIBRARY, RTLD_NOW | RTLD_NOLOAD);
   if (!library) return {};
-  using Counts = void (*)(std::uint64_t*, std::uint64_t*, std::uint64_t*);
+  using Counts = void (*)(std::uint64_t*, std::uint64_t*, std::uint64_t*, std::uint64_t*);
   const auto counts = reinterpret_cast<Counts>(dlsym(library, "stickbend_counting_layer_counts"));
   LayerCounts c;
-  if (counts) counts(&c.submissions, &c.waits, &c.dispatches);
+  if (counts) counts(&c.submissions, &c.waits, &c.dispatches, &c.allocations);
   dlclose(library);
   return c;
 }
@@ -68,6 +69,8 @@ void expect_counted_frames(gpu::Context& context, const std::string& name, Pipel
   synth::synthesize_shot(o, dir);
   const Shot shot = open_shot(dir);
   const StickTemplate stick = load_template(dir / "truth" / "template");
+  const LayerCounts at_start = layer_counts();
+  const std::uint64_t allocated_at_start = context.counters().memory_allocations;
   FramePipeline pipeline(stick, shot.calibration, Backend::gpu, &context, options);
 
   Track track;
@@ -75,8 +78,16 @@ void expect_counted_frames(gpu::Context& context, const std::string& name, Pipel
   for (int k = 0; k < o.frames; ++k) {
     const StereoPair pair = read_stereo_pair(shot, k), neighbour = read_stereo_pair(shot, k > 0 ? k - 1 : k + 1);
     const LayerCounts before = layer_counts();
+    const std::uint64_t allocated_before = context.counters().memory_allocations;
     const FrameResult r = pipeline.run(pair.left, pair.right, neighbour.left, track);
     const LayerCounts after = layer_counts();
+    EXPECT_EQ(context.counters().memory_allocations - allocated_before, after.allocations - before.allocations)
+        << "frame " << k;
+    // The shot's buffers are made on its first frames, in the arena's few blocks; a tracked
+    // frame after them asks the driver for no memory.
+    if (k >= 2) {
+      EXPECT_EQ(after.allocations - before.allocations, 0u) << "frame " << k;
+    }
     ASSERT_TRUE(r.ok) << "frame " << k << ": " << r.failure;
     const auto counted = [&](const char* counter) { return static_cast<std::uint64_t>(r.gpu_counters.at(counter)); };
     EXPECT_EQ(counted("submissions"), after.submissions - before.submissions) << "frame " << k;
@@ -92,11 +103,17 @@ void expect_counted_frames(gpu::Context& context, const std::string& name, Pipel
               << after.submissions - before.submissions << " submissions, " << after.waits - before.waits
               << " waits, " << after.dispatches - before.dispatches << " dispatches, "
               << r.gpu_counters.at("bytes_up") / 1024 << " KiB up, " << r.gpu_counters.at("bytes_down") / 1024
-              << " KiB down, host " << r.gpu_counters.at("host_ms") << " ms of " << r.ms.at("total") << " ms\n";
+              << " KiB down, " << after.allocations - before.allocations << " memory allocations, host " << r.gpu_counters.at("host_ms") << " ms of " << r.ms.at("total") << " ms\n";
     tracked += r.global_alignment ? 0 : 1;
     track.advance(r);
   }
   EXPECT_GE(tracked, 2);
+  // The pipeline's buffers, all of them, in a few blocks that the layer saw allocated too.
+  const std::uint64_t allocated = layer_counts().allocations - at_start.allocations;
+  EXPECT_EQ(context.counters().memory_allocations - allocated_at_start, allocated);
+  EXPECT_GT(allocated, 0u);
+  EXPECT_LE(allocated, 8u);
+  std::cout << name << ": " << allocated << " memory allocations in all\n";
   fs::remove_all(dir);
 }
 

@@ -79,6 +79,59 @@ TEST_P(RuntimeTransfers, BufferRoundTripsAnySizeAndOffset) {
   EXPECT_THROW(empty.upload(std::vector<std::byte>(1)), std::out_of_range);
 }
 
+// Buffers share a few large blocks of device memory (runtime/memory_arena.h): hundreds of
+// them make one vkAllocateMemory per memory type, each keeps its own bytes (with force_flush,
+// validation checks that the widened flush ranges stay inside the block), a freed range is
+// taken again, and a buffer of over a quarter block gets, and gives back, a block of its own.
+TEST_P(RuntimeTransfers, BuffersShareAFewBlocksOfMemoryAndKeepTheirOwnBytes) {
+  const std::uint64_t before = context().counters().memory_allocations;
+  const auto pattern = [](std::size_t k, std::size_t size) {
+    std::vector<std::byte> data(size);
+    for (std::size_t i = 0; i < size; ++i) data[i] = static_cast<std::byte>((k * 37 + i * 11 + 1) % 253);
+    return data;
+  };
+  std::vector<Buffer> buffers;
+  std::vector<std::size_t> sizes;
+  for (std::size_t k = 0; k < 300; ++k) {
+    sizes.push_back(1 + (k * 997) % 5000);
+    buffers.emplace_back(context(), sizes.back());
+    buffers.back().upload(pattern(k, sizes.back()));
+  }
+  // One block for the buffers, and one for their staging copies where transfers are staged.
+  EXPECT_LE(context().counters().memory_allocations - before, GetParam() ? 2u : 1u);
+  const auto expect_own_bytes = [&] {
+    for (std::size_t k = 0; k < buffers.size(); ++k) {
+      std::vector<std::byte> back(sizes[k]);
+      buffers[k].download(back);
+      ASSERT_EQ(back, pattern(k, sizes[k])) << "buffer " << k << " of " << sizes[k] << " bytes";
+    }
+  };
+  expect_own_bytes();
+  // Every other buffer replaced by one of another size: into the ranges the old ones left.
+  const std::uint64_t refill = context().counters().memory_allocations;
+  for (std::size_t k = 0; k < buffers.size(); k += 2) {
+    sizes[k] = 1 + (k * 131) % 4000;
+    buffers[k] = Buffer(context(), sizes[k]);
+    buffers[k].upload(pattern(k, sizes[k]));
+  }
+  EXPECT_EQ(context().counters().memory_allocations, refill);
+  expect_own_bytes();
+
+  const std::size_t large = 24u << 20;
+  const std::uint64_t before_large = context().counters().memory_allocations;
+  for (int round = 0; round < 2; ++round) {
+    Buffer big(context(), large);
+    const std::vector<std::byte> tail = pattern(99, 4096);
+    big.upload(tail, large - tail.size());
+    std::vector<std::byte> back(tail.size());
+    big.download(back, large - tail.size());
+    EXPECT_EQ(back, tail);
+  }
+  // Its own block each time (given back in between), and its staging copy's.
+  EXPECT_EQ(context().counters().memory_allocations - before_large, GetParam() ? 4u : 2u);
+  expect_own_bytes();
+}
+
 TEST_P(RuntimeTransfers, ChainedDispatchesInOneSubmitSeeEachOthersWrites) {
   // A -> B -> A -> B -> A, each with its own push constants; exact in float (small integers).
   const std::size_t n = 100'003;

@@ -1,5 +1,5 @@
-// A Vulkan layer that counts what reaches the driver: queue submissions, fence waits and the
-// dispatches recorded. The GPU counter test (tests/gpu_counters_test.cpp) enables it through
+// A Vulkan layer that counts what reaches the driver: queue submissions, fence waits, the
+// dispatches recorded and device memory allocations. The GPU counter test (tests/gpu_counters_test.cpp) enables it through
 // VK_LAYER_PATH and VK_INSTANCE_LAYERS and checks the runtime's own tally against it, so that
 // the frame counters in report.json and the bench JSON are not the code grading itself.
 // One instance and one device at a time, which is all the test makes.
@@ -14,16 +14,16 @@
 
 namespace {
 
-std::atomic<std::uint64_t> submissions{0}, waits{0}, dispatches{0};
+std::atomic<std::uint64_t> submissions{0}, waits{0}, dispatches{0}, allocations{0};
 
 // With STICKBEND_COUNTING_LAYER_REPORT set, the totals go to stderr when the process ends: a
 // count for any program, an earlier build's included.
 struct ReportAtExit {
   ~ReportAtExit() {
     if (std::getenv("STICKBEND_COUNTING_LAYER_REPORT"))
-      std::fprintf(stderr, "queue counting layer: %llu submissions, %llu waits, %llu dispatches\n",
+      std::fprintf(stderr, "queue counting layer: %llu submissions, %llu waits, %llu dispatches, %llu allocations\n",
                    static_cast<unsigned long long>(submissions.load()), static_cast<unsigned long long>(waits.load()),
-                   static_cast<unsigned long long>(dispatches.load()));
+                   static_cast<unsigned long long>(dispatches.load()), static_cast<unsigned long long>(allocations.load()));
   }
 } report_at_exit;
 
@@ -34,6 +34,7 @@ PFN_vkWaitForFences next_wait_for_fences = nullptr;
 PFN_vkCmdDispatch next_cmd_dispatch = nullptr;
 PFN_vkCmdDispatchBase next_cmd_dispatch_base = nullptr;
 PFN_vkCmdDispatchIndirect next_cmd_dispatch_indirect = nullptr;
+PFN_vkAllocateMemory next_allocate_memory = nullptr;
 
 template <class Info>
 Info* link_info(const void* next, VkStructureType type) {
@@ -69,6 +70,7 @@ VKAPI_ATTR VkResult VKAPI_CALL CreateDevice(VkPhysicalDevice physical, const VkD
   next_cmd_dispatch = reinterpret_cast<PFN_vkCmdDispatch>(load("vkCmdDispatch"));
   next_cmd_dispatch_base = reinterpret_cast<PFN_vkCmdDispatchBase>(load("vkCmdDispatchBase"));
   next_cmd_dispatch_indirect = reinterpret_cast<PFN_vkCmdDispatchIndirect>(load("vkCmdDispatchIndirect"));
+  next_allocate_memory = reinterpret_cast<PFN_vkAllocateMemory>(load("vkAllocateMemory"));
   return result;
 }
 
@@ -100,6 +102,12 @@ VKAPI_ATTR void VKAPI_CALL CmdDispatchIndirect(VkCommandBuffer cmd, VkBuffer buf
   next_cmd_dispatch_indirect(cmd, buffer, offset);
 }
 
+VKAPI_ATTR VkResult VKAPI_CALL AllocateMemory(VkDevice device, const VkMemoryAllocateInfo* info,
+                                              const VkAllocationCallbacks* allocator, VkDeviceMemory* memory) {
+  ++allocations;
+  return next_allocate_memory(device, info, allocator, memory);
+}
+
 PFN_vkVoidFunction intercepted(const char* name) {
   const auto is = [name](const char* n) { return std::strcmp(name, n) == 0; };
   if (is("vkQueueSubmit")) return reinterpret_cast<PFN_vkVoidFunction>(&QueueSubmit);
@@ -107,6 +115,7 @@ PFN_vkVoidFunction intercepted(const char* name) {
   if (is("vkCmdDispatch")) return reinterpret_cast<PFN_vkVoidFunction>(&CmdDispatch);
   if (is("vkCmdDispatchBase") || is("vkCmdDispatchBaseKHR")) return reinterpret_cast<PFN_vkVoidFunction>(&CmdDispatchBase);
   if (is("vkCmdDispatchIndirect")) return reinterpret_cast<PFN_vkVoidFunction>(&CmdDispatchIndirect);
+  if (is("vkAllocateMemory")) return reinterpret_cast<PFN_vkVoidFunction>(&AllocateMemory);
   return nullptr;
 }
 
@@ -133,10 +142,12 @@ VKAPI_ATTR PFN_vkVoidFunction VKAPI_CALL stickbend_counting_GetInstanceProcAddr(
 }
 
 // Read by the test through dlsym on the library the loader opened.
-void stickbend_counting_layer_counts(std::uint64_t* submitted, std::uint64_t* waited, std::uint64_t* dispatched) {
+void stickbend_counting_layer_counts(std::uint64_t* submitted, std::uint64_t* waited, std::uint64_t* dispatched,
+                                     std::uint64_t* allocated) {
   *submitted = submissions.load();
   *waited = waits.load();
   *dispatched = dispatches.load();
+  *allocated = allocations.load();
 }
 
 }  // extern "C"

@@ -42,18 +42,47 @@ Eigen::Matrix3d polar_rotation(const Eigen::Matrix3d& m) {
   return polar_rotation_svd(m);
 }
 
+namespace {
+
+Vec3 centroid(const std::vector<Vec3>& points) {
+  Vec3 sum = Vec3::Zero();
+  for (const Vec3& p : points) sum += p;
+  return sum / static_cast<double>(points.size());
+}
+
+}  // namespace
+
 RigidPose fit_rigid(const std::vector<Vec3>& from, const std::vector<Vec3>& to) {
   RigidPose pose;
   if (from.size() < 3 || from.size() != to.size()) return pose;
-  Vec3 mean_from = Vec3::Zero(), mean_to = Vec3::Zero();
-  for (std::size_t i = 0; i < from.size(); ++i) mean_from += from[i], mean_to += to[i];
-  mean_from /= static_cast<double>(from.size());
-  mean_to /= static_cast<double>(to.size());
+  const Vec3 mean_from = centroid(from), mean_to = centroid(to);
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (std::size_t i = 0; i < from.size(); ++i) cov += (to[i] - mean_to) * (from[i] - mean_from).transpose();
   pose.rotation = polar_rotation(cov);
   pose.translation = mean_to - pose.rotation * mean_from;
   return pose;
+}
+
+RigidPose fit_rigid(const std::vector<Vec3>& from, const std::vector<Vec3>& to, const std::vector<std::int32_t>& indices) {
+  std::vector<Vec3> from_listed, to_listed;
+  from_listed.reserve(indices.size());
+  to_listed.reserve(indices.size());
+  for (const std::int32_t i : indices) {
+    from_listed.push_back(from[static_cast<std::size_t>(i)]);
+    to_listed.push_back(to[static_cast<std::size_t>(i)]);
+  }
+  return fit_rigid(from_listed, to_listed);
+}
+
+RigidPose with_rotation(const Eigen::Matrix3d& rotation, const std::vector<Vec3>& from, const std::vector<Vec3>& to) {
+  RigidPose pose;
+  pose.rotation = rotation;
+  if (!from.empty() && from.size() == to.size()) pose.translation = centroid(to) - rotation * centroid(from);
+  return pose;
+}
+
+Eigen::Matrix3d with_axis_onto(const Eigen::Matrix3d& roll, const Vec3& axis, const Vec3& pointing) {
+  return Eigen::Quaterniond::FromTwoVectors(roll * axis, pointing).toRotationMatrix() * roll;
 }
 
 }  // namespace sb

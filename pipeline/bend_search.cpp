@@ -23,23 +23,9 @@ std::vector<std::int32_t> camera_facing(const StickTemplate& stick, const std::v
 
 RigidPose straight_pose_of(const StickTemplate& stick, const std::vector<Vec3>& shape) {
   const RigidPose whole = fit_rigid(stick.surface.vertices, shape);
-  std::vector<Vec3> from, to;
-  for (const std::int32_t v : stick.labels.blade_vertices) {
-    from.push_back(stick.surface.vertices[static_cast<std::size_t>(v)]);
-    to.push_back(shape[static_cast<std::size_t>(v)]);
-  }
-  const Eigen::Matrix3d blade = fit_rigid(from, to).rotation;
+  const Eigen::Matrix3d blade = fit_rigid(stick.surface.vertices, shape, stick.labels.blade_vertices).rotation;
   const Vec3 d = stick.labels.axis_direction.normalized();
-  RigidPose out;
-  out.rotation = Eigen::Quaterniond::FromTwoVectors(blade * d, whole.rotation * d).toRotationMatrix() * blade;
-  // fit_rigid's translation maps the centroid onto the centroid
-  Vec3 centroid_from = Vec3::Zero(), centroid_to = Vec3::Zero();
-  for (std::size_t i = 0; i < shape.size(); ++i) {
-    centroid_from += stick.surface.vertices[i];
-    centroid_to += shape[i];
-  }
-  out.translation = (centroid_to - out.rotation * centroid_from) / static_cast<double>(shape.size());
-  return out;
+  return with_rotation(with_axis_onto(blade, d, whole.rotation * d), stick.surface.vertices, shape);
 }
 
 BendSearchResult search_bend(const StickTemplate& stick, const std::vector<Vec3>& shape, const std::vector<Vec3>& cloud,

@@ -41,20 +41,10 @@ std::vector<Eigen::Matrix3d> vertex_rotations(const TetMesh& rest, const std::ve
 
 std::vector<Eigen::Matrix3d> swing_rotations(const TetMesh& rest, const std::vector<Vec3>& positions,
                                              const Vec3& axis_direction, const std::vector<std::int32_t>& roll_vertices) {
-  std::vector<Vec3> from, to;
-  from.reserve(roll_vertices.size());
-  to.reserve(roll_vertices.size());
-  for (const std::int32_t v : roll_vertices) {
-    from.push_back(rest.vertices[static_cast<std::size_t>(v)]);
-    to.push_back(positions[static_cast<std::size_t>(v)]);
-  }
-  const Eigen::Matrix3d rigid = fit_rigid(from, to).rotation;
-  const Vec3 rigid_axis = rigid * axis_direction.normalized();
+  const Eigen::Matrix3d rigid = fit_rigid(rest.vertices, positions, roll_vertices).rotation;
+  const Vec3 axis = axis_direction.normalized();
   std::vector<Eigen::Matrix3d> out = vertex_rotations(rest, positions);
-  for (Eigen::Matrix3d& local : out) {
-    const Vec3 local_axis = local * axis_direction.normalized();
-    local = Eigen::Quaterniond::FromTwoVectors(rigid_axis, local_axis).toRotationMatrix() * rigid;
-  }
+  for (Eigen::Matrix3d& local : out) local = with_axis_onto(rigid, axis, local * axis);
   return out;
 }
 

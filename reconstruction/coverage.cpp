@@ -82,13 +82,7 @@ CloudCoverage::Fit CloudCoverage::fit(const std::vector<Vec3>& shape, const std:
     RigidPose step = fit_rigid(from, to);
     if (no_roll_about && from.size() >= 3) {
       const Vec3 axis = out.pose.rotation * *no_roll_about;
-      step.rotation = Eigen::Quaterniond::FromTwoVectors(axis, step.rotation * axis).toRotationMatrix();
-      Vec3 mean_from = Vec3::Zero(), mean_to = Vec3::Zero();
-      for (std::size_t i = 0; i < from.size(); ++i) {
-        mean_from += from[i];
-        mean_to += to[i];
-      }
-      step.translation = (mean_to - step.rotation * mean_from) / static_cast<double>(from.size());
+      step = with_rotation(with_axis_onto(Eigen::Matrix3d::Identity(), axis, step.rotation * axis), from, to);
     }
     out.pose = step * out.pose;
   }

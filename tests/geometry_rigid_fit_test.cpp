@@ -78,4 +78,46 @@ TEST(RigidFit, TooFewOrMismatchedPairsGiveTheIdentity) {
   EXPECT_TRUE(sb::fit_rigid(sample_points(), two).rotation.isIdentity());
 }
 
+// The listed pairs alone: a move of a subset (the blade) read through points that moved otherwise.
+TEST(RigidFit, OfListedIndicesFitsThosePairsAlone) {
+  RigidPose truth;
+  truth.rotation = Eigen::AngleAxisd(-0.4, Vec3(0, 1, 2).normalized()).toRotationMatrix();
+  truth.translation = Vec3(1, 0.5, -0.2);
+  const std::vector<Vec3> from = sample_points();
+  std::vector<Vec3> to;
+  for (const Vec3& p : from) to.push_back(truth.apply(p));
+  to[0] += Vec3(0.5, 0.5, 0.5);  // moved otherwise, and not listed
+  const RigidPose fit = sb::fit_rigid(from, to, {1, 2, 3, 4, 5});
+  EXPECT_LT((fit.rotation - truth.rotation).norm(), 1e-12);
+  EXPECT_LT((fit.translation - truth.translation).norm(), 1e-12);
+  EXPECT_GT((sb::fit_rigid(from, to).rotation - truth.rotation).norm(), 1e-3);
+}
+
+TEST(RigidFit, WithAGivenRotationTheCentroidGoesOntoTheCentroid) {
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(1.1, Vec3(1, 0, 1).normalized()).toRotationMatrix();
+  const std::vector<Vec3> from = sample_points();
+  std::vector<Vec3> to;
+  for (const Vec3& p : from) to.push_back(Vec3(p.y(), p.x() + 2, p.z() * 0.5));
+  const RigidPose pose = sb::with_rotation(r, from, to);
+  EXPECT_TRUE(pose.rotation.isApprox(r));
+  Vec3 moved = Vec3::Zero(), target = Vec3::Zero();
+  for (std::size_t i = 0; i < from.size(); ++i) moved += pose.apply(from[i]), target += to[i];
+  EXPECT_LT((moved - target).norm(), 1e-12);
+  EXPECT_TRUE(sb::with_rotation(r, {}, {}).translation.isZero());
+}
+
+// The swing onto `pointing` keeps the roll about the axis: the result sends the axis onto
+// `pointing`, and a direction across the axis turns as the roll sends it, then swung.
+TEST(RigidFit, WithAxisOntoKeepsTheRollAndPointsTheAxis) {
+  const Vec3 axis = Vec3(0, 0, 1);
+  const Eigen::Matrix3d roll = Eigen::AngleAxisd(0.6, axis).toRotationMatrix();
+  const Vec3 pointing = Vec3(0.1, -0.2, 1).normalized();
+  const Eigen::Matrix3d r = sb::with_axis_onto(roll, axis, pointing);
+  EXPECT_LT((r * axis - pointing).norm(), 1e-12);
+  EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
+  const Eigen::Matrix3d swing = Eigen::Quaterniond::FromTwoVectors(axis, pointing).toRotationMatrix();
+  EXPECT_LT((r - swing * roll).norm(), 1e-12);
+  EXPECT_LT((sb::with_axis_onto(roll, axis, axis) - roll).norm(), 1e-12);
+}
+
 }  // namespace

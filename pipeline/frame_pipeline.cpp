@@ -310,6 +310,7 @@ BendSolverChoice bend_solver_from_string(const std::string& name) {
 void Track::good(std::vector<Vec3> positions, const RigidPose& frame_motion) {
   shape = std::move(positions);
   motion = frame_motion;
+  lost_in_a_row = 0;
 }
 
 void Track::advance(const FrameResult& r) {
@@ -319,7 +320,10 @@ void Track::advance(const FrameResult& r) {
     lost();
 }
 
-void Track::lost() { motion = RigidPose{}; }
+void Track::lost() {
+  motion = RigidPose{};
+  if (++lost_in_a_row >= kRealignAfterLostFrames) shape.clear();
+}
 
 namespace {
 

@@ -160,12 +160,20 @@ struct FrameResult {
 // What the next frame starts from: the last good frame's shape, and its rigid move, where ICP
 // starts (a blade at 30 m/s moves 11 cm a frame, more than ICP's reach from a standing start).
 struct Track {
+  // Lost frames in a row after which the next frame aligns from scratch: by then the stick has
+  // moved too far from the last good shape for ICP to find it (a released cantilever shot: 291
+  // mm RMS after 6 lost frames, and a track that came back rolled 171 degrees).
+  static constexpr int kRealignAfterLostFrames = 3;
+
   std::vector<Vec3> shape;  // the last good frame's positions; empty: align from scratch
   RigidPose motion;         // the last frame's ICP move; identity after a lost frame
+  int lost_in_a_row = 0;
 
   void good(std::vector<Vec3> positions, const RigidPose& frame_motion);
   void advance(const FrameResult& r);  // good(...) or lost(), from the frame's result
-  void lost();  // a failed or skipped frame: the next restarts from the last good shape, at rest
+  // A failed or skipped frame: the next restarts from the last good shape, at rest, or from
+  // scratch after kRealignAfterLostFrames of them.
+  void lost();
 };
 
 class FramePipeline {

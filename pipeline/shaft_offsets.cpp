@@ -2,6 +2,8 @@
 
 #include "geometry/rigid_fit.h"
 
+#include <algorithm>
+
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
@@ -57,9 +59,23 @@ std::vector<Vec3> deformed_offsets(const AxialFrame& frame, const std::vector<Ei
 fem::StickTargets stick_targets(const ShaftCurve& curve, const AxialFrame& frame, const std::vector<Vec3>& offsets,
                                 const std::vector<std::int32_t>& line_vertices,
                                 const std::vector<std::int32_t>& blade_vertices, const std::vector<Vec3>& positions) {
+  // Only the line vertices from the butt-most slice on. Above it (past the top hand) the curve
+  // goes straight along its end tangent, a guess that the stiff line would force on the shaft:
+  // on straight frames that bowed the shaft by 2 to 3.5 mm at the butt, and on release frames it
+  // swung the butt 20 to 50 mm off. The shaft is unloaded there, so its own stiffness carries
+  // it straight on. Toward the blade the line keeps its targets: the blade's load bends the
+  // shaft down to the hosel, which the free beam would not follow (dropping them there too
+  // put the six shots' maximum A-C angle up to 0.15 degrees lower). A curve over a short part
+  // of the shaft keeps every target: its continuation is then most of what holds the line.
+  const auto s_of = [&](std::int32_t v) { return frame.s[static_cast<std::size_t>(v)]; };
+  const auto [first, last] = std::minmax_element(line_vertices.begin(), line_vertices.end(),
+                                                 [&](std::int32_t a, std::int32_t b) { return s_of(a) < s_of(b); });
+  const bool drop_butt = !line_vertices.empty() &&
+                         curve.s_max - curve.s_min >= kButtFreeCurveShare * (s_of(*last) - s_of(*first));
   fem::StickTargets targets;
   for (std::int32_t v : line_vertices) {
     const auto i = static_cast<std::size_t>(v);
+    if (drop_butt && s_of(v) < curve.s_min) continue;
     targets.line_vertices.push_back(v);
     targets.line_curve_points.push_back(curve.at(frame.s[i]) + offsets[i]);
   }

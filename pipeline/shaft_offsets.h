@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 
+#include <cstddef>
 #include <vector>
 
 #include "fem_gpu/stick_constraints.h"
@@ -42,10 +43,14 @@ std::vector<Eigen::Matrix3d> swing_rotations(const TetMesh& rest, const std::vec
 // Per vertex, the offset from the deformed axis: rotation * rest_offset.
 std::vector<Vec3> deformed_offsets(const AxialFrame& frame, const std::vector<Eigen::Matrix3d>& rotations);
 
+// The share of the line's axial length the curve must span for the line above it to go free.
+inline constexpr double kButtFreeCurveShare = 0.6;
+
 // The bend step's targets: each constraint-line vertex onto `curve` at its axial position, plus
 // its offset (`offsets` from deformed_offsets), so the line lands where it sits on the bent
-// shaft; each of `blade_vertices` held where `positions` has it, so the shape cannot roll about
-// the line.
+// shaft; where the curve spans kButtFreeCurveShare of the line, only those from its butt-most
+// slice on (axial position >= s_min). Each of `blade_vertices` held where `positions` has it,
+// so the shape cannot roll about the line.
 fem::StickTargets stick_targets(const ShaftCurve& curve, const AxialFrame& frame, const std::vector<Vec3>& offsets,
                                 const std::vector<std::int32_t>& line_vertices,
                                 const std::vector<std::int32_t>& blade_vertices, const std::vector<Vec3>& positions);

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 
@@ -28,6 +29,46 @@ std::vector<Vec3> bent_in_view(double ac_deg) {
   const RigidPose pose = testing::viewing_pose(stick.labels);
   for (const Vec3& x : bent) out.push_back(pose.apply(x));
   return out;
+}
+
+// The bend step pulls only the line vertices from the curve's butt-most slice on: above it the
+// curve is its end tangent carried on, which the stiff line would force on the unloaded butt.
+// Toward the blade, past s_max, they keep their targets. Where the curve spans less than
+// kButtFreeCurveShare of the line, every one is kept: its continuation is then most of the line.
+TEST(StickTargets, PullTheLineFromTheButtMostSliceOn) {
+  const StickTemplate& stick = testing::procedural_template();
+  const AxialFrame frame = axial_frame(stick);
+  const std::vector<std::int32_t>& line = stick.labels.constraint_line;
+  const std::vector<Vec3> offsets(stick.surface.vertices.size(), Vec3::Zero());
+  const std::vector<std::int32_t> blade = blade_constraint_vertices(stick.labels, stick.surface.vertices.size());
+  double lo = 1e9, hi = -1e9;
+  for (const std::int32_t v : line) {
+    lo = std::min(lo, frame.s[static_cast<std::size_t>(v)]);
+    hi = std::max(hi, frame.s[static_cast<std::size_t>(v)]);
+  }
+  ShaftCurve curve;
+  curve.c[1] = Vec3(0, 0, 1);
+  curve.s_min = lo + 0.25 * (hi - lo);
+  curve.s_max = lo + 0.9 * (hi - lo);
+  const fem::StickTargets targets = stick_targets(curve, frame, offsets, line, blade, stick.surface.vertices);
+  std::size_t reached = 0, past_s_max = 0;
+  for (const std::int32_t v : line) {
+    const double s = frame.s[static_cast<std::size_t>(v)];
+    reached += s >= curve.s_min;
+    past_s_max += s > curve.s_max;
+  }
+  ASSERT_GT(past_s_max, 0u);
+  EXPECT_LT(targets.line_vertices.size(), line.size());
+  EXPECT_EQ(targets.line_vertices.size(), reached);
+  for (std::size_t k = 0; k < targets.line_vertices.size(); ++k) {
+    const double s = frame.s[static_cast<std::size_t>(targets.line_vertices[k])];
+    EXPECT_GE(s, curve.s_min);
+    EXPECT_LT((targets.line_curve_points[k] - curve.at(s)).norm(), 1e-12);
+  }
+  EXPECT_EQ(targets.blade_vertices.size(), blade.size());
+
+  curve.s_min = lo + 0.5 * (hi - lo);  // a curve over 0.4 of the line
+  EXPECT_EQ(stick_targets(curve, frame, offsets, line, blade, stick.surface.vertices).line_vertices.size(), line.size());
 }
 
 TEST_F(ShaftOffsetsGpu, MatchTheReferenceOnABentStick) {

@@ -32,6 +32,23 @@ TEST(Track, ALostFrameKeepsTheLastGoodShapeAndForgetsTheMove) {
   EXPECT_TRUE(track.motion.translation.isZero());
 }
 
+// After a few lost frames in a row the stick is too far from the last good shape for ICP to
+// find it: the next frame aligns from scratch. A good frame in between starts the count anew.
+TEST(Track, LostFramesInARowRealignFromScratch) {
+  Track track;
+  track.good({{0, 0, 0}, {1, 0, 0}}, a_move());
+  for (int k = 1; k < Track::kRealignAfterLostFrames; ++k) {
+    track.lost();
+    EXPECT_EQ(track.shape.size(), 2u) << k << " lost";
+  }
+  track.good({{0, 0, 0}, {1, 0, 0}}, a_move());
+  for (int k = 1; k < Track::kRealignAfterLostFrames; ++k) track.lost();
+  EXPECT_EQ(track.shape.size(), 2u) << "the good frame started the count again";
+  track.lost();
+  EXPECT_TRUE(track.shape.empty()) << Track::kRealignAfterLostFrames << " lost in a row: align from scratch";
+  EXPECT_TRUE(track.motion.translation.isZero());
+}
+
 TEST(Track, AdvanceFollowsTheFrameResult) {
   Track track;
   sb::FrameResult r;

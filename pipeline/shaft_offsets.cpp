@@ -77,7 +77,7 @@ fem::StickTargets stick_targets(const ShaftCurve& curve, const AxialFrame& frame
     const auto i = static_cast<std::size_t>(v);
     if (drop_butt && s_of(v) < curve.s_min) continue;
     targets.line_vertices.push_back(v);
-    targets.line_curve_points.push_back(curve.at(frame.s[i]) + offsets[i]);
+    targets.line_curve_points.push_back(curve.at(s_of(v)) + offsets[i]);
   }
   for (std::int32_t v : blade_vertices) {
     targets.blade_vertices.push_back(v);

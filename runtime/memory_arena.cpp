@@ -27,7 +27,8 @@ MemoryArena::Range::~Range() {
   if (arena_) arena_->release(block_, offset_, size_);
 }
 
-MemoryArena::Block& MemoryArena::new_block(vk::DeviceSize size, std::uint32_t type, bool dedicated) {
+MemoryArena::Block& MemoryArena::new_block(vk::DeviceSize size, vk::DeviceSize used, std::uint32_t type,
+                                           bool dedicated) {
   Block block;
   block.memory = vk::raii::DeviceMemory(*device_, vk::MemoryAllocateInfo(size, type));
   ++*allocations_;
@@ -36,16 +37,14 @@ MemoryArena::Block& MemoryArena::new_block(vk::DeviceSize size, std::uint32_t ty
   block.dedicated = dedicated;
   if (properties_.memoryTypes[type].propertyFlags & vk::MemoryPropertyFlagBits::eHostVisible)
     block.mapped = static_cast<std::byte*>(block.memory.mapMemory(0, VK_WHOLE_SIZE));
-  block.free.emplace(0, size);
+  if (used < size) block.free.emplace(used, size - used);
   return blocks_.emplace_back(std::move(block));
 }
 
 MemoryArena::Range MemoryArena::allocate(vk::DeviceSize size, vk::DeviceSize alignment, std::uint32_t type) {
   size = std::max<vk::DeviceSize>(align_up(size, alignment), alignment);
   if (size > kBlockBytes / 4) {
-    Block& block = new_block(size, type, true);
-    block.free.clear();
-    return Range(this, &block, 0, size);
+    return Range(this, &new_block(size, size, type, true), 0, size);
   }
   for (Block& block : blocks_) {
     if (block.dedicated || block.type != type) continue;
@@ -61,10 +60,7 @@ MemoryArena::Range MemoryArena::allocate(vk::DeviceSize size, vk::DeviceSize ali
   }
   // No room: a fresh block, never more than the heap holds.
   const vk::DeviceSize heap = properties_.memoryHeaps[properties_.memoryTypes[type].heapIndex].size;
-  Block& block = new_block(std::max(size, std::min(kBlockBytes, heap / 4)), type, false);
-  block.free.clear();
-  if (size < block.size) block.free.emplace(size, block.size - size);
-  return Range(this, &block, 0, size);
+  return Range(this, &new_block(std::max(size, std::min(kBlockBytes, heap / 4)), size, type, false), 0, size);
 }
 
 void MemoryArena::release(Block* block, vk::DeviceSize offset, vk::DeviceSize size) {

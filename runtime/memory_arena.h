@@ -41,7 +41,6 @@ class MemoryArena {
 
     const Block& block() const { return *block_; }
     vk::DeviceSize offset() const { return offset_; }
-    vk::DeviceSize size() const { return size_; }
     std::byte* mapped() const { return block_->mapped ? block_->mapped + offset_ : nullptr; }
 
    private:
@@ -60,11 +59,11 @@ class MemoryArena {
   // `size` bytes of memory type `type` at a multiple of `alignment` (a power of two), mapped
   // where the type is host-visible.
   Range allocate(vk::DeviceSize size, vk::DeviceSize alignment, std::uint32_t type);
-  std::size_t block_count() const { return blocks_.size(); }
 
  private:
   void release(Block* block, vk::DeviceSize offset, vk::DeviceSize size);
-  Block& new_block(vk::DeviceSize size, std::uint32_t type, bool dedicated);
+  // A block of `size` bytes whose first `used` are taken (the range it is made for).
+  Block& new_block(vk::DeviceSize size, vk::DeviceSize used, std::uint32_t type, bool dedicated);
 
   const vk::raii::Device* device_;
   vk::PhysicalDeviceMemoryProperties properties_;
